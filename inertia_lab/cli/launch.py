@@ -1,0 +1,90 @@
+"""A small process launcher (``launch`` is not on PyPI): start nodes, watch them, stop them."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = ['NodeProcess', 'ProcessGroup']
+
+
+@dataclass
+class NodeProcess:
+    """A started node: its name, process and log file."""
+
+    name: str
+    popen: subprocess.Popen[bytes]
+    log_path: Path
+
+    def alive(self) -> bool:
+        """True while the process runs."""
+        return self.popen.poll() is None
+
+    def log_tail(self, lines: int = 15) -> str:
+        """The last lines of its log."""
+        try:
+            text = self.log_path.read_text(errors='replace').splitlines()
+        except OSError:
+            return ''
+        return '\n'.join(line for line in text if 'RTPS_TRANSPORT_SHM' not in line)[-4000:] \
+            if len(text) <= lines else '\n'.join(text[-lines:])
+
+
+class ProcessGroup:
+    """Nodes started as separate processes (``python -m inertia_lab.nodes.X``).
+
+    Args:
+        log_dir: Where each node's stdout and stderr go (``<name>.log``).
+        env: Environment of the children (the lab's ROS defaults applied by the caller).
+    """
+
+    def __init__(self, log_dir: Path, env: Mapping[str, str]) -> None:
+        self.log_dir = log_dir
+        self.env = dict(env)
+        self.processes: dict[str, NodeProcess] = {}
+        log_dir.mkdir(parents=True, exist_ok=True)
+
+    def start(self, name: str, module: str, args: Sequence[str] = ()) -> NodeProcess:
+        """Start ``python -m module args`` as node ``name``."""
+        log_path = self.log_dir / f'{name}.log'
+        log = log_path.open('wb')
+        popen = subprocess.Popen([sys.executable, '-m', module, *args], stdout=log,
+                                 stderr=subprocess.STDOUT, env=self.env,
+                                 start_new_session=True)
+        log.close()
+        process = NodeProcess(name, popen, log_path)
+        self.processes[name] = process
+        return process
+
+    def failed(self) -> list[NodeProcess]:
+        """Processes that have exited."""
+        return [p for p in self.processes.values() if not p.alive()]
+
+    def stop(self, name: str, timeout_s: float = 10.0) -> int | None:
+        """Stop one node: SIGINT, then SIGTERM, then SIGKILL; return its exit code."""
+        process = self.processes.get(name)
+        if process is None:
+            return None
+        for sig, wait in ((signal.SIGINT, timeout_s), (signal.SIGTERM, 3.0),
+                          (signal.SIGKILL, 3.0)):
+            if not process.alive():
+                break
+            try:
+                os.kill(process.popen.pid, sig)
+            except ProcessLookupError:
+                break
+            deadline = time.monotonic() + wait
+            while process.alive() and time.monotonic() < deadline:
+                time.sleep(0.02)
+        return process.popen.poll()
+
+    def stop_all(self, order: Sequence[str] = ()) -> None:
+        """Stop the named nodes in ``order``, then every other one."""
+        for name in [*order, *[n for n in self.processes if n not in order]]:
+            self.stop(name)

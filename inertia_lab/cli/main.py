@@ -1,0 +1,42 @@
+"""The ``inertia-lab`` command: campaign, and (as they land) analyze, report, bag, topic."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from inertia_lab.ros.env import apply_ros_defaults
+
+__all__ = ['build_parser', 'main']
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand."""
+    from inertia_lab.cli import campaign
+    parser = argparse.ArgumentParser(
+        prog='inertia-lab', description='Emulated tracked-vehicle inertia test lab (ROS 2).')
+    sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
+    run = sub.add_parser('campaign', help='run the emulated test campaign (the main job)')
+    campaign.add_arguments(run)
+    run.set_defaults(func=campaign.main_campaign)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: parse, run, and turn lab errors into one ``ERROR:`` line and exit 1."""
+    apply_ros_defaults()
+    from inertia_lab.errors import InertiaLabError
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except InertiaLabError as err:
+        print(f'ERROR: {err}', file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print('interrupted; the bag was closed', file=sys.stderr)
+        return 130
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

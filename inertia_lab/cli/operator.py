@@ -1,0 +1,149 @@
+"""The test engineer at the console: an in-process node that drives the lab through its
+services, the way a person would with ``ros2 service call`` (engage a gear, swap the weight,
+release it, wait for the sprocket to stop).
+
+It reads ``/sim/rig/run`` only to know that a run is over and to print the simulator's own
+account of it; it estimates nothing.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import Bool, String
+from std_srvs.srv import Trigger
+
+from inertia_lab.errors import InertiaLabError
+from inertia_lab.ros.qos import LATCHED
+
+__all__ = ['LabOperator', 'OperatorError']
+
+
+class OperatorError(InertiaLabError):
+    """The lab did not do what it was asked in time."""
+
+
+class LabOperator(Node):
+    """Drives gear_select, rs38_encoder and lab_clock; waits in lab time.
+
+    Args:
+        use_sim_time: Follow /clock (True in a faster-than-real-time session).
+        wall_timeout_s: Longest wall time any single wait may take.
+    """
+
+    def __init__(self, use_sim_time: bool, wall_timeout_s: float = 60.0) -> None:
+        super().__init__('campaign_operator',
+                         parameter_overrides=[Parameter('use_sim_time', value=use_sim_time)])
+        self.wall_timeout_s = wall_timeout_s
+        self.gear: str | None = None
+        self.shifting = True
+        self.runs: dict[int, dict[str, str]] = {}
+        self._cv = threading.Condition()
+        self.create_subscription(String, '/transmission/gear', self._on_gear, LATCHED)
+        self.create_subscription(Bool, '/transmission/shift_in_progress', self._on_shift,
+                                 LATCHED)
+        self.create_subscription(DiagnosticStatus, '/sim/rig/run', self._on_run, LATCHED)
+        self._service_clients: dict[str, Any] = {}
+
+    # -- callbacks (executor thread) ---------------------------------------------------------
+    def _notify(self) -> None:
+        with self._cv:
+            self._cv.notify_all()
+
+    def _on_gear(self, msg: String) -> None:
+        self.gear = msg.data
+        self._notify()
+
+    def _on_shift(self, msg: Bool) -> None:
+        self.shifting = msg.data
+        self._notify()
+
+    def _on_run(self, msg: DiagnosticStatus) -> None:
+        values = {kv.key: kv.value for kv in msg.values}
+        self.runs[int(values['run_id'])] = values
+        self._notify()
+
+    # -- waiting (main thread) ---------------------------------------------------------------
+    def now_s(self) -> float:
+        """Lab time (s)."""
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def wait_for(self, what: str, predicate: Callable[[], bool],
+                 wall_timeout_s: float | None = None) -> None:
+        """Block until ``predicate()`` holds; raise OperatorError after the wall timeout."""
+        deadline = time.monotonic() + (wall_timeout_s or self.wall_timeout_s)
+        with self._cv:
+            while not predicate():
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise OperatorError(f'timed out waiting for {what}')
+                self._cv.wait(min(left, 0.05))
+
+    def sleep_lab(self, seconds: float) -> None:
+        """Wait ``seconds`` of lab time."""
+        end = self.now_s() + seconds
+        self.wait_for(f'{seconds:g} s of lab time', lambda: self.now_s() >= end)
+
+    # -- services ----------------------------------------------------------------------------
+    def call_trigger(self, service: str) -> tuple[bool, str]:
+        """Call a std_srvs/Trigger service; return (success, message)."""
+        client = self._service_clients.get(service)
+        if client is None:
+            client = self._service_clients[service] = self.create_client(Trigger, service)
+        self.wait_for(f'service {service}', client.service_is_ready)
+        future = client.call_async(Trigger.Request())
+        self.wait_for(f'answer of {service}', future.done)
+        result = future.result()
+        return bool(result.success), str(result.message)
+
+    def set_double(self, node: str, name: str, value: float) -> tuple[bool, str]:
+        """Set a double parameter of another node (like ``ros2 param set``)."""
+        service = f'/{node}/set_parameters'
+        client = self._service_clients.get(service)
+        if client is None:
+            client = self._service_clients[service] = self.create_client(SetParameters, service)
+        self.wait_for(f'service {service}', client.service_is_ready)
+        request = SetParameters.Request(parameters=[ParameterMsg(
+            name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                            double_value=float(value)))])
+        future = client.call_async(request)
+        self.wait_for(f'answer of {service}', future.done)
+        result = future.result().results[0]
+        return bool(result.successful), str(result.reason)
+
+    def engage(self, gear: str) -> None:
+        """Engage ``gear`` and wait until the unit reports it engaged."""
+        ok, message = self.call_trigger(f'/gear_select/engage_{gear}')
+        if not ok:
+            raise OperatorError(f'gear {gear} refused: {message}')
+        self.wait_for(f'gear {gear} engaged',
+                      lambda: self.gear == gear and not self.shifting)
+
+    def release(self, timeout_lab_s: float, speed_factor: float) -> dict[str, str]:
+        """Release the weight and wait for the run to complete; return the rig's account."""
+        ok, message = self.call_trigger('/rs38_encoder/release')
+        if not ok:
+            raise OperatorError(f'release refused: {message}')
+        run_id = int(message.split()[1].rstrip(':'))
+        wall = timeout_lab_s / speed_factor + 30.0
+        self.wait_for(f'run {run_id} to stop',
+                      lambda: self.runs.get(run_id, {}).get('complete') == 'True', wall)
+        return self.runs[run_id]
+
+    def subscribed(self, node: str, topics: list[str]) -> list[str]:
+        """Topics among ``topics`` that ``node`` is not (yet) subscribed to."""
+        missing = []
+        for name in topics:
+            infos = self.get_subscriptions_info_by_topic(name)
+            if not any(info.node_name == node for info in infos):
+                missing.append(name)
+        return missing

@@ -1,0 +1,67 @@
+"""Summaries the campaign prints: per run, and messages published vs recorded per topic."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, TextIO
+
+from inertia_lab.bag.reader import decode, read_info, read_messages
+from inertia_lab.ros.diagnostics import PUBLISHED_TAG
+
+if TYPE_CHECKING:
+    from inertia_lab.cli.campaign import CampaignResult
+
+__all__ = ['PUBLISHED_TAG', 'published_counts', 'print_campaign_summary', 'recorded_in_runs']
+
+
+
+def published_counts(log_dir: Path) -> dict[str, int]:
+    """Per-topic counts the simulators logged at exit (``PUBLISHED {json}`` lines)."""
+    counts: dict[str, int] = {}
+    for log in sorted(log_dir.glob('*.log')):
+        for line in log.read_text(errors='replace').splitlines():
+            if line.startswith(PUBLISHED_TAG):
+                for topic, n in json.loads(line[len(PUBLISHED_TAG):]).items():
+                    counts[topic] = counts.get(topic, 0) + int(n)
+    return counts
+
+
+def recorded_in_runs(bag: Path, runs: list[dict[str, str]]) -> list[int]:
+    """Encoder messages in the bag whose stamps fall in each run (release → stop)."""
+    windows = [(int(r['release_ns']), int(r['stop_ns'])) for r in runs]
+    counts = [0] * len(windows)
+    for msg in read_messages(bag, topics=['/drive_wheel/joint_states']):
+        stamp = decode(msg.msgtype, msg.data).header.stamp
+        ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        for i, (lo, hi) in enumerate(windows):
+            if lo <= ns <= hi:
+                counts[i] += 1
+                break
+    return counts
+
+
+def print_campaign_summary(result: CampaignResult, out: TextIO) -> None:
+    """Print the per-run table and the published-vs-recorded table."""
+    info = read_info(result.bag)
+    recorded = recorded_in_runs(result.bag, result.runs)
+    out.write('\nPer run (simulator account; estimates come from the estimators)\n')
+    out.write(f'{"run":>4} {"gear":>4} {"mass kg":>8} {"fall s":>9} {"peak rad/s":>11} '
+              f'{"run-down s":>11} {"samples pub":>12} {"recorded":>9}\n')
+    for run, rec in zip(result.runs, recorded):
+        out.write(f'{run["run_id"]:>4} {run["gear"]:>4} {float(run["drop_mass_kg"]):>8g} '
+                  f'{float(run["fall_time_s"]):>9.3f} {float(run["peak_speed_rad_s"]):>11.4f} '
+                  f'{float(run["rundown_time_s"]):>11.3f} '
+                  f'{run["encoder_samples_in_run"]:>12} {rec:>9}\n')
+    published = published_counts(result.bag.parent / f'{result.bag.name}_logs')
+    out.write('\nMessages per topic\n')
+    out.write(f'{"topic":<36} {"published":>10} {"recorded":>10} {"lost":>6}\n')
+    for name in sorted(set(info.counts) | set(published)):
+        pub = published.get(name)
+        rec = info.counts.get(name, 0)
+        lost = '' if pub is None else str(pub - rec)
+        out.write(f'{name:<36} {"" if pub is None else pub:>10} {rec:>10} {lost:>6}\n')
+    ratio = result.lab_s / result.wall_s if result.wall_s > 0 else float('nan')
+    out.write(f'\nlab time {result.lab_s:.1f} s, wall time {result.wall_s:.1f} s, '
+              f'{ratio:.1f}x real time; bag {result.bag} '
+              f'({info.message_count} messages)\n')

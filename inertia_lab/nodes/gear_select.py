@@ -1,0 +1,133 @@
+"""gear_select: the hydraulic gear-select unit with its external pressure source.
+
+Topics: publishes /transmission/gear (String, latched), /transmission/shift_in_progress (Bool,
+latched), /transmission/control_pressure (FluidPressure, absolute Pa), /transmission/
+gear_command_result (String), /diagnostics; subscribes /transmission/gear_command (String) and
+/drive_wheel/joint_states (to refuse a shift while the sprocket turns). Services
+~/engage_N … ~/engage_IV (std_srvs/Trigger).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+from rclpy.node import Node
+from sensor_msgs.msg import FluidPressure, JointState
+from std_msgs.msg import Bool, String
+from std_srvs.srv import Trigger
+from diagnostic_msgs.msg import DiagnosticArray
+
+from inertia_lab.ros.diagnostics import PUBLISHED_TAG
+from inertia_lab.instruments.gear_select import GearSelector
+from inertia_lab.params.nodes import GEAR_SELECT_SPECS, gear_selector_from
+from inertia_lab.params.spec import GEARS
+from inertia_lab.ros.diagnostics import diagnostic_array, status
+from inertia_lab.ros.parameters import declare_and_resolve
+from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
+from inertia_lab.ros.runner import run_node
+from inertia_lab.ros.stamps import ns_to_stamp
+
+__all__ = ['GearSelectNode', 'main']
+
+
+class GearSelectNode(Node):
+    """ROS wrapper of :class:`~inertia_lab.instruments.gear_select.GearSelector`."""
+
+    def __init__(self) -> None:
+        super().__init__('gear_select')
+        p = declare_and_resolve(self, GEAR_SELECT_SPECS)
+        self._selector = GearSelector(gear_selector_from(p), self._now_s())
+        self._atm_pa = float(p['atmospheric_pressure_pa'])
+        self._period_ns = round(1e9 / float(p['publish_rate_hz']))
+        self._turning_threshold = float(p['turning_threshold_rad_s'])
+        self._sprocket_speed = 0.0
+        self._next_ns: int | None = None
+        self._published = 0
+        self._last: tuple[str, bool] | None = None
+        self._gear_pub = self.create_publisher(String, '/transmission/gear', LATCHED)
+        self._shift_pub = self.create_publisher(Bool, '/transmission/shift_in_progress', LATCHED)
+        self._pressure_pub = self.create_publisher(
+            FluidPressure, '/transmission/control_pressure', SENSOR_STREAM)
+        self._result_pub = self.create_publisher(
+            String, '/transmission/gear_command_result', STATUS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
+        self.create_subscription(String, '/transmission/gear_command', self._on_command, STATUS)
+        self.create_subscription(JointState, '/drive_wheel/joint_states', self._on_joint,
+                                 SENSOR_STREAM)
+        for gear in GEARS:
+            self.create_service(Trigger, f'~/engage_{gear}',
+                                lambda req, res, g=gear: self._on_engage(g, res))
+        self._publish_state(self._selector.update(self._now_s()))
+        self.create_timer(self._period_ns * 1e-9, self._tick)
+        self.create_timer(1.0, self._diagnostics)
+
+    def _now_s(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_joint(self, msg: JointState) -> None:
+        if 'drive_sprocket' in msg.name:
+            speed = msg.velocity[msg.name.index('drive_sprocket')]
+            if math.isfinite(speed):
+                self._sprocket_speed = speed
+
+    def _command(self, gear: str) -> tuple[bool, str]:
+        turning = abs(self._sprocket_speed) > self._turning_threshold
+        result = self._selector.command(gear, self._now_s(), turning)
+        text = ('accepted: ' if result.accepted else 'refused: ') + result.message
+        self._result_pub.publish(String(data=text))
+        (self.get_logger().info if result.accepted else self.get_logger().warning)(text)
+        self._publish_state(self._selector.update(self._now_s()))
+        return result.accepted, result.message
+
+    def _on_command(self, msg: String) -> None:
+        self._command(msg.data.strip())
+
+    def _on_engage(self, gear: str, response: Trigger.Response) -> Trigger.Response:
+        response.success, response.message = self._command(gear)
+        return response
+
+    def _publish_state(self, state) -> None:  # type: ignore[no-untyped-def]
+        key = (state.engaged, state.shifting)
+        if key != self._last:
+            self._gear_pub.publish(String(data=state.engaged))
+            self._shift_pub.publish(Bool(data=state.shifting))
+            self._last = key
+
+    def _tick(self) -> None:
+        now_ns = self.get_clock().now().nanoseconds
+        if self._next_ns is None:
+            self._next_ns = (now_ns // self._period_ns) * self._period_ns
+        while self._next_ns <= now_ns:
+            state = self._selector.update(self._next_ns * 1e-9)
+            msg = FluidPressure(fluid_pressure=self._atm_pa + state.pressure_pa, variance=0.0)
+            msg.header.stamp = ns_to_stamp(self._next_ns)
+            msg.header.frame_id = 'gear_select'
+            self._pressure_pub.publish(msg)
+            self._published += 1
+            self._publish_state(state)
+            self._next_ns += self._period_ns
+
+    def close(self) -> None:
+        """Log the per-topic publication counts (read by the campaign's loss check)."""
+        print(PUBLISHED_TAG + json.dumps({'/transmission/control_pressure': self._published}),
+              flush=True)
+
+    def _diagnostics(self) -> None:
+        state = self._selector.update(self._now_s())
+        self._diag_pub.publish(diagnostic_array(
+            self.get_clock().now().to_msg(),
+            status('gear_select', 'hydraulic_gear_select', 'ok',
+                   f'engaged {state.engaged}' + (' (shifting)' if state.shifting else ''),
+                   {'engaged': state.engaged, 'commanded': state.commanded,
+                    'pressure_gauge_pa': f'{state.pressure_pa:.0f}',
+                    'pressure_messages_published': self._published})))
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``gear_select``."""
+    return run_node(GearSelectNode, args, 'gear_select')
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

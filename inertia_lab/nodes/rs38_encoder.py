@@ -1,0 +1,237 @@
+"""rs38_encoder: the gravitational rig (drum, drop, friction) and the RS-38 encoder on it.
+
+Publishes /drive_wheel/joint_states (what the instrument measures) at the sampling rate, and the
+ground truth on /sim/rig/joint_states, /sim/rig/phase and /sim/rig/run (for tests and the
+report only). Subscribes /transmission/gear and /transmission/shift_in_progress. Service
+~/release (std_srvs/Trigger) drops the weight. ``drop_mass_kg`` may be changed between runs
+(``ros2 param set`` style, through the parameter services).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, String
+from std_srvs.srv import Trigger
+
+from inertia_lab.ros.diagnostics import PUBLISHED_TAG
+from inertia_lab.errors import ConfigError
+from inertia_lab.instruments.rs38 import RS38Encoder
+from inertia_lab.params.nodes import RIG_SPECS, drop_from, encoder_from, gear_loads_from
+from inertia_lab.physics.rig import DropTrajectory, RigPhase
+from inertia_lab.ros.diagnostics import diagnostic_array, status
+from inertia_lab.ros.parameters import declare_and_resolve
+from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
+from inertia_lab.ros.runner import run_node
+from inertia_lab.ros.stamps import ns_to_stamp
+
+__all__ = ['RS38EncoderNode', 'main']
+
+JOINT = 'drive_sprocket'
+
+
+class RS38EncoderNode(Node):
+    """Simulates the rig in lab time and samples it with the encoder."""
+
+    def __init__(self) -> None:
+        super().__init__('rs38_encoder')
+        self._params = declare_and_resolve(self, RIG_SPECS)
+        self._specs = {spec.name: spec for spec in RIG_SPECS}
+        self._loads = gear_loads_from(self._params)
+        self._encoder_cfg = encoder_from(self._params)
+        self._encoder = RS38Encoder(self._encoder_cfg,
+                                    np.random.default_rng(int(self._params['seed'])))
+        self._period_ns = self._encoder_cfg.period_ns
+        self._gear: str | None = None
+        self._shifting = False
+        self._trajectory: DropTrajectory | None = None
+        self._release_ns = 0
+        self._angle_offset = 0.0
+        self._phase = RigPhase.IDLE
+        self._run_id = 0
+        self._run_gear = ''
+        self._next_k: int | None = None
+        self._published = {'/drive_wheel/joint_states': 0, '/sim/rig/joint_states': 0}
+        self._run_samples = 0
+        self._pub = self.create_publisher(JointState, '/drive_wheel/joint_states', SENSOR_STREAM)
+        self._truth_pub = self.create_publisher(JointState, '/sim/rig/joint_states',
+                                                SENSOR_STREAM)
+        self._phase_pub = self.create_publisher(String, '/sim/rig/phase', LATCHED)
+        self._run_pub = self.create_publisher(DiagnosticStatus, '/sim/rig/run', LATCHED)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
+        self.create_subscription(String, '/transmission/gear', self._on_gear, LATCHED)
+        self.create_subscription(Bool, '/transmission/shift_in_progress', self._on_shift, LATCHED)
+        self.create_service(Trigger, '~/release', self._on_release)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._phase_pub.publish(String(data=self._phase.value))
+        self.create_timer(self._period_ns * 1e-9, self._tick)
+        self.create_timer(float(self._params['diagnostics_period_s']), self._diagnostics)
+
+    # -- inputs ------------------------------------------------------------------------------
+    def _on_gear(self, msg: String) -> None:
+        self._gear = msg.data
+
+    def _on_shift(self, msg: Bool) -> None:
+        self._shifting = msg.data
+
+    def _running(self) -> bool:
+        return self._phase in (RigPhase.FALLING, RigPhase.RUNNING_DOWN)
+
+    def _on_set_parameters(self, params) -> SetParametersResult:  # type: ignore[no-untyped-def]
+        for param in params:
+            if param.name == 'use_sim_time':
+                continue
+            if param.name != 'drop_mass_kg':
+                return SetParametersResult(
+                    successful=False, reason=f"'{param.name}' can only be set at start")
+            if self._running():
+                return SetParametersResult(
+                    successful=False, reason='cannot change the weight during a run')
+            try:
+                self._params['drop_mass_kg'] = self._specs['drop_mass_kg'].check(param.value)
+            except ConfigError as err:
+                return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    def _on_release(self, _request: Trigger.Request,
+                    response: Trigger.Response) -> Trigger.Response:
+        response.success, response.message = self._release()
+        (self.get_logger().info if response.success else self.get_logger().warning)(
+            ('release: ' if response.success else 'release refused: ') + response.message)
+        return response
+
+    def _release(self) -> tuple[bool, str]:
+        if self._running():
+            return False, f'run {self._run_id} is in progress ({self._phase.value})'
+        if self._gear is None:
+            return False, 'no gear engaged (nothing received on /transmission/gear)'
+        if self._shifting:
+            return False, 'a gear shift is in progress'
+        try:
+            trajectory = DropTrajectory(drop_from(self._params), self._loads[self._gear])
+        except ConfigError as err:
+            return False, str(err)
+        self._flush()
+        self._trajectory = trajectory
+        self._release_ns = self.get_clock().now().nanoseconds
+        self._run_id += 1
+        self._run_gear = self._gear
+        self._run_samples = 0
+        self._set_phase(RigPhase.FALLING)
+        self._publish_run(complete=False)
+        return True, (f'run {self._run_id}: {self._params["drop_mass_kg"]:g} kg released in '
+                      f'gear {self._gear}')
+
+    # -- simulation --------------------------------------------------------------------------
+    def _set_phase(self, phase: RigPhase) -> None:
+        if phase is not self._phase:
+            self._phase = phase
+            self._phase_pub.publish(String(data=phase.value))
+
+    def _tick(self) -> None:
+        self._flush()
+
+    def _flush(self) -> None:
+        """Publish every sample due up to now (a faster-than-real-time clock jumps)."""
+        now_ns = self.get_clock().now().nanoseconds
+        if now_ns <= 0:
+            return
+        last_k = now_ns // self._period_ns
+        if self._next_k is None:
+            self._next_k = last_k
+        if last_k < self._next_k:
+            return
+        ks = np.arange(self._next_k, last_k + 1, dtype=np.int64)
+        self._next_k = last_k + 1
+        stamps = self._encoder.sampling_instants_ns(ks * self._period_ns)
+        angle, speed = self._true_state(stamps)
+        samples = self._encoder.sample(stamps, angle)
+        for sample, true_angle, true_speed in zip(samples, angle.tolist(), speed.tolist()):
+            stamp = ns_to_stamp(sample.stamp_ns)
+            self._pub.publish(_joint(stamp, sample.position_rad, sample.velocity_rad_s))
+            self._truth_pub.publish(_joint(stamp, true_angle, true_speed))
+            if self._trajectory is not None:
+                self._run_samples += 1
+        self._published['/drive_wheel/joint_states'] += len(samples)
+        self._published['/sim/rig/joint_states'] += len(samples)
+        self._advance_phase(int(stamps[-1]))
+
+    def _true_state(self, stamps_ns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if self._trajectory is None:
+            n = len(stamps_ns)
+            return np.full(n, self._angle_offset), np.zeros(n)
+        theta, omega, _ = self._trajectory.state((stamps_ns - self._release_ns) * 1e-9)
+        return theta + self._angle_offset, omega
+
+    def _advance_phase(self, stamp_ns: int) -> None:
+        if self._trajectory is None:
+            return
+        phase = self._trajectory.phase((stamp_ns - self._release_ns) * 1e-9)
+        self._set_phase(phase)
+        if phase is RigPhase.STOPPED:
+            self._angle_offset += self._trajectory.stop_angle_rad
+            self._publish_run(complete=True)
+            self._trajectory = None
+
+    def _publish_run(self, complete: bool) -> None:
+        tr = self._trajectory
+        assert tr is not None
+        load, drop = tr.load, tr.drop
+        values = {
+            'run_id': self._run_id, 'gear': self._run_gear, 'complete': complete,
+            'drop_mass_kg': drop.mass_kg, 'drum_radius_m': drop.drum_radius_m,
+            'fall_height_m': drop.fall_height_m, 'gravity_m_s2': drop.gravity_m_s2,
+            'inertia_kg_m2': load.inertia_kg_m2, 'coulomb_friction_nm': load.coulomb_nm,
+            'viscous_friction_nm_s': load.viscous_nm_s,
+            'release_ns': self._release_ns,
+            'landing_ns': self._release_ns + round(tr.landing_time_s * 1e9),
+            'stop_ns': self._release_ns + round(tr.stop_time_s * 1e9),
+            'fall_time_s': repr(tr.landing_time_s), 'rundown_time_s': repr(tr.stop_duration_s),
+            'peak_speed_rad_s': repr(tr.landing_speed_rad_s),
+            'encoder_samples_in_run': self._run_samples,
+        }
+        self._run_pub.publish(status('rig_run', 'gravitational_rig', 'ok',
+                                     f'run {self._run_id} ' + ('complete' if complete
+                                                               else 'started'), values))
+
+    def _diagnostics(self) -> None:
+        level = 'ok' if self._gear is not None else 'warn'
+        self._diag_pub.publish(diagnostic_array(
+            self.get_clock().now().to_msg(),
+            status('rs38_encoder', 'rs38_drive_sprocket', level,
+                   f'{self._phase.value}, gear {self._gear or "unknown"}',
+                   {'phase': self._phase.value, 'gear': self._gear or '', 'runs': self._run_id,
+                    'samples_published': self._published['/drive_wheel/joint_states'],
+                    'rate_hz': self._encoder_cfg.rate_hz})))
+
+    def close(self) -> None:
+        """Log the per-topic publication counts (read by the campaign's loss check)."""
+        print(PUBLISHED_TAG + json.dumps(self._published), flush=True)
+
+
+def _joint(stamp, position: float, velocity: float) -> JointState:  # type: ignore[no-untyped-def]
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.header.frame_id = ''
+    msg.name = [JOINT]
+    msg.position = [position]
+    msg.velocity = [velocity]
+    # NaN, not []: rclpy pads an empty trailing array in a way rosbags' strict CDR reader
+    # rejects; the RS-38 measures no effort, and NaN says "not measured".
+    msg.effort = [math.nan]
+    return msg
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``rs38_encoder``."""
+    return run_node(RS38EncoderNode, args, 'rs38_encoder')
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,154 @@
+"""Parameter specifications of every lab node, and the typed configs built from them.
+
+The same specs serve the ROS nodes (declared at start, see ``inertia_lab.ros.parameters``), the
+offline tools (resolved from the same parameter files) and the README's parameter tables.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from inertia_lab.instruments.gear_select import GearSelectorConfig
+from inertia_lab.instruments.hydraulics import PressureCurve, PressureModel
+from inertia_lab.instruments.rs38 import EncoderConfig
+from inertia_lab.params.spec import GEARS, ParamSpec
+from inertia_lab.physics.rig import STANDARD_GRAVITY, Drop, GearLoad
+
+__all__ = ['CAMPAIGN_SPECS', 'CLOCK_SPECS', 'GEAR_SELECT_SPECS', 'NODE_SPECS', 'RIG_SPECS', 'drop_from',
+           'encoder_from', 'gear_loads_from', 'gear_selector_from']
+
+POSITIVE = {'low': 0.0, 'low_open': True}
+NON_NEGATIVE = {'low': 0.0}
+
+#: Default per-gear load of the simulated rig: inertia from the paper's Table 5 means;
+#: friction chosen so that (a) the run-down decelerations have the magnitude of Table 4,
+#: (b) the 500 kg weight of the classical method (Table 2) still overcomes the Coulomb
+#: friction in gears I-III (m g r = 1319 N·m), and (c) the speed-dependent term leaves the
+#: paper's two-line method biased by about -0.4 % (illustrative values, not data from the paper).
+DEFAULT_GEAR_LOADS: dict[str, tuple[float, float, float]] = {
+    'N': (506.0, 420.0, 10.0),
+    'I': (7841.0, 1200.0, 60.0),
+    'II': (5829.0, 1200.0, 50.0),
+    'III': (3645.0, 1200.0, 40.0),
+    'IV': (840.0, 450.0, 15.0),
+}
+
+
+def _gear_specs() -> list[ParamSpec]:
+    specs = []
+    for gear in GEARS:
+        inertia, coulomb, viscous = DEFAULT_GEAR_LOADS[gear]
+        specs += [
+            ParamSpec(f'gears.{gear}.inertia_kg_m2', inertia,
+                      f'True equivalent inertia at the sprocket in gear {gear}', 'kg·m²',
+                      **POSITIVE),
+            ParamSpec(f'gears.{gear}.coulomb_friction_nm', coulomb,
+                      f'Coulomb friction torque M_c in gear {gear}', 'N·m', **NON_NEGATIVE),
+            ParamSpec(f'gears.{gear}.viscous_friction_nm_s', viscous,
+                      f'Speed-dependent friction coefficient c in gear {gear}', 'N·m·s/rad',
+                      **NON_NEGATIVE),
+        ]
+    return specs
+
+
+RIG_SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec('drop_mass_kg', 600.0, 'Drop mass m (can be changed between runs)', 'kg',
+              **POSITIVE),
+    ParamSpec('drum_radius_m', 0.2689, 'Drum radius r (Eq. 22 of the paper reproduces '
+              'Table 5 with 0.2689 m)', 'm', **POSITIVE),
+    ParamSpec('fall_height_m', 5.0, 'Fall height H of the weight', 'm', **POSITIVE),
+    ParamSpec('gravity_m_s2', STANDARD_GRAVITY, 'Gravitational acceleration g', 'm/s²',
+              **POSITIVE),
+    *_gear_specs(),
+    ParamSpec('pulses_per_rev', 1024, 'RS-38 lines per revolution (counted x4 in quadrature)',
+              'pulses/rev', low=1, high=1_000_000),
+    ParamSpec('sample_rate_hz', 100.0, 'Encoder sampling rate', 'Hz', low=0.0, low_open=True,
+              high=100_000.0),
+    ParamSpec('jitter_s', 0.0, 'Standard deviation of the sampling instant (0 = none)', 's',
+              low=0.0, high=0.01),
+    ParamSpec('seed', 0, 'Seed of the jitter generator', '', low=0),
+    ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics updates (lab time)', 's',
+              **POSITIVE),
+)
+
+GEAR_SELECT_SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec('initial_gear', 'N', 'Gear engaged at start', choices=GEARS),
+    ParamSpec('supply_pressure_pa', 1.2e6, 'Gauge pressure of the external source', 'Pa',
+              **POSITIVE),
+    ParamSpec('pressure_model', 'first_order', 'Pressure build-up and decay model',
+              choices=tuple(m.value for m in PressureModel)),
+    ParamSpec('rise_time_constant_s', 0.25, 'First-order fill time constant', 's', **POSITIVE),
+    ParamSpec('decay_time_constant_s', 0.15, 'First-order vent time constant', 's', **POSITIVE),
+    ParamSpec('rise_table_s', [0.0, 0.1, 0.3, 0.6, 1.0],
+              'Tabulated fill: times since the command (start at 0, increasing)', 's',
+              low=0.0, min_length=2),
+    ParamSpec('rise_table_fraction', [0.0, 0.2, 0.7, 0.95, 1.0],
+              'Tabulated fill: pressure / supply at those times (non-decreasing)', '',
+              low=0.0, high=1.0, min_length=2),
+    ParamSpec('engage_threshold_pa', 0.9e6, 'Gauge pressure above which a gear is engaged',
+              'Pa', **POSITIVE),
+    ParamSpec('release_threshold_pa', 0.05e6,
+              'Gauge pressure below which a vented gear is released', 'Pa', **POSITIVE),
+    ParamSpec('atmospheric_pressure_pa', 101325.0,
+              'Added to gauge pressure for FluidPressure (absolute)', 'Pa', **POSITIVE),
+    ParamSpec('publish_rate_hz', 50.0, 'Rate of /transmission/control_pressure (lab time)',
+              'Hz', low=0.0, low_open=True, high=10_000.0),
+    ParamSpec('turning_threshold_rad_s', 1e-6,
+              'Sprocket speed above which a shift is refused', 'rad/s', **NON_NEGATIVE),
+)
+
+CLOCK_SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec('speed_factor', 20.0, 'Lab time per wall time', '', low=0.0, low_open=True,
+              high=10_000.0),
+    ParamSpec('publish_rate_hz', 200.0, 'Wall-clock rate of /clock messages', 'Hz', low=1.0,
+              high=10_000.0),
+    ParamSpec('start_paused', False, 'Hold /clock until ~/start is called'),
+    ParamSpec('start_time_s', -1.0, 'Lab time at start (s since epoch); -1 = wall time now',
+              's', low=-1.0),
+)
+
+CAMPAIGN_SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec('gears', list(GEARS), 'Gears tested, in order', choices=GEARS, min_length=1),
+    ParamSpec('drops_per_gear', 3, 'Computer-assisted drops per gear', '', low=0, high=1000),
+    ParamSpec('drop_mass_kg', 600.0, 'Mass of the computer-assisted drops', 'kg', **POSITIVE),
+    ParamSpec('settle_before_release_s', 1.0, 'Rest after a gear is engaged (lab time)', 's',
+              **NON_NEGATIVE),
+    ParamSpec('settle_after_stop_s', 1.0, 'Rest after the sprocket stops (lab time)', 's',
+              **NON_NEGATIVE),
+    ParamSpec('run_timeout_s', 600.0, 'A run not stopped after this lab time fails', 's',
+              **POSITIVE),
+)
+
+NODE_SPECS: dict[str, tuple[ParamSpec, ...]] = {
+    'rs38_encoder': RIG_SPECS,
+    'gear_select': GEAR_SELECT_SPECS,
+    'lab_clock': CLOCK_SPECS,
+    'campaign': CAMPAIGN_SPECS,
+}
+
+
+def gear_loads_from(p: Mapping[str, Any]) -> dict[str, GearLoad]:
+    """Per-gear loads from resolved rig parameters."""
+    return {g: GearLoad(p[f'gears.{g}.inertia_kg_m2'], p[f'gears.{g}.coulomb_friction_nm'],
+                        p[f'gears.{g}.viscous_friction_nm_s']) for g in GEARS}
+
+
+def drop_from(p: Mapping[str, Any], mass_kg: float | None = None) -> Drop:
+    """The drop geometry from resolved rig parameters (optionally another mass)."""
+    return Drop(p['drop_mass_kg'] if mass_kg is None else mass_kg, p['drum_radius_m'],
+                p['fall_height_m'], p['gravity_m_s2'])
+
+
+def encoder_from(p: Mapping[str, Any]) -> EncoderConfig:
+    """Encoder settings from resolved rig parameters."""
+    return EncoderConfig(p['pulses_per_rev'], p['sample_rate_hz'], p['jitter_s'])
+
+
+def gear_selector_from(p: Mapping[str, Any]) -> GearSelectorConfig:
+    """Gear-select settings from resolved parameters."""
+    curve = PressureCurve(p['supply_pressure_pa'], PressureModel(p['pressure_model']),
+                          p['rise_time_constant_s'], p['decay_time_constant_s'],
+                          tuple(p['rise_table_s']), tuple(p['rise_table_fraction']))
+    return GearSelectorConfig(curve, p['engage_threshold_pa'], p['release_threshold_pa'],
+                              p['initial_gear'])

@@ -1,0 +1,79 @@
+"""Read the ``node_name: ros__parameters:`` files the nodes use, safely and without rclpy."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from inertia_lab.errors import ConfigError
+
+__all__ = ['flatten', 'load_node_parameters', 'safe_load']
+
+
+class _RosYamlLoader(yaml.SafeLoader):
+    """SafeLoader that also reads ``1.2e6`` as a float, as the ROS 2 parameter parser does
+    (YAML 1.1 would keep it a string)."""
+
+
+_RosYamlLoader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+    |[-+]?\.(?:inf|Inf|INF)
+    |\.(?:nan|NaN|NAN))$""", re.X),
+    list('-+0123456789.'))
+
+
+def safe_load(text: str) -> Any:
+    """Parse YAML safely (no object construction), with ROS's reading of floats."""
+    return yaml.load(text, Loader=_RosYamlLoader)  # noqa: S506 - a SafeLoader subclass
+
+
+def flatten(tree: dict[str, Any], prefix: str = '') -> dict[str, Any]:
+    """Flatten nested maps to dotted names, as ROS 2 does with parameter files."""
+    flat: dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            flat.update(flatten(value, name + '.'))
+        else:
+            flat[name] = value
+    return flat
+
+
+def load_node_parameters(path: str | Path, node: str) -> dict[str, Any]:
+    """Return the flattened parameters of ``node`` in a ROS 2 parameter file.
+
+    Sections named ``/**``, ``node`` and ``/node`` apply, in that order (later wins), the way
+    ``--params-file`` applies them. A file without a matching section gives ``{}``.
+
+    Raises:
+        ConfigError: The file is missing, is not YAML, or is not in the ROS 2 layout.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding='utf-8')
+    except OSError as err:
+        raise ConfigError(f'cannot read parameter file {path}: {err.strerror}') from err
+    try:
+        doc = safe_load(text)
+    except yaml.YAMLError as err:
+        raise ConfigError(f'parameter file {path} is not valid YAML: {err}') from err
+    if doc is None:
+        return {}
+    if not isinstance(doc, dict):
+        raise ConfigError(f'parameter file {path}: top level must map node names to sections')
+    params: dict[str, Any] = {}
+    for key in ('/**', node, '/' + node):
+        section = doc.get(key)
+        if section is None:
+            continue
+        if not isinstance(section, dict) or not isinstance(section.get('ros__parameters'), dict):
+            raise ConfigError(
+                f"parameter file {path}: section '{key}' needs a 'ros__parameters:' map")
+        params.update(flatten(section['ros__parameters']))
+    return params

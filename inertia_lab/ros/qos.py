@@ -1,0 +1,28 @@
+"""Named QoS profiles of the lab (no bare depths)."""
+
+from __future__ import annotations
+
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+
+__all__ = ['LATCHED', 'SENSOR_STREAM', 'STATUS', 'CLOCK']
+
+#: Instrument streams (encoder, IMU, pressure): reliable so that recording is lossless, with a
+#: deep queue for the bursts of a faster-than-real-time session.
+SENSOR_STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
+                           reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.VOLATILE)
+
+#: States and results a late subscriber must still get: reliable + transient-local.
+LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                     reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+#: Status streams (results per run, command results): reliable, volatile, moderate depth.
+STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                    reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.VOLATILE)
+
+#: /clock as rosgraph publishes it (reliable, volatile, shallow).
+CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                   reliability=ReliabilityPolicy.RELIABLE,
+                   durability=DurabilityPolicy.VOLATILE)

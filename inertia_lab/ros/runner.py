@@ -1,0 +1,102 @@
+"""The one ``main()`` shape every lab node uses (Jazzy: init, spin, clean shutdown)."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+
+from inertia_lab.ros.env import apply_ros_defaults
+
+__all__ = ['make_executor', 'run_node', 'spin']
+
+
+def run_node(factory: Callable[[], object], args: list[str] | None = None,
+             name: str = 'node') -> int:
+    """Create the node from ``factory`` and spin it until SIGINT/SIGTERM; return an exit code.
+
+    An invalid parameter (ConfigError) stops the node before it does anything, with the
+    parameter's name and allowed range on stderr and exit code 2.
+    """
+    apply_ros_defaults()
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    from inertia_lab.errors import ConfigError
+
+    try:
+        check_params_files(sys.argv if args is None else args)
+    except ConfigError as err:
+        print(f'ERROR: [{name}] {err}', file=sys.stderr)
+        return 2
+    # rclpy's default signal handlers turn SIGINT and SIGTERM into a clean shutdown.
+    try:
+        rclpy.init(args=args)
+    except Exception as err:  # rcl's argument/parameter parsing (RCLError)
+        print(f'ERROR: [{name}] invalid ROS arguments: {err}', file=sys.stderr)
+        return 2
+    node = None
+    try:
+        try:
+            node = factory()
+        except ConfigError as err:
+            print(f'ERROR: [{name}] {err}', file=sys.stderr)
+            return 2
+        executor = make_executor()
+        executor.add_node(node)  # type: ignore[arg-type]
+        spin(executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        close = getattr(node, 'close', None)
+        if callable(close):
+            close()
+        if node is not None:
+            node.destroy_node()  # type: ignore[attr-defined]
+        rclpy.try_shutdown()
+    return 0
+
+
+def check_params_files(argv: list[str]) -> None:
+    """Read every ``--params-file`` argument with the lab's safe YAML loader first, so that a
+    malformed file gives one clear line naming it rather than rcl's parser error."""
+    from inertia_lab.errors import ConfigError
+    from inertia_lab.params.yamlfile import load_node_parameters
+    for i, arg in enumerate(argv):
+        if arg == '--params-file':
+            if i + 1 >= len(argv):
+                raise ConfigError('--params-file needs a file name')
+            load_node_parameters(argv[i + 1], 'any')
+
+
+def spin(executor) -> None:  # type: ignore[no-untyped-def]
+    """Spin until shutdown.
+
+    ``spin_once`` with a timeout, not ``spin()``: measured here, rclpy 7.1.6's
+    EventsExecutor.spin() busy-waits at 100 % of a core and ignores SIGINT/SIGTERM, and the
+    SingleThreadedExecutor misses a SIGTERM while its wait set has nothing to wake it.
+    """
+    import rclpy
+    while rclpy.ok():
+        try:
+            executor.spin_once(timeout_sec=0.25)
+        except Exception:
+            # A callback that was running when SIGINT/SIGTERM shut the context down fails to
+            # publish; that is the end of the run, not an error.
+            if rclpy.ok():
+                raise
+            break
+
+
+def make_executor() -> object:
+    """The EventsExecutor (≈3x the throughput of the default one) unless
+    ``INERTIA_LAB_EXECUTOR=single`` asks for the SingleThreadedExecutor."""
+    import os
+    if os.environ.get('INERTIA_LAB_EXECUTOR') == 'single':
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor()
+    try:
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    except ImportError:  # pragma: no cover - older rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor()
