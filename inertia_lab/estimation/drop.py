@@ -1,0 +1,628 @@
+"""Stream consumer of the computer-assisted gravitational method (Alexa et al. 2020, 5.1.2).
+
+:class:`DropEstimator` is fed the encoder samples of the drive wheel one by one (by a ROS node
+callback or an offline bag loop alike), cuts each drop into phases from the signal alone and
+emits typed events: :class:`PhaseChange`, periodic :class:`FitUpdate` and one
+:class:`DropResult` per run, whose ``i_echiv_kg_m2`` is Eq. 22.
+
+Segmentation (times are sample stamps, lab time):
+
+* rest: the count stays within ``rest_band_counts`` for ``rest_time_s`` (arms the detector);
+* release: the count moves ``release_counts`` away from the rest count (the direction of that
+  move is the fall direction; positions and accelerations are reported in it, so eps1 > 0 and
+  eps2 < 0); ``release_ns`` backs the detection off by ``sqrt(2 (release_counts - 1/2) q /
+  eps1)``, the mean time to cover the counts moved (the stopwatch start);
+* landing: a sliding position fit over ``landing_window_s`` (a quadratic, exact downdate) is
+  watched for a significant deceleration, ``eps_local < -landing_k * se(eps_local)``, where
+  the standard error is floored at the one of white quantisation noise ``q / sqrt(12)`` (a
+  staircase of counts at constant speed has almost no residual); the
+  landing instant is then located in the ring buffer as the kink of a continuous piecewise
+  quadratic (:func:`~inertia_lab.estimation.segmentation.locate_kink`), and the samples after
+  ``landing - guard_s`` are removed from the fall fits (downdate); the run-down fits start at
+  ``landing + guard_s``. The first ``guard_s`` after the release detection is excluded too;
+* tail (the "last section" the paper leaves out): starts when the angular velocity, smoothed
+  over ``tail_window_s`` (a position difference, so not quantised per sample), falls below
+  ``tail_fraction`` times the landing speed; the run-down fit samples after the middle of that
+  window are removed. Rationale: with friction ``M_c + c omega`` the run-down curves most at
+  low speed, where the differenced velocity also has the fewest counts per sample; a fixed
+  fraction of the landing speed cuts every gear at the same relative point and is a bounded,
+  testable rule (the k-sigma slope-departure rule depends on the noise level instead);
+* stop: the count stays within ``rest_band_counts`` for ``stop_time_s``; ``stop_ns`` is the
+  first sample of that quiet stretch (quantisation-limited: up to ``sqrt(2 (band + 1) q /
+  |eps2|)`` before the true stop). ``rest_band_counts`` must cover the count flicker at rest.
+
+Timeouts are in lab time (stamps): no landing ``max_fall_s`` after the release, or no stop
+``max_rundown_s`` after the landing, ends the drop with ``valid=False``; so does
+:meth:`DropEstimator.finish` (end of a bag) in mid-drop. After an invalid drop the estimator
+waits for a new rest (``Phase.WAITING``).
+
+Default method: eps1 and eps2 from the quadratic fit of the *position* (``method='position'``)
+are used for I_echiv, because the differenced-count velocity is coarsely quantised
+(one count per sample is 0.15 rad/s at 100 Hz). The paper's line fit of the velocity is kept
+in every result (``i_echiv_velocity_kg_m2`` and the ``*_velocity`` fit statistics).
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+from collections import deque
+from collections.abc import Iterable
+from dataclasses import dataclass, fields
+from enum import Enum
+from typing import Union
+
+from inertia_lab.errors import ConfigError
+from inertia_lab.estimation.gravitational import (
+    G_STANDARD,
+    equivalent_inertia_classical,
+    equivalent_inertia_computer_assisted,
+    friction_torque_from_rundown,
+)
+from inertia_lab.estimation.line_fit import RecursiveLineFit, RecursiveQuadraticFit
+from inertia_lab.estimation.segmentation import (
+    QuietTracker,
+    RejectCounts,
+    SampleScreen,
+    locate_kink,
+)
+
+__all__ = ['ClassicalGearStats', 'DropConfig', 'DropEstimator', 'DropResult', 'Event',
+           'FitUpdate', 'GearStats', 'GearSummary', 'Phase', 'PhaseChange', 'PhaseFit']
+
+_NS = 1_000_000_000
+
+
+class Phase(Enum):
+    """Phase of a drop."""
+
+    WAITING = 'waiting'    # not (yet) at rest: not armed
+    REST = 'rest'          # at rest, armed for a release
+    FALLING = 'falling'    # released, the mass falls (eps1)
+    RUNDOWN = 'rundown'    # landed, linear run-down (eps2)
+    TAIL = 'tail'          # non-linear terminal tail, excluded from the fit
+    STOPPED = 'stopped'    # stopped; armed for the next release
+
+
+@dataclass(frozen=True)
+class DropConfig:
+    """Configuration of :class:`DropEstimator` (SI units; counts are encoder counts).
+
+    ``m_kg`` falling mass, kg; ``r_m`` drum radius, m; ``h_m`` fall height, m; ``g``, m/s^2;
+    ``resolution_rad`` encoder count q, rad (RS-38: 1024 pulses x 4 = 2 pi / 4096);
+    ``rest_time_s`` / ``stop_time_s`` quiet time that means rest / stop, s;
+    ``rest_band_counts`` count flicker tolerated at rest; ``release_counts`` counts away from
+    rest that mean release; ``guard_s`` samples excluded after release and around landing, s;
+    ``landing_window_s`` sliding-fit window of the landing detector, s; ``landing_k``
+    significance (standard errors) of the landing deceleration; ``landing_min_travel_counts``
+    travel in the window before the detector runs; ``tail_fraction`` run-down speed, as a
+    fraction of the landing speed, where the tail starts; ``tail_window_s`` smoothing of that
+    speed, s; ``gap_factor`` interval, in median intervals, that is a gap; ``max_fall_s`` /
+    ``max_rundown_s`` lab-time timeouts, s; ``min_fit_samples`` samples a phase fit needs;
+    ``update_period_s`` period of :class:`FitUpdate`, s; ``method`` 'position' or 'velocity'.
+    """
+
+    m_kg: float = 600.0
+    r_m: float = 0.2689
+    h_m: float = 5.0
+    g: float = G_STANDARD
+    resolution_rad: float = 2.0 * math.pi / 4096.0
+    rest_time_s: float = 0.5
+    stop_time_s: float = 1.0
+    rest_band_counts: int = 1
+    release_counts: int = 2
+    guard_s: float = 0.1
+    landing_window_s: float = 1.0
+    landing_k: float = 4.0
+    landing_min_travel_counts: int = 10
+    tail_fraction: float = 0.2
+    tail_window_s: float = 0.1
+    gap_factor: float = 3.0
+    max_fall_s: float = 600.0
+    max_rundown_s: float = 300.0
+    min_fit_samples: int = 20
+    update_period_s: float = 0.5
+    method: str = 'position'
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name == 'method':
+                if v not in ('position', 'velocity'):
+                    raise ConfigError(f"`method` must be 'position' or 'velocity', got {v!r}")
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ConfigError(f'`{f.name}` must be a finite number, got {v!r}')
+            if f.name == 'tail_fraction':
+                if not 0.0 <= v < 1.0:
+                    raise ConfigError(f'`tail_fraction` must be in [0, 1), got {v!r}')
+            elif f.name == 'rest_band_counts':
+                if v < 0:
+                    raise ConfigError(f'`rest_band_counts` must be >= 0, got {v!r}')
+            elif f.name == 'gap_factor':
+                if v <= 1.0:
+                    raise ConfigError(f'`gap_factor` must be > 1, got {v!r}')
+            elif v <= 0:
+                raise ConfigError(f'`{f.name}` must be > 0, got {v!r}')
+        if self.release_counts <= self.rest_band_counts:
+            raise ConfigError(f'`release_counts` must be > `rest_band_counts` '
+                              f'({self.rest_band_counts}), got {self.release_counts!r}')
+
+
+@dataclass(frozen=True)
+class PhaseChange:
+    """The drop entered ``phase``; ``at_ns`` is the estimated instant, ``stamp_ns`` the sample
+    at which it was detected (``stamp_ns - at_ns`` is the detection delay)."""
+
+    stamp_ns: int
+    at_ns: int
+    run_index: int
+    previous: Phase
+    phase: Phase
+
+
+@dataclass(frozen=True)
+class FitUpdate:
+    """Running fit of the current phase (FALLING or RUNDOWN): ``eps_velocity`` from the line
+    fit of the velocity, ``eps_position`` from the quadratic fit of the position (rad/s^2);
+    ``c_cor`` (Eq. 23), ``r2`` (Eq. 24) and ``se_pct`` (ES, %) of the velocity fit.
+    ``None`` while undefined."""
+
+    stamp_ns: int
+    run_index: int
+    phase: Phase
+    n: int
+    eps_velocity: float | None
+    eps_position: float | None
+    c_cor: float | None
+    r2: float | None
+    se_pct: float | None
+
+
+@dataclass(frozen=True)
+class PhaseFit:
+    """Fits of one phase. ``eps_velocity`` +- ``eps_velocity_se`` (rad/s^2) is the paper's line
+    fit of omega(t), with ``c_cor`` (Eq. 23), ``r2`` (Eq. 24, standard form) and ``se_pct``
+    (ES, residual standard error / mean |omega|, %); ``eps_position`` +- ``eps_position_se``
+    is 2 c2 of the quadratic fit of theta(t), with its ``r2_position`` and ``se_pct_position``.
+    ``start_ns``/``end_ns`` bound the fitted samples."""
+
+    n: int
+    start_ns: int
+    end_ns: int
+    eps_velocity: float | None
+    eps_velocity_se: float | None
+    c_cor: float | None
+    r2: float | None
+    se_pct: float | None
+    eps_position: float | None
+    eps_position_se: float | None
+    r2_position: float | None
+    se_pct_position: float | None
+
+
+@dataclass(frozen=True)
+class DropResult:
+    """Outcome of one drop. When ``valid`` is False, ``reason`` says why and every quantity that
+    could not be determined is ``None`` (never NaN). Times: stamps in ns, durations in s.
+
+    ``fall_time_s`` = landing - release (the classical stopwatch, Eq. 18); ``rundown_time_s``
+    = stop - landing; ``linear_rundown_time_s`` = tail start (or stop) - landing;
+    ``peak_speed_rad_s`` the speed at landing from the local landing (kink) fit, rad/s;
+    ``eps1_rad_s2``/``eps2_rad_s2`` and ``i_echiv_kg_m2`` (Eq. 22) by ``method``; both methods'
+    I_echiv are kept;
+    ``friction_torque_n_m`` is Eq. 21 with the chosen method; ``n_samples`` accepted samples
+    of the run; ``rejected`` rejected samples of the run, per reason.
+    """
+
+    stamp_ns: int
+    run_index: int
+    gear: str
+    mass_kg: float
+    valid: bool
+    reason: str
+    method: str
+    release_ns: int | None
+    landing_ns: int | None
+    tail_start_ns: int | None
+    stop_ns: int | None
+    fall_time_s: float | None
+    rundown_time_s: float | None
+    linear_rundown_time_s: float | None
+    peak_speed_rad_s: float | None
+    eps1_rad_s2: float | None
+    eps2_rad_s2: float | None
+    fall: PhaseFit | None
+    rundown: PhaseFit | None
+    i_echiv_kg_m2: float | None
+    i_echiv_velocity_kg_m2: float | None
+    i_echiv_position_kg_m2: float | None
+    friction_torque_n_m: float | None
+    n_samples: int
+    rejected: RejectCounts
+
+
+Event = Union[PhaseChange, FitUpdate, DropResult]
+
+
+def _opt(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+class _PhaseFits:
+    """Velocity line fit + position quadratic fit of one phase."""
+
+    def __init__(self) -> None:
+        self.vel = RecursiveLineFit()
+        self.pos = RecursiveQuadraticFit()
+
+    def add(self, t: float, p: float, v: float) -> None:
+        self.vel.add(t, v)
+        self.pos.add(t, p)
+
+    def remove(self, t: float, p: float, v: float) -> None:
+        self.vel.remove(t, v)
+        self.pos.remove(t, p)
+
+    def freeze(self, start_ns: int, end_ns: int) -> PhaseFit:
+        v, p = self.vel, self.pos
+        return PhaseFit(v.n, start_ns, end_ns, _opt(v.slope), _opt(v.slope_se), _opt(v.c_cor),
+                        _opt(v.r2), _opt(v.se_pct), _opt(p.acceleration),
+                        _opt(p.acceleration_se), _opt(p.r2), _opt(p.se_pct))
+
+
+class DropEstimator:
+    """Online segmentation and Eq. 22 estimate of gravitational-method drops.
+
+    Feed every encoder sample with :meth:`feed` (position in rad, unwrapped; velocity in rad/s
+    as differenced counts; stamps in ns, lab time); it returns the events the sample caused.
+    Consecutive drops are handled: after a stop the estimator is armed again. Per-sample cost
+    is O(1) plain Python; the landing search (numpy) runs once per drop.
+    """
+
+    def __init__(self, config: DropConfig | None = None, gear: str = '') -> None:
+        self.config = config if config is not None else DropConfig()
+        self._gear = str(gear)
+        self._mass = self.config.m_kg
+        self._screen = SampleScreen(self.config.gap_factor)
+        self._quiet = QuietTracker(int(self.config.rest_band_counts))
+        self.run_index = 0
+        self._buf: deque[list] = deque()
+        self._buf_ns = int(_NS * (2.0 * self.config.landing_window_s + self.config.stop_time_s
+                                  + self.config.tail_window_s + 3.0 * self.config.guard_s + 0.5))
+        self._phase = Phase.WAITING
+        self._new_run()
+
+    # -- public API ---------------------------------------------------------------------------
+    @property
+    def phase(self) -> Phase:
+        """Current phase."""
+        return self._phase
+
+    @property
+    def rejected(self) -> RejectCounts:
+        """Rejected samples since construction, per reason (for /diagnostics)."""
+        return self._screen.counts
+
+    @property
+    def accepted(self) -> int:
+        """Accepted samples since construction."""
+        return self._screen.accepted
+
+    def set_gear(self, label: str) -> None:
+        """Gear label of the next drop (a drop keeps the label it had at its release)."""
+        self._gear = str(label)
+
+    def set_mass(self, m_kg: float) -> None:
+        """Falling mass of the next drop, kg (default ``config.m_kg``)."""
+        if not (isinstance(m_kg, (int, float)) and math.isfinite(m_kg) and m_kg > 0):
+            raise ConfigError(f'`m_kg` must be a finite number > 0, got {m_kg!r}')
+        self._mass = float(m_kg)
+
+    def feed(self, stamp_ns: int, position_rad: float, velocity_rad_s: float) -> list[Event]:
+        """Consume one sample; return the events it caused (often none)."""
+        stamp_ns = int(stamp_ns)
+        if self._screen.screen(stamp_ns, position_rad, velocity_rad_s) is not None:
+            return []
+        cfg = self.config
+        count = round(position_rad / cfg.resolution_rad)
+        entry = [stamp_ns, float(position_rad), float(velocity_rad_s), 0]
+        buf = self._buf
+        buf.append(entry)
+        while buf[0][0] < stamp_ns - self._buf_ns:
+            buf.popleft()
+        quiet_ns = self._quiet.update(stamp_ns, count)
+        out: list[Event] = []
+        ph = self._phase
+        if ph is Phase.WAITING:
+            if quiet_ns >= cfg.rest_time_s * _NS:
+                self._rest_count = count
+                self._change(out, stamp_ns, stamp_ns, Phase.REST)
+        elif ph is Phase.REST or ph is Phase.STOPPED:
+            if abs(count - self._rest_count) >= cfg.release_counts:
+                self._release(out, stamp_ns, count)
+        else:
+            self._n_samples += 1
+            if ph is Phase.FALLING:
+                self._falling(out, entry)
+            else:
+                self._running_down(out, entry, quiet_ns)
+        if self._phase in (Phase.FALLING, Phase.RUNDOWN) and stamp_ns >= self._next_update_ns:
+            self._next_update_ns = stamp_ns + int(cfg.update_period_s * _NS)
+            fits = self._fall if self._phase is Phase.FALLING else self._rd
+            out.append(FitUpdate(stamp_ns, self.run_index, self._phase, fits.vel.n,
+                                 _opt(fits.vel.slope), _opt(fits.pos.acceleration),
+                                 _opt(fits.vel.c_cor), _opt(fits.vel.r2),
+                                 _opt(fits.vel.se_pct)))
+        return out
+
+    def finish(self, stamp_ns: int | None = None) -> list[Event]:
+        """End of the stream: a drop in progress ends invalid ('stream ended ...')."""
+        if self._phase not in (Phase.FALLING, Phase.RUNDOWN, Phase.TAIL):
+            return []
+        stamp = stamp_ns if stamp_ns is not None else (self._buf[-1][0] if self._buf else 0)
+        out: list[Event] = []
+        self._result(out, int(stamp), f'stream ended in phase {self._phase.value}')
+        return out
+
+    # -- phases -------------------------------------------------------------------------------
+    def _new_run(self) -> None:
+        self._fall = _PhaseFits()
+        self._rd = _PhaseFits()
+        self._win = RecursiveQuadraticFit()
+        self._win_q: deque[tuple[float, float]] = deque()
+        self._origin_ns = 0
+        self._dir = 1.0
+        self._release_det_ns = 0
+        self._release_ns: int | None = None
+        self._landing_ns: int | None = None
+        self._tail_ns: int | None = None
+        self._omega_l: float | None = None
+        self._n_samples = 0
+        self._rejects0 = self._screen.counts
+        self._next_update_ns = 0
+        self._run_gear = self._gear
+        self._run_mass = self._mass
+
+    def _t(self, stamp_ns: int) -> float:
+        return (stamp_ns - self._origin_ns) * 1e-9
+
+    def _change(self, out: list[Event], stamp_ns: int, at_ns: int, phase: Phase) -> None:
+        out.append(PhaseChange(stamp_ns, at_ns, self.run_index, self._phase, phase))
+        self._phase = phase
+
+    def _release(self, out: list[Event], stamp_ns: int, count: int) -> None:
+        self.run_index += 1
+        self._new_run()
+        self._dir = 1.0 if count > self._rest_count else -1.0
+        self._origin_ns = self._release_det_ns = stamp_ns
+        self._n_samples = 1
+        self._change(out, stamp_ns, stamp_ns, Phase.FALLING)
+
+    def _falling(self, out: list[Event], e: list) -> None:
+        cfg = self.config
+        stamp = e[0]
+        if stamp - self._release_det_ns > cfg.max_fall_s * _NS:
+            self._result(out, stamp, 'no landing within max_fall_s')
+            return
+        if stamp < self._release_det_ns + cfg.guard_s * _NS:
+            return
+        t, p, v = self._t(stamp), self._dir * e[1], self._dir * e[2]
+        self._fall.add(t, p, v)
+        e[3] = 1
+        win, q = self._win, self._win_q
+        if win.n and t - win.mean_t > 4.0 * cfg.landing_window_s:
+            win.clear()                       # fresh time origin: keeps the window well scaled
+            for tq, pq in q:
+                win.add(tq, pq)
+        win.add(t, p)
+        q.append((t, p))
+        while q[0][0] < t - cfg.landing_window_s:
+            win.remove(*q.popleft())
+        if (q[-1][0] - q[0][0] < 0.9 * cfg.landing_window_s
+                or q[-1][1] - q[0][1] < cfg.landing_min_travel_counts * cfg.resolution_rad):
+            return
+        acc = win.acceleration
+        floor = win.acceleration_se_for(cfg.resolution_rad / math.sqrt(12.0))
+        se = max(win.acceleration_se, floor)
+        if math.isfinite(acc) and math.isfinite(se) and acc < -cfg.landing_k * se:
+            self._land(out, stamp)
+
+    def _land(self, out: list[Event], stamp_ns: int) -> None:
+        cfg = self.config
+        lo_ns = stamp_ns - int(2.0 * cfg.landing_window_s * _NS)
+        cand = [e for e in self._buf if e[3] == 1 and e[0] >= lo_ns]
+        j, w_kink = locate_kink([self._t(e[0]) for e in cand],
+                                [self._dir * e[1] for e in cand])
+        land_ns = cand[j][0] if j >= 0 else stamp_ns - int(0.5 * cfg.landing_window_s * _NS)
+        self._landing_ns = land_ns
+        cut_ns = land_ns - int(cfg.guard_s * _NS)
+        start_ns = land_ns + int(cfg.guard_s * _NS)
+        for e in self._buf:
+            if e[3] == 1 and e[0] > cut_ns:
+                self._fall.remove(self._t(e[0]), self._dir * e[1], self._dir * e[2])
+                e[3] = 0
+            if e[0] >= start_ns:
+                self._rd.add(self._t(e[0]), self._dir * e[1], self._dir * e[2])
+                e[3] = 2
+        t_land = self._t(land_ns)
+        w = w_kink                            # local (window) fit: no whole-fall model bias
+        if not math.isfinite(w):
+            w = self._fall.pos.velocity_at(t_land)
+        if not math.isfinite(w):
+            w = self._fall.vel.value_at(t_land)
+        self._omega_l = w if math.isfinite(w) else None
+        eps1 = self._fall.pos.acceleration
+        back = 0.0
+        if math.isfinite(eps1) and eps1 > 0.0:
+            back = math.sqrt(2.0 * (cfg.release_counts - 0.5) * cfg.resolution_rad / eps1)
+        self._release_ns = self._release_det_ns - int(back * _NS)
+        self._change(out, stamp_ns, land_ns, Phase.RUNDOWN)
+
+    def _running_down(self, out: list[Event], e: list, quiet_ns: int) -> None:
+        cfg = self.config
+        stamp = e[0]
+        assert self._landing_ns is not None
+        if quiet_ns >= cfg.stop_time_s * _NS:
+            stop_ns = self._quiet.since_ns
+            if self._phase is Phase.RUNDOWN:
+                self._trim_rundown(stop_ns - int(cfg.guard_s * _NS))
+            self._stop_ns = stop_ns
+            self._change(out, stamp, stop_ns, Phase.STOPPED)
+            self._rest_count = round(e[1] / cfg.resolution_rad)
+            self._result(out, stamp, '', stop_ns=stop_ns)
+            return
+        if stamp - self._landing_ns > cfg.max_rundown_s * _NS:
+            self._result(out, stamp, 'no stop within max_rundown_s')
+            return
+        if self._phase is not Phase.RUNDOWN:
+            return
+        if stamp >= self._landing_ns + cfg.guard_s * _NS:
+            self._rd.add(self._t(stamp), self._dir * e[1], self._dir * e[2])
+            e[3] = 2
+        # tail criterion: smoothed speed below tail_fraction * landing speed
+        w_ns = int(cfg.tail_window_s * _NS)
+        if self._omega_l is None or stamp - self._landing_ns < w_ns + 2 * cfg.guard_s * _NS:
+            return
+        old = None
+        for b in reversed(self._buf):
+            if b[0] <= stamp - w_ns:
+                old = b
+                break
+        if old is None:
+            return
+        omega = self._dir * (e[1] - old[1]) / ((stamp - old[0]) * 1e-9)
+        if omega < cfg.tail_fraction * self._omega_l:
+            at_ns = (stamp + old[0]) // 2
+            self._trim_rundown(at_ns)
+            self._tail_ns = at_ns
+            self._change(out, stamp, at_ns, Phase.TAIL)
+
+    def _trim_rundown(self, after_ns: int) -> None:
+        for b in self._buf:
+            if b[3] == 2 and b[0] > after_ns:
+                self._rd.remove(self._t(b[0]), self._dir * b[1], self._dir * b[2])
+                b[3] = 0
+
+    # -- result -------------------------------------------------------------------------------
+    def _result(self, out: list[Event], stamp_ns: int, reason: str,
+                stop_ns: int | None = None) -> None:
+        cfg = self.config
+        landed = self._landing_ns is not None
+        guard = int(cfg.guard_s * _NS)
+        fall = rd = None
+        if landed:
+            assert self._landing_ns is not None
+            fall = self._fall.freeze(self._release_det_ns + guard, self._landing_ns - guard)
+            rd_end = self._tail_ns if self._tail_ns is not None else (stop_ns or stamp_ns)
+            rd = self._rd.freeze(self._landing_ns + guard, rd_end)
+        if not reason:
+            assert fall is not None and rd is not None
+            if fall.n < cfg.min_fit_samples:
+                reason = f'too few fall samples ({fall.n} < min_fit_samples)'
+            elif rd.n < cfg.min_fit_samples:
+                reason = f'too few run-down samples ({rd.n} < min_fit_samples)'
+        i_vel = i_pos = None
+        if not reason and fall is not None and rd is not None:
+            i_vel = self._eq22(fall.eps_velocity, rd.eps_velocity)
+            i_pos = self._eq22(fall.eps_position, rd.eps_position)
+        use_pos = cfg.method == 'position'
+        i_echiv = i_pos if use_pos else i_vel
+        if not reason and i_echiv is None:
+            reason = f'eps1 <= 0 or eps2 >= 0 by the {cfg.method} fit'
+        valid = not reason
+        eps1 = eps2 = torque = None
+        if valid and fall is not None and rd is not None and i_echiv is not None:
+            eps1 = fall.eps_position if use_pos else fall.eps_velocity
+            eps2 = rd.eps_position if use_pos else rd.eps_velocity
+            assert eps2 is not None
+            torque = friction_torque_from_rundown(i_echiv, eps2)
+        land = self._landing_ns
+        rel = self._release_ns if landed else None
+        end_lin = self._tail_ns if self._tail_ns is not None else stop_ns
+        out.append(DropResult(
+            stamp_ns=stamp_ns, run_index=self.run_index, gear=self._run_gear,
+            mass_kg=self._run_mass, valid=valid, reason=reason, method=cfg.method,
+            release_ns=rel, landing_ns=land, tail_start_ns=self._tail_ns, stop_ns=stop_ns,
+            fall_time_s=(land - rel) * 1e-9 if land is not None and rel is not None else None,
+            rundown_time_s=(stop_ns - land) * 1e-9 if land is not None and stop_ns else None,
+            linear_rundown_time_s=(end_lin - land) * 1e-9 if land is not None and end_lin
+            else None,
+            peak_speed_rad_s=self._omega_l, eps1_rad_s2=eps1, eps2_rad_s2=eps2,
+            fall=fall, rundown=rd, i_echiv_kg_m2=i_echiv if valid else None,
+            i_echiv_velocity_kg_m2=i_vel if valid else None,
+            i_echiv_position_kg_m2=i_pos if valid else None,
+            friction_torque_n_m=torque, n_samples=self._n_samples,
+            rejected=self._screen.counts.minus(self._rejects0)))
+        if self._phase is not Phase.STOPPED:
+            self._change(out, stamp_ns, stamp_ns, Phase.WAITING)
+            self._quiet.reset()
+
+    def _eq22(self, eps1: float | None, eps2: float | None) -> float | None:
+        cfg = self.config
+        if eps1 is None or eps2 is None or eps1 <= 0.0 or eps2 >= 0.0 or eps1 * cfg.r_m >= cfg.g:
+            return None
+        return equivalent_inertia_computer_assisted(self._run_mass, cfg.r_m, eps1, eps2, cfg.g)
+
+
+@dataclass(frozen=True)
+class GearStats:
+    """Computer-assisted method, one gear (Alexa et al. 2020, Table 5 layout): I_echiv of the
+    valid runs (kg*m^2), their mean and sample standard deviation (``None`` below 2 runs)."""
+
+    gear: str
+    n: int
+    values: tuple[float, ...]
+    mean_kg_m2: float
+    std_kg_m2: float | None
+
+
+@dataclass(frozen=True)
+class ClassicalGearStats:
+    """Classical method, one gear (Table 3 analogue): mean fall times t1, t2 (s) of the lighter
+    and heavier mass (kg) and I_echiv by Eq. 19 (kg*m^2)."""
+
+    gear: str
+    m1_kg: float
+    m2_kg: float
+    n1: int
+    n2: int
+    t1_mean_s: float
+    t2_mean_s: float
+    i_echiv_kg_m2: float
+
+
+@dataclass(frozen=True)
+class GearSummary:
+    """Per-gear aggregation of :class:`DropResult` s, gears in first-seen order."""
+
+    computer_assisted: tuple[GearStats, ...]
+    classical: tuple[ClassicalGearStats, ...]
+
+    @classmethod
+    def from_results(cls, results: Iterable[DropResult], r_m: float, h_m: float,
+                     g: float = G_STANDARD) -> GearSummary:
+        """Aggregate: Table 5 from valid runs; Table 3 from the fall times of every run that
+        landed, per gear with exactly two masses (Eq. 19 with each mass's mean fall time)."""
+        by_gear: dict[str, list[DropResult]] = {}
+        for r in results:
+            by_gear.setdefault(r.gear, []).append(r)
+        ca: list[GearStats] = []
+        cl: list[ClassicalGearStats] = []
+        for gear, runs in by_gear.items():
+            vals = tuple(r.i_echiv_kg_m2 for r in runs
+                         if r.valid and r.i_echiv_kg_m2 is not None)
+            if vals:
+                ca.append(GearStats(gear, len(vals), vals, statistics.fmean(vals),
+                                    statistics.stdev(vals) if len(vals) > 1 else None))
+            times: dict[float, list[float]] = {}
+            for r in runs:
+                if r.fall_time_s is not None and r.fall_time_s > 0:
+                    times.setdefault(r.mass_kg, []).append(r.fall_time_s)
+            if len(times) == 2:
+                m1, m2 = sorted(times)
+                t1, t2 = statistics.fmean(times[m1]), statistics.fmean(times[m2])
+                cl.append(ClassicalGearStats(
+                    gear, m1, m2, len(times[m1]), len(times[m2]), t1, t2,
+                    equivalent_inertia_classical(m1, m2, t1, t2, r_m, h_m, g)))
+        return cls(tuple(ca), tuple(cl))

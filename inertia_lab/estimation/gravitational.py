@@ -1,0 +1,143 @@
+"""Formulas of the gravitational method (Alexa et al. 2020, Section 5.1), each written once.
+
+Units: SI throughout -- masses kg, lengths m, times s, angular accelerations rad/s^2,
+torques N*m, moments of inertia kg*m^2, g in m/s^2. Every argument is checked and a bad one
+raises :class:`inertia_lab.errors.ConfigError` naming it.
+"""
+
+from __future__ import annotations
+
+import math
+
+from inertia_lab.errors import ConfigError
+
+__all__ = [
+    'G_STANDARD',
+    'classical_acceleration',
+    'classical_angular_acceleration',
+    'equivalent_inertia_classical',
+    'equivalent_inertia_computer_assisted',
+    'friction_torque_from_rundown',
+]
+
+#: Gravitational acceleration used by the paper, m/s^2.
+G_STANDARD = 9.81
+
+
+def _finite(name: str, value: float) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f'`{name}` must be a number, got {value!r}') from None
+    if not math.isfinite(v):
+        raise ConfigError(f'`{name}` must be finite, got {value!r}')
+    return v
+
+
+def _positive(name: str, value: float) -> float:
+    v = _finite(name, value)
+    if v <= 0.0:
+        raise ConfigError(f'`{name}` must be > 0, got {value!r}')
+    return v
+
+
+def equivalent_inertia_computer_assisted(m_kg: float, r_m: float, eps1: float, eps2: float,
+                                         g: float = G_STANDARD) -> float:
+    """Equivalent moment of inertia reduced at the drive wheel, kg*m^2.
+
+    Alexa et al. 2020, Eq. 22: ``I = m r (g - eps1 r) / (eps1 - eps2)``, from Eq. 20
+    (falling: ``I eps1 = T r - M_fr``, ``T = m (g - eps1 r)``) and Eq. 21 (run-down:
+    ``I eps2 = -M_fr``) with the same friction torque in both phases.
+
+    :param m_kg: falling mass m, kg (> 0).
+    :param r_m: drum radius r, m (> 0).
+    :param eps1: angular acceleration while the mass falls, rad/s^2 (> 0, < g / r).
+    :param eps2: angular acceleration of the run-down, rad/s^2 (< 0).
+    :param g: gravitational acceleration, m/s^2 (> 0).
+    """
+    m = _positive('m_kg', m_kg)
+    r = _positive('r_m', r_m)
+    g = _positive('g', g)
+    e1 = _finite('eps1', eps1)
+    e2 = _finite('eps2', eps2)
+    if e1 <= 0.0 or e1 * r >= g:
+        raise ConfigError(f'`eps1` must be in (0, g / r) = (0, {g / r:.6g}) rad/s^2, got {eps1!r}')
+    if e2 >= 0.0:
+        raise ConfigError(f'`eps2` must be < 0 rad/s^2 (a deceleration), got {eps2!r}')
+    return m * r * (g - e1 * r) / (e1 - e2)
+
+
+def friction_torque_from_rundown(inertia_kg_m2: float, eps2: float) -> float:
+    """Friction torque of the run-down, N*m (positive for a deceleration).
+
+    Alexa et al. 2020, Eq. 21: ``I eps2 = -M_fr``, so ``M_fr = -I eps2``.
+
+    :param inertia_kg_m2: equivalent moment of inertia I, kg*m^2 (> 0).
+    :param eps2: angular acceleration of the run-down, rad/s^2.
+    """
+    inertia = _positive('inertia_kg_m2', inertia_kg_m2)
+    return -inertia * _finite('eps2', eps2)
+
+
+def classical_acceleration(h_m: float, t_s: float) -> float:
+    """Linear acceleration of a mass falling H from rest in t, m/s^2.
+
+    Alexa et al. 2020, Eq. 18: ``a = 2 H / t^2`` (uniformly accelerated, initial speed 0).
+
+    :param h_m: fall height H, m (> 0).
+    :param t_s: fall time t, s (> 0).
+    """
+    h = _positive('h_m', h_m)
+    t = _positive('t_s', t_s)
+    return 2.0 * h / (t * t)
+
+
+def classical_angular_acceleration(h_m: float, t_s: float, r_m: float) -> float:
+    """Angular acceleration of the drum for a fall of H in t, rad/s^2.
+
+    Alexa et al. 2020, Eq. 18: ``eps = (1 / r) 2 H / t^2``.
+
+    :param h_m: fall height H, m (> 0).
+    :param t_s: fall time t, s (> 0).
+    :param r_m: drum radius r, m (> 0).
+    """
+    return classical_acceleration(h_m, t_s) / _positive('r_m', r_m)
+
+
+def equivalent_inertia_classical(m1_kg: float, m2_kg: float, t1_s: float, t2_s: float,
+                                 r_m: float, h_m: float, g: float = G_STANDARD) -> float:
+    """Equivalent moment of inertia by the classical two-mass method, kg*m^2.
+
+    Alexa et al. 2020, Eq. 19, with weights ``G_i = m_i g``::
+
+        I = r^2 t1^2 t2^2 (G2 - G1) / (2 H (t1^2 - t2^2))
+            - r^2 (G2 t1^2 - G1 t2^2) / (g (t1^2 - t2^2))
+
+    Re-derived from Eq. 17-18 (same friction torque for both masses): subtracting the two
+    rotational equations gives ``I (eps1 - eps2) = r (T1 - T2)``, with ``T_i = m_i (g - a_i)``
+    and ``eps_i = a_i / r``, i.e. ``I = r^2 (T1 - T2) / (a1 - a2)``, which expands to Eq. 19
+    exactly. ``m1 < m2`` is not required, but the two drops must differ in mass and time.
+
+    :param m1_kg: first mass, kg (> 0).
+    :param m2_kg: second mass, kg (> 0, != m1).
+    :param t1_s: fall time of m1 over H, s (> 0).
+    :param t2_s: fall time of m2 over H, s (> 0, != t1).
+    :param r_m: drum radius r, m (> 0).
+    :param h_m: fall height H, m (> 0).
+    :param g: gravitational acceleration, m/s^2 (> 0).
+    """
+    m1 = _positive('m1_kg', m1_kg)
+    m2 = _positive('m2_kg', m2_kg)
+    t1 = _positive('t1_s', t1_s)
+    t2 = _positive('t2_s', t2_s)
+    r = _positive('r_m', r_m)
+    h = _positive('h_m', h_m)
+    g = _positive('g', g)
+    if m1 == m2:
+        raise ConfigError(f'`m2_kg` must differ from `m1_kg`, both are {m1_kg!r}')
+    if t1 == t2:
+        raise ConfigError(f'`t2_s` must differ from `t1_s`, both are {t1_s!r}')
+    g1, g2 = m1 * g, m2 * g
+    d = t1 * t1 - t2 * t2
+    return (r * r * t1 * t1 * t2 * t2 * (g2 - g1) / (2.0 * h * d)
+            - r * r * (g2 * t1 * t1 - g1 * t2 * t2) / (g * d))

@@ -1,0 +1,194 @@
+"""Error model of the MicroStrain 3DM-GX1 the paper centres on the pendulum (Alexa et al. 2020,
+Section 5.2, Figure 23). Pure: no ROS; randomness only from a ``numpy.random.Generator``.
+
+Per sample k (rate ``rate_hz``, dt = 1/rate_hz), with true yaw psi, yaw rate w, upward
+acceleration a_up of the platform:
+
+* gyro z = w + b0 + b_k + n_k, quantised to ``gyro_lsb_rad_s``; b0 the constant bias, b_k the
+  bias instability (first-order Gauss-Markov with sigma and tau, or a random walk), n_k white
+  with sigma = ARW [rad/sqrt(s)] * sqrt(rate_hz) (3.5 deg/sqrt(h) at 100 Hz -> 0.0102 rad/s).
+  Gyro x, y: white noise of the same sigma, quantised.
+* orientation: the sensor's own estimate, yaw = psi + white noise, roll and pitch = white noise,
+  as a unit quaternion (x, y, z, w), REP-103 ENU, body z up.
+* linear acceleration (REP-145: includes gravity, +g on z at rest): (0, 0, g + a_up) + white
+  noise, quantised.
+* covariances: REP-145 3x3 row-major tuples of 9, diagonal, variance = sigma^2 + LSB^2 / 12.
+
+Default noise figures are the brief's / datasheet-like and partly illustrative (tilt and yaw
+noise, accelerometer noise and the bias-instability sigma and tau are not in the paper).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from inertia_lab.errors import ConfigError
+
+__all__ = ['BIAS_MODELS', 'Gx1Batch', 'Gx1Config', 'Gx1Model', 'bias_step', 'euler_to_quaternion']
+
+BIAS_MODELS = ('gauss_markov', 'random_walk', 'none')
+_DEG = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class Gx1Config:
+    """Sensor error parameters. Units in the names; angles in degrees for readability."""
+
+    rate_hz: float = 100.0
+    gyro_bias_deg_s: float = 0.7
+    gyro_arw_deg_sqrt_h: float = 3.5
+    bias_model: str = 'gauss_markov'
+    bias_instability_deg_s: float = 0.05   # GM steady-state sigma, or RW sigma after 1 s
+    bias_tau_s: float = 300.0
+    gyro_lsb_deg_s: float = 600.0 / 65536.0   # 16 bit over +-300 deg/s
+    yaw_noise_deg: float = 0.1
+    tilt_noise_deg: float = 0.05
+    accel_noise_m_s2: float = 0.02
+    accel_lsb_m_s2: float = 10 * 9.81 / 65536.0   # 16 bit over +-5 g
+    gravity_m_s2: float = 9.81
+
+    def __post_init__(self) -> None:
+        def check(name: str, ok: bool, allowed: str) -> None:
+            value = getattr(self, name)
+            if not (math.isfinite(value) and ok):
+                raise ConfigError(f'{name} = {value!r} is invalid; allowed: {allowed}')
+        check('rate_hz', self.rate_hz > 0, '> 0 Hz')
+        check('gyro_bias_deg_s', abs(self.gyro_bias_deg_s) < 300, '(-300, 300) deg/s')
+        for name in ('gyro_arw_deg_sqrt_h', 'bias_instability_deg_s', 'gyro_lsb_deg_s',
+                     'yaw_noise_deg', 'tilt_noise_deg', 'accel_noise_m_s2', 'accel_lsb_m_s2'):
+            check(name, getattr(self, name) >= 0, '>= 0')
+        check('bias_tau_s', self.bias_tau_s > 0, '> 0 s')
+        check('gravity_m_s2', self.gravity_m_s2 > 0, '> 0')
+        if self.bias_model not in BIAS_MODELS:
+            raise ConfigError(f'bias_model = {self.bias_model!r} is invalid; allowed: '
+                              f'{", ".join(BIAS_MODELS)}')
+
+    @property
+    def gyro_sigma_rad_s(self) -> float:
+        """Per-sample white gyro sigma: ARW [rad/sqrt(s)] * sqrt(rate) (rad/s)."""
+        return self.gyro_arw_deg_sqrt_h * _DEG / 60.0 * math.sqrt(self.rate_hz)
+
+    @property
+    def gyro_variance(self) -> float:
+        """White-noise plus quantisation variance of one gyro sample ((rad/s)^2)."""
+        return self.gyro_sigma_rad_s ** 2 + (self.gyro_lsb_deg_s * _DEG) ** 2 / 12.0
+
+    @property
+    def accel_variance(self) -> float:
+        """Accelerometer variance per sample ((m/s^2)^2)."""
+        return self.accel_noise_m_s2 ** 2 + self.accel_lsb_m_s2 ** 2 / 12.0
+
+
+def bias_step(bias: float, n: int, config: Gx1Config,
+              rng: np.random.Generator) -> tuple[NDArray[np.float64], float]:
+    """Advance the bias-instability state by ``n`` samples (pure apart from ``rng``).
+
+    Returns (bias at each of the n samples (rad/s), new state). Gauss-Markov:
+    b_{k+1} = a b_k + sigma sqrt(1 - a^2) w_k, a = exp(-dt/tau). Random walk:
+    b_{k+1} = b_k + sigma sqrt(dt) w_k.
+    """
+    if n <= 0 or config.bias_model == 'none':
+        return np.full(max(n, 0), bias if config.bias_model != 'none' else 0.0), bias
+    dt = 1.0 / config.rate_hz
+    sigma = config.bias_instability_deg_s * _DEG
+    w = rng.standard_normal(n)
+    if config.bias_model == 'random_walk':
+        out = bias + np.cumsum(sigma * math.sqrt(dt) * w)
+    else:
+        a = math.exp(-dt / config.bias_tau_s)
+        drive = sigma * math.sqrt(1.0 - a * a) * w
+        powers = a ** np.arange(1, n + 1)
+        # b_k = a^k b_0 + sum_{j<=k} a^(k-j) drive_j, via a scaled cumulative sum (n is a chunk)
+        if a ** n > 1e-200:
+            out = powers * (bias + np.cumsum(drive / powers))
+        else:  # pragma: no cover - absurdly long chunk
+            out = np.empty(n)
+            b = bias
+            for k in range(n):
+                b = a * b + drive[k]
+                out[k] = b
+    return out, float(out[-1])
+
+
+def euler_to_quaternion(roll: ArrayLike, pitch: ArrayLike,
+                        yaw: ArrayLike) -> NDArray[np.float64]:
+    """ZYX Euler angles (rad) to unit quaternions, shape (..., 4) ordered (x, y, z, w)."""
+    cr, sr = np.cos(np.asarray(roll) / 2), np.sin(np.asarray(roll) / 2)
+    cp, sp = np.cos(np.asarray(pitch) / 2), np.sin(np.asarray(pitch) / 2)
+    cy, sy = np.cos(np.asarray(yaw) / 2), np.sin(np.asarray(yaw) / 2)
+    return np.stack([sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+                     cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy], axis=-1)
+
+
+@dataclass(frozen=True)
+class Gx1Batch:
+    """Sensor output for n samples. gyro_rad_s, accel_m_s2: (n, 3) body frame; orientation_xyzw:
+    (n, 4); *_covariance: REP-145 row-major 9-tuples; bias_rad_s: (n,) true total z bias (for
+    tests and diagnostics, not published by a real sensor)."""
+
+    gyro_rad_s: NDArray[np.float64]
+    accel_m_s2: NDArray[np.float64]
+    orientation_xyzw: NDArray[np.float64]
+    angular_velocity_covariance: tuple[float, ...]
+    linear_acceleration_covariance: tuple[float, ...]
+    orientation_covariance: tuple[float, ...]
+    bias_rad_s: NDArray[np.float64]
+
+
+def _diag9(a: float, b: float, c: float) -> tuple[float, ...]:
+    return (a, 0.0, 0.0, 0.0, b, 0.0, 0.0, 0.0, c)
+
+
+def _quantise(x: NDArray[np.float64], lsb: float) -> NDArray[np.float64]:
+    return x if lsb <= 0 else np.round(x / lsb) * lsb
+
+
+class Gx1Model:
+    """The sensor, with its bias-instability state carried across calls of :meth:`sample`.
+
+    Call ``sample`` with consecutive chunks of samples at ``config.rate_hz`` (any chunk size).
+    """
+
+    def __init__(self, config: Gx1Config, rng: np.random.Generator,
+                 initial_bias_rad_s: float | None = None) -> None:
+        self.config = config
+        self.rng = rng
+        c = config
+        if initial_bias_rad_s is not None:
+            self.bias_state = float(initial_bias_rad_s)
+        elif c.bias_model == 'gauss_markov':
+            self.bias_state = float(rng.normal(0.0, c.bias_instability_deg_s * _DEG))
+        else:
+            self.bias_state = 0.0
+
+    def sample(self, yaw_rad: ArrayLike, yaw_rate_rad_s: ArrayLike,
+               accel_up_m_s2: ArrayLike | None = None) -> Gx1Batch:
+        """Readings at n instants of true yaw (rad), yaw rate (rad/s), upward accel (m/s^2)."""
+        c, rng = self.config, self.rng
+        yaw = np.atleast_1d(np.asarray(yaw_rad, dtype=float))
+        rate = np.atleast_1d(np.asarray(yaw_rate_rad_s, dtype=float))
+        a_up = (np.zeros_like(rate) if accel_up_m_s2 is None
+                else np.atleast_1d(np.asarray(accel_up_m_s2, dtype=float)))
+        n = rate.size
+        if yaw.size != n or a_up.size != n:
+            raise ConfigError('yaw_rad, yaw_rate_rad_s and accel_up_m_s2 must have one length')
+        drift, self.bias_state = bias_step(self.bias_state, n, c, rng)
+        bias = c.gyro_bias_deg_s * _DEG + drift
+        sg = c.gyro_sigma_rad_s
+        lsb_g = c.gyro_lsb_deg_s * _DEG
+        gyro = sg * rng.standard_normal((n, 3))
+        gyro[:, 2] += rate + bias
+        gyro = _quantise(gyro, lsb_g)
+        accel = c.accel_noise_m_s2 * rng.standard_normal((n, 3))
+        accel[:, 2] += c.gravity_m_s2 + a_up
+        accel = _quantise(accel, c.accel_lsb_m_s2)
+        tilt, ys = c.tilt_noise_deg * _DEG, c.yaw_noise_deg * _DEG
+        quat = euler_to_quaternion(tilt * rng.standard_normal(n), tilt * rng.standard_normal(n),
+                                   yaw + ys * rng.standard_normal(n))
+        gv, av = c.gyro_variance, c.accel_variance
+        return Gx1Batch(gyro, accel, quat, _diag9(gv, gv, gv), _diag9(av, av, av),
+                        _diag9(tilt ** 2, tilt ** 2, ys ** 2), bias)

@@ -1,0 +1,295 @@
+"""The three-wire (trifilar) pendulum of Alexa et al. 2020, Section 5.2, with exact geometry.
+
+Geometry: three wires of length L join points at radius ``r`` on the fixed disk to points at
+radius ``R`` on the platform, at equal azimuths at rest. Twisting the platform by ``phi`` (rad)
+lets it hang at depth (m, positive downwards below the fixed disk)
+
+    z(phi) = sqrt(L^2 - R^2 - r^2 + 2 R r cos(phi)),   z0 = z(0) = sqrt(L^2 - (R - r)^2).
+
+Lagrangian (no small-angle approximation): T = 1/2 I phi'^2 + 1/2 m z'^2, V = -m g z, so with
+M(phi) = I + m (dz/dphi)^2
+
+    M phi'' + m z_phi z_phiphi phi'^2 - m g z_phi = -c phi' - k phi' |phi'|,
+
+``c`` a viscous torque coefficient (N m s) and ``k`` an air-drag coefficient (N m s^2).
+
+Platform truth. The paper's Eq. 35 with l = L maps the measured T_p = 3.25577 s to 0.6959 kg m^2
+(Table 6). The simulator instead uses :data:`PLATFORM_INERTIA_KG_M2` = 0.69682 kg m^2, the
+inertia whose *exact-geometry small-angle* period (with the vertical height z0, not L) is exactly
+3.25577 s. The paper's 0.6959 is therefore 0.13 % low against this truth from the L-vs-z0
+effect alone; the amplitude effect comes on top (see ``inertia_lab.estimation.trifilar``).
+
+Accuracy: DOP853 with rtol = 1e-11, atol = 1e-12 (defaults). Against a run with
+rtol = 1e-13 the phase error after 100 s is below 1e-9 rad and the crossing times agree to
+< 1e-8 s, i.e. the integration error is < 1e-8 relative on the period.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import solve_ivp
+
+from inertia_lab.errors import ConfigError
+
+__all__ = [
+    'GRAVITY_M_S2', 'PAPER_PLATFORM_PERIOD_S', 'PLATFORM_INERTIA_KG_M2', 'TrifilarConfig',
+    'TrifilarGeometry', 'TrifilarRun', 'TrifilarTrajectory', 'energy', 'exact_period',
+    'simulate', 'small_angle_period',
+]
+
+GRAVITY_M_S2 = 9.81
+#: Mean platform period of Table 6 (s), Alexa et al. 2020.
+PAPER_PLATFORM_PERIOD_S = 3.25577
+_R, _r, _L, _MP = 0.345, 0.18, 3.22, 13.7
+#: Simulator truth: small-angle exact-geometry period of the bare platform = 3.25577 s.
+PLATFORM_INERTIA_KG_M2 = (_MP * GRAVITY_M_S2 * _R * _r * PAPER_PLATFORM_PERIOD_S ** 2
+                          / (4 * math.pi ** 2 * math.sqrt(_L ** 2 - (_R - _r) ** 2)))
+
+_GL_THETA, _GL_WEIGHT = np.polynomial.legendre.leggauss(96)
+_GL_THETA = (_GL_THETA + 1.0) * (math.pi / 4.0)    # nodes on [0, pi/2]
+_GL_WEIGHT = _GL_WEIGHT * (math.pi / 4.0)
+
+
+def _check(name: str, value: float, ok: bool, allowed: str) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and ok):
+        raise ConfigError(f'{name} = {value!r} is invalid; allowed: {allowed}')
+
+
+@dataclass(frozen=True)
+class TrifilarGeometry:
+    """Pendulum geometry: radii and wire length (m), gravity (m/s^2)."""
+
+    platform_radius_m: float = _R
+    disk_radius_m: float = _r
+    wire_length_m: float = _L
+    gravity_m_s2: float = GRAVITY_M_S2
+
+    def __post_init__(self) -> None:
+        _check('platform_radius_m', self.platform_radius_m, self.platform_radius_m > 0, '> 0')
+        _check('disk_radius_m', self.disk_radius_m, self.disk_radius_m > 0, '> 0')
+        gap = abs(self.platform_radius_m - self.disk_radius_m)
+        _check('wire_length_m', self.wire_length_m, self.wire_length_m > gap,
+               f'> |platform_radius_m - disk_radius_m| = {gap:g}')
+        _check('gravity_m_s2', self.gravity_m_s2, self.gravity_m_s2 > 0, '> 0')
+
+    @property
+    def vertical_height_m(self) -> float:
+        """z0 = sqrt(L^2 - (R - r)^2): the vertical height of the wires at rest (m)."""
+        return math.sqrt(self.wire_length_m ** 2 - (self.platform_radius_m
+                                                     - self.disk_radius_m) ** 2)
+
+    @property
+    def rR(self) -> float:
+        """Product R r (m^2)."""
+        return self.platform_radius_m * self.disk_radius_m
+
+    def max_twist_rad(self) -> float:
+        """Largest twist at which the wires still reach (z > 0), capped at pi (rad)."""
+        c = (self.platform_radius_m ** 2 + self.disk_radius_m ** 2
+             - self.wire_length_m ** 2) / (2 * self.rR)
+        return math.pi if c <= -1 else math.acos(min(c, 1.0))
+
+    def depth(self, phi: ArrayLike) -> NDArray[np.float64]:
+        """z(phi): depth of the platform below the fixed disk (m)."""
+        p = np.asarray(phi, dtype=float)
+        return np.sqrt(self.vertical_height_m ** 2 - 4 * self.rR * np.sin(p / 2) ** 2)
+
+    def depth_slope(self, phi: ArrayLike) -> NDArray[np.float64]:
+        """dz/dphi = -R r sin(phi) / z (m/rad)."""
+        p = np.asarray(phi, dtype=float)
+        return -self.rR * np.sin(p) / self.depth(p)
+
+    def depth_curvature(self, phi: ArrayLike) -> NDArray[np.float64]:
+        """d2z/dphi2 = -R r cos(phi) / z - (R r sin(phi))^2 / z^3 (m/rad^2)."""
+        p = np.asarray(phi, dtype=float)
+        z = self.depth(p)
+        return -self.rR * np.cos(p) / z - (self.rR * np.sin(p)) ** 2 / z ** 3
+
+
+@dataclass(frozen=True)
+class TrifilarConfig:
+    """Pendulum, optional part on it, damping and release twist. SI units; twist in degrees.
+
+    Damping defaults are illustrative (the paper prints none): with them the amplitude of the
+    bare platform falls by about 15 % over 20 oscillations from 25 deg.
+    """
+
+    platform_radius_m: float = _R
+    disk_radius_m: float = _r
+    wire_length_m: float = _L
+    platform_mass_kg: float = _MP
+    platform_inertia_kg_m2: float = PLATFORM_INERTIA_KG_M2
+    part_mass_kg: float = 0.0
+    part_inertia_kg_m2: float = 0.0
+    viscous_damping_n_m_s: float = 2.0e-3
+    drag_damping_n_m_s2: float = 2.0e-3
+    initial_twist_deg: float = 25.0
+    gravity_m_s2: float = GRAVITY_M_S2
+    geometry: TrifilarGeometry = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        geo = TrifilarGeometry(self.platform_radius_m, self.disk_radius_m,
+                               self.wire_length_m, self.gravity_m_s2)
+        object.__setattr__(self, 'geometry', geo)
+        _check('platform_mass_kg', self.platform_mass_kg, self.platform_mass_kg > 0, '> 0')
+        _check('platform_inertia_kg_m2', self.platform_inertia_kg_m2,
+               self.platform_inertia_kg_m2 > 0, '> 0')
+        _check('part_mass_kg', self.part_mass_kg, self.part_mass_kg >= 0, '>= 0')
+        _check('part_inertia_kg_m2', self.part_inertia_kg_m2, self.part_inertia_kg_m2 >= 0,
+               '>= 0')
+        _check('viscous_damping_n_m_s', self.viscous_damping_n_m_s,
+               self.viscous_damping_n_m_s >= 0, '>= 0')
+        _check('drag_damping_n_m_s2', self.drag_damping_n_m_s2,
+               self.drag_damping_n_m_s2 >= 0, '>= 0')
+        top = min(60.0, math.degrees(geo.max_twist_rad()) * 0.999)
+        _check('initial_twist_deg', self.initial_twist_deg,
+               0.0 < self.initial_twist_deg <= top, f'(0, {top:g}] deg')
+
+    @property
+    def total_mass_kg(self) -> float:
+        """Platform plus part mass (kg)."""
+        return self.platform_mass_kg + self.part_mass_kg
+
+    @property
+    def total_inertia_kg_m2(self) -> float:
+        """Platform plus part inertia about the pendulum axis (kg m^2)."""
+        return self.platform_inertia_kg_m2 + self.part_inertia_kg_m2
+
+    @property
+    def initial_twist_rad(self) -> float:
+        """Release twist phi0 (rad)."""
+        return math.radians(self.initial_twist_deg)
+
+    def small_angle_period(self) -> float:
+        """Exact-geometry small-angle period of the loaded platform (s)."""
+        return small_angle_period(self.total_inertia_kg_m2, self.total_mass_kg, self.geometry)
+
+    def exact_period(self, amplitude_rad: ArrayLike | None = None) -> NDArray[np.float64]:
+        """Undamped period at ``amplitude_rad`` (default: the release twist) (s)."""
+        amp = self.initial_twist_rad if amplitude_rad is None else amplitude_rad
+        return exact_period(self.total_inertia_kg_m2, self.total_mass_kg, self.geometry, amp)
+
+
+def small_angle_period(inertia_kg_m2: float, mass_kg: float, geometry: TrifilarGeometry) -> float:
+    """T0 = 2 pi sqrt(I z0 / (m g R r)) with the vertical height z0 (s)."""
+    return 2 * math.pi * math.sqrt(inertia_kg_m2 * geometry.vertical_height_m
+                                   / (mass_kg * geometry.gravity_m_s2 * geometry.rR))
+
+
+def exact_period(inertia_kg_m2: float, mass_kg: float, geometry: TrifilarGeometry,
+                 amplitude_rad: ArrayLike) -> NDArray[np.float64]:
+    """Exact undamped period (s) at twist amplitude ``amplitude_rad`` (scalar or array).
+
+    Energy integral T = 4 int_0^a sqrt(M(phi) / (2 m g (z(phi) - z(a)))) dphi, with
+    phi = a sin(theta) to remove the end-point singularity, by 96-point Gauss-Legendre
+    (relative error < 1e-12 for a <= 60 deg). An amplitude of 0 gives the small-angle period.
+    """
+    a = np.asarray(amplitude_rad, dtype=float)
+    if np.any(~np.isfinite(a)) or np.any(a < 0) or np.any(a >= geometry.max_twist_rad()):
+        raise ConfigError(f'amplitude_rad = {amplitude_rad!r} is invalid; allowed: '
+                          f'[0, {geometry.max_twist_rad():g}) rad')
+    aa = a[..., None]
+    s = np.sin(_GL_THETA)
+    phi = aa * s
+    zp = geometry.depth(phi)
+    za = geometry.depth(aa)
+    # z(phi) - z(a) = 4 R r sin((a+phi)/2) sin((a-phi)/2) / (z(phi) + z(a)), over (a cos th)^2
+    # so that the quotient stays finite as a -> 0 and theta -> pi/2.
+    half = np.sin((aa + phi) / 2) * np.sinc((aa - phi) / (2 * np.pi)) / 2
+    # (a - phi) = a (1 - sin th) = a cos^2 th / (1 + sin th)
+    dz_over = 4 * geometry.rR * half * (1.0 / (1.0 + s)) / (zp + za)   # (z(phi)-z(a))/(a cos^2)
+    with np.errstate(invalid='ignore', divide='ignore'):
+        dz_over = np.where(aa > 0, dz_over / np.where(aa > 0, aa, 1.0),
+                           geometry.rR / (2 * geometry.vertical_height_m))
+    m_eff = inertia_kg_m2 + mass_kg * geometry.depth_slope(phi) ** 2
+    integrand = np.sqrt(m_eff / (2 * mass_kg * geometry.gravity_m_s2 * dz_over))
+    return 4.0 * np.sum(integrand * _GL_WEIGHT, axis=-1)
+
+
+def energy(config: TrifilarConfig, phi: ArrayLike, phi_dot: ArrayLike) -> NDArray[np.float64]:
+    """Total mechanical energy (J), zero at rest: 1/2 M phi'^2 + m g (z0 - z(phi))."""
+    geo, m = config.geometry, config.total_mass_kg
+    p, w = np.asarray(phi, dtype=float), np.asarray(phi_dot, dtype=float)
+    m_eff = config.total_inertia_kg_m2 + m * geo.depth_slope(p) ** 2
+    return 0.5 * m_eff * w ** 2 + m * geo.gravity_m_s2 * (geo.vertical_height_m - geo.depth(p))
+
+
+def _accel(config: TrifilarConfig, phi: NDArray[np.float64],
+           w: NDArray[np.float64]) -> NDArray[np.float64]:
+    geo, m = config.geometry, config.total_mass_kg
+    zs, zc = geo.depth_slope(phi), geo.depth_curvature(phi)
+    torque = (m * geo.gravity_m_s2 * zs - m * zs * zc * w ** 2
+              - config.viscous_damping_n_m_s * w - config.drag_damping_n_m_s2 * w * np.abs(w))
+    return torque / (config.total_inertia_kg_m2 + m * zs ** 2)
+
+
+@dataclass(frozen=True)
+class TrifilarTrajectory:
+    """Pendulum state on a time grid. t (s), phi (rad), phi_dot (rad/s), phi_ddot (rad/s^2),
+    z depth below the disk (m, down-positive), z_ddot (m/s^2, down-positive); the platform's
+    upward acceleration (what an accelerometer adds to gravity) is ``-z_ddot``."""
+
+    t: NDArray[np.float64]
+    phi: NDArray[np.float64]
+    phi_dot: NDArray[np.float64]
+    phi_ddot: NDArray[np.float64]
+    z: NDArray[np.float64]
+    z_ddot: NDArray[np.float64]
+
+
+class TrifilarRun:
+    """One release from rest at the config's twist, integrated on demand in segments.
+
+    ``evaluate(t)`` accepts any times >= 0 (any order); the run integrates further as needed,
+    so a node can call it once per timer tick with that tick's sample instants.
+    """
+
+    def __init__(self, config: TrifilarConfig, *, rtol: float = 1e-11, atol: float = 1e-12,
+                 segment_s: float = 60.0) -> None:
+        self.config = config
+        self._rtol, self._atol, self._segment = rtol, atol, segment_s
+        self._sols: list = []
+        self._ends: list[float] = []
+        self._state = np.array([config.initial_twist_rad, 0.0])
+        self._t_end = 0.0
+
+    def _fun(self, _t: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.array([y[1], float(_accel(self.config, y[0], y[1]))])
+
+    def _extend(self, t_needed: float) -> None:
+        while self._t_end < t_needed:
+            t1 = self._t_end + max(self._segment, 0.0)
+            sol = solve_ivp(self._fun, (self._t_end, t1), self._state, method='DOP853',
+                            rtol=self._rtol, atol=self._atol, dense_output=True)
+            if not sol.success:  # pragma: no cover - smooth ODE
+                raise RuntimeError(f'trifilar integration failed: {sol.message}')
+            self._sols.append(sol.sol)
+            self._ends.append(t1)
+            self._state, self._t_end = sol.y[:, -1].copy(), t1
+
+    def evaluate(self, t: ArrayLike) -> TrifilarTrajectory:
+        """The state at times ``t`` (s since release)."""
+        tt = np.atleast_1d(np.asarray(t, dtype=float))
+        if tt.size and (not np.all(np.isfinite(tt)) or tt.min() < 0):
+            raise ConfigError('evaluation times must be finite and >= 0 s')
+        if tt.size:
+            self._extend(float(tt.max()))
+        y = np.empty((2, tt.size))
+        idx = np.searchsorted(np.asarray(self._ends), tt, side='left')
+        for k in np.unique(idx):
+            sel = idx == k
+            y[:, sel] = self._sols[k](tt[sel])
+        phi, w = y[0], y[1]
+        acc = _accel(self.config, phi, w)
+        geo = self.config.geometry
+        z_ddot = geo.depth_curvature(phi) * w ** 2 + geo.depth_slope(phi) * acc
+        return TrifilarTrajectory(tt, phi, w, acc, geo.depth(phi), z_ddot)
+
+
+def simulate(config: TrifilarConfig, t: ArrayLike, **kwargs: float) -> TrifilarTrajectory:
+    """Release from rest at ``config.initial_twist_deg`` and return the state at ``t`` (s)."""
+    return TrifilarRun(config, **kwargs).evaluate(t)
