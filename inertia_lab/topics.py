@@ -61,8 +61,55 @@ TOPICS: tuple[Topic, ...] = (
           'Ground truth of the latest run: gear, mass, true inertia and friction, release, '
           'landing and stop instants, published counts (key/value pairs, SI units).',
           ground_truth=True),
+    Topic('/rig/drop_mass', 'std_msgs/msg/Float64', 'latched', 'rs38_encoder',
+          'Marked mass (kg) of the weight in the box, as the engineer loaded it.'),
     Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'status', '(every node)',
           'Node state and sample counters, once per lab second.'),
+    # -- gravitational estimator (issue: gravitational estimator) -----------------------------
+    Topic('/estimates/gravitational/epsilon', 'std_msgs/msg/Float64', 'status',
+          'gravitational_estimator',
+          'Running angular acceleration (rad/s²) of the phase being fitted (plot it live).'),
+    Topic('/estimates/gravitational/fit', 'diagnostic_msgs/msg/DiagnosticStatus', 'status',
+          'gravitational_estimator',
+          'Running fit of the current phase: run, gear, phase, n, ε by velocity and by '
+          'position, C_cor (Eq. 23), R² (Eq. 24), SE %, encoder count.'),
+    Topic('/estimates/gravitational/run', 'diagnostic_msgs/msg/DiagnosticStatus', 'latched',
+          'gravitational_estimator',
+          'Latest run: gear, mass, valid/reason, ε1, ε2 and their fit statistics, fall time, '
+          'I_echiv by Eq. 22 (position fit; velocity fit beside it).'),
+    Topic('/estimates/gravitational/gears', 'diagnostic_msgs/msg/DiagnosticArray', 'latched',
+          'gravitational_estimator',
+          'Table 5 analogue: per gear, each run’s I_echiv, mean and standard deviation.'),
+    Topic('/estimates/gravitational/classical', 'diagnostic_msgs/msg/DiagnosticArray',
+          'latched', 'gravitational_estimator',
+          'Table 3 analogue: per gear, mean fall times of m1 and m2 and I by Eq. 19.'),
+    # -- three-wire pendulum (issue: pendulum) -------------------------------------------------
+    Topic('/pendulum/imu/data', 'sensor_msgs/msg/Imu', 'sensor', 'gx1_imu',
+          '3DM-GX1 on the platform (REP-145): orientation from yaw, angular velocity '
+          '(z = twist rate, rad/s), linear acceleration with gravity (m/s²), covariances.'),
+    Topic('/sim/pendulum/state', 'sensor_msgs/msg/JointState', 'sensor', 'gx1_imu',
+          "Ground truth: name ['platform_twist'], twist angle (rad), rate (rad/s).",
+          ground_truth=True),
+    Topic('/sim/pendulum/run', 'diagnostic_msgs/msg/DiagnosticStatus', 'latched', 'gx1_imu',
+          'Ground truth of the latest swing: item on the platform, masses, true inertias, '
+          'initial twist, exact period.', ground_truth=True),
+    Topic('/pendulum/item', 'std_msgs/msg/String', 'latched', 'gx1_imu',
+          "What is mounted on the platform: 'platform' or a catalog part name."),
+    Topic('/estimates/pendulum/period', 'std_msgs/msg/Float64', 'status',
+          'pendulum_estimator', 'Live period estimate (s) while the platform swings.'),
+    Topic('/estimates/pendulum/sample', 'diagnostic_msgs/msg/DiagnosticStatus', 'latched',
+          'pendulum_estimator',
+          'Latest sample of n oscillations: item, t_n, T = t_n/n (Eq. 33), amplitude, '
+          'valid/reason.'),
+    Topic('/estimates/pendulum/series', 'diagnostic_msgs/msg/DiagnosticStatus', 'latched',
+          'pendulum_estimator',
+          'Latest complete series: mean period (Eq. 34), I by Eq. 35/36 (small angle) and '
+          'amplitude-corrected.'),
+    Topic('/estimates/pendulum/table', 'diagnostic_msgs/msg/DiagnosticArray', 'latched',
+          'pendulum_estimator', 'Table 6 analogue: every item measured so far.'),
+    Topic('/estimates/pendulum/reduced', 'diagnostic_msgs/msg/DiagnosticStatus', 'latched',
+          'pendulum_estimator',
+          'Parts reduced to the drive sprocket: I_pr (Eq. 26) and I_EP (Eq. 27).'),
 )
 
 SERVICES: tuple[Service, ...] = (
@@ -72,6 +119,10 @@ SERVICES: tuple[Service, ...] = (
     Service('/rs38_encoder/release', 'std_srvs/srv/Trigger', 'rs38_encoder',
             'Release the weight; refused while no gear is engaged, a shift is in progress or '
             'a run is under way.'),
+    Service('/gx1_imu/swing', 'std_srvs/srv/Trigger', 'gx1_imu',
+            'Twist the platform to the initial angle and let it swing.'),
+    Service('/gx1_imu/stop', 'std_srvs/srv/Trigger', 'gx1_imu',
+            'Stop the platform (the engineer catches it).'),
     Service('/lab_clock/start', 'std_srvs/srv/Trigger', 'lab_clock',
             'Start (or resume) advancing /clock.'),
     Service('/lab_clock/pause', 'std_srvs/srv/Trigger', 'lab_clock', 'Hold /clock.'),

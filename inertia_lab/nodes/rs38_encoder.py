@@ -17,7 +17,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, String
+from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import Trigger
 
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG
@@ -65,6 +65,8 @@ class RS38EncoderNode(Node):
         self._phase_pub = self.create_publisher(String, '/sim/rig/phase', LATCHED)
         self._run_pub = self.create_publisher(DiagnosticStatus, '/sim/rig/run', LATCHED)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
+        self._mass_pub = self.create_publisher(Float64, '/rig/drop_mass', LATCHED)
+        self._mass_pub.publish(Float64(data=float(self._params['drop_mass_kg'])))
         self.create_subscription(String, '/transmission/gear', self._on_gear, LATCHED)
         self.create_subscription(Bool, '/transmission/shift_in_progress', self._on_shift, LATCHED)
         self.create_service(Trigger, '~/release', self._on_release)
@@ -94,9 +96,12 @@ class RS38EncoderNode(Node):
                 return SetParametersResult(
                     successful=False, reason='cannot change the weight during a run')
             try:
-                self._params['drop_mass_kg'] = self._specs['drop_mass_kg'].check(param.value)
+                mass = self._specs['drop_mass_kg'].check(param.value)
             except ConfigError as err:
                 return SetParametersResult(successful=False, reason=str(err))
+            if mass != self._params['drop_mass_kg']:
+                self._params['drop_mass_kg'] = mass
+                self._mass_pub.publish(Float64(data=float(mass)))
         return SetParametersResult(successful=True)
 
     def _on_release(self, _request: Trigger.Request,

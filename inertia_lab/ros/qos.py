@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 
-__all__ = ['LATCHED', 'SENSOR_STREAM', 'STATUS', 'CLOCK']
+__all__ = ['CLOCK', 'LATCHED', 'PROFILES', 'SENSOR_STREAM', 'STATUS', 'describe']
 
 #: Instrument streams (encoder, IMU, pressure): reliable so that recording is lossless, with a
 #: deep queue for the bursts of a faster-than-real-time session.
@@ -26,3 +26,16 @@ STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
 CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                    reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.VOLATILE)
+
+#: Profiles by the names ``inertia_lab.topics`` uses.
+PROFILES: dict[str, QoSProfile] = {'sensor': SENSOR_STREAM, 'latched': LATCHED,
+                                   'status': STATUS, 'clock': CLOCK}
+
+
+def describe(profile: QoSProfile) -> str:
+    """One-line description, e.g. 'reliable, transient local, keep last 1'."""
+    reliability = profile.reliability.name.lower().replace('_', ' ')
+    durability = profile.durability.name.lower().replace('_', ' ')
+    history = f'keep last {profile.depth}' if profile.history == HistoryPolicy.KEEP_LAST \
+        else 'keep all'
+    return f'{reliability}, {durability}, {history}'
