@@ -35,3 +35,8 @@ def render_tables() -> str:
             lines.append(f'| `{spec.name}` | {shown} | {spec.unit or "–"} | '
                          f'{_cell(spec.allowed())} | {_cell(spec.description)} |')
     return '\n'.join(lines)
+
+
+BEGIN = ('<!-- BEGIN GENERATED TABLES (scripts/gen_docs.py; test/test_readme.py keeps them in '
+         'sync) -->')
+END = '<!-- END GENERATED TABLES -->'

@@ -9,6 +9,7 @@ times, each until the sprocket stops. Everything lands in one MCAP bag under ``b
 from __future__ import annotations
 
 import argparse
+import json
 import datetime as dt
 import os
 import sys
@@ -27,9 +28,10 @@ from inertia_lab.topics import TOPICS
 __all__ = ['CampaignResult', 'add_arguments', 'run_campaign']
 
 DEFAULT_PARAMS = Path('config/lab.yaml')
-#: Lab topics the recorder must be subscribed to before lab time starts (not /clock: a
-#: replay regenerates it with ``--clock``).
-RECORDED = [t.name for t in TOPICS if t.name != '/clock' and t.publisher != '(user)']
+#: Wall time (s) given to in-flight messages after lab time is held and before nodes stop.
+DRAIN_S = 0.5
+#: Wall time (s) after the recorder's subscriptions are visible, for DDS matching to settle.
+MATCH_SETTLE_S = 0.3
 
 
 @dataclass
@@ -147,6 +149,7 @@ def _run(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim_t
         _check(group)
     finally:
         result.wall_s = time.monotonic() - wall0
+        _hold_lab_time(operator, group, sim_time)
         group.stop_all(['rs38_encoder', 'gear_select', 'lab_clock'])
         group.stop('recorder', timeout_s=30.0)
         stop.set()
@@ -154,6 +157,17 @@ def _run(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim_t
         operator.destroy_node()
         rclpy.try_shutdown()
     return result
+
+
+def _hold_lab_time(operator: Any, group: Any, sim_time: bool) -> None:
+    """Stop lab time and give the last published messages time to reach the recorder, so
+    that stopping a publisher cannot drop what it has just sent."""
+    if sim_time and 'lab_clock' in group.processes and group.processes['lab_clock'].alive():
+        try:
+            operator.call_trigger('/lab_clock/pause')
+        except InertiaLabError:
+            pass
+    time.sleep(DRAIN_S)
 
 
 def _spin(executor: Any, stop: threading.Event) -> None:
@@ -175,16 +189,25 @@ def _check(group: Any) -> None:
 
 
 def _wait_ready(operator: Any, group: Any, sim_time: bool) -> None:
+    """Wait until every started node's topics are published and subscribed by the recorder,
+    then start lab time (nothing is published before it runs)."""
+    topics = {t.name: t.publisher for t in TOPICS
+              if t.publisher in group.processes and t.name != '/clock'}
     deadline = time.monotonic() + 60.0
-    missing = RECORDED
+    missing = list(topics)
     while time.monotonic() < deadline:
         _check(group)
-        missing = operator.subscribed('recorder', RECORDED)
+        missing = operator.unmatched('recorder', topics)
         if not missing:
-            break
+            ok, text = operator.call_trigger('/recorder/matched_publishers')
+            matched = json.loads(text) if ok else {}
+            missing = [name for name in topics if matched.get(name, 0) < 1]
+            if not missing:
+                break
         time.sleep(0.05)
     else:
-        raise InertiaLabError(f'the recorder did not subscribe to {", ".join(missing)}')
+        raise InertiaLabError(f'the recorder is not connected to {", ".join(missing)}')
+    time.sleep(MATCH_SETTLE_S)
     if sim_time:
         ok, message = operator.call_trigger('/lab_clock/start')
         if not ok:

@@ -12,13 +12,16 @@ __all__ = ['build_parser', 'main']
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
-    from inertia_lab.cli import campaign
+    from inertia_lab.cli import analyze, campaign
     parser = argparse.ArgumentParser(
         prog='inertia-lab', description='Emulated tracked-vehicle inertia test lab (ROS 2).')
     sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
     run = sub.add_parser('campaign', help='run the emulated test campaign (the main job)')
     campaign.add_arguments(run)
     run.set_defaults(func=campaign.main_campaign)
+    ana = sub.add_parser('analyze', help='run the estimators offline over a recorded bag')
+    analyze.add_arguments(ana)
+    ana.set_defaults(func=analyze.main_analyze)
     return parser
 
 

@@ -120,6 +120,21 @@ class LabOperator(Node):
         result = future.result().results[0]
         return bool(result.successful), str(result.reason)
 
+    def set_string(self, node: str, name: str, value: str) -> tuple[bool, str]:
+        """Set a string parameter of another node (e.g. gx1_imu's ``part``)."""
+        service = f'/{node}/set_parameters'
+        client = self._service_clients.get(service)
+        if client is None:
+            client = self._service_clients[service] = self.create_client(SetParameters, service)
+        self.wait_for(f'service {service}', client.service_is_ready)
+        request = SetParameters.Request(parameters=[ParameterMsg(
+            name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING,
+                                            string_value=str(value)))])
+        future = client.call_async(request)
+        self.wait_for(f'answer of {service}', future.done)
+        result = future.result().results[0]
+        return bool(result.successful), str(result.reason)
+
     def engage(self, gear: str) -> None:
         """Engage ``gear`` and wait until the unit reports it engaged."""
         ok, message = self.call_trigger(f'/gear_select/engage_{gear}')
@@ -139,11 +154,14 @@ class LabOperator(Node):
                       lambda: self.runs.get(run_id, {}).get('complete') == 'True', wall)
         return self.runs[run_id]
 
-    def subscribed(self, node: str, topics: list[str]) -> list[str]:
-        """Topics among ``topics`` that ``node`` is not (yet) subscribed to."""
+    def unmatched(self, recorder: str, topics: dict[str, str]) -> list[str]:
+        """Topics (name → publishing node) whose publisher or ``recorder`` subscription is not
+        yet visible in the graph."""
         missing = []
-        for name in topics:
-            infos = self.get_subscriptions_info_by_topic(name)
-            if not any(info.node_name == node for info in infos):
+        for name, publisher in topics.items():
+            subs = self.get_subscriptions_info_by_topic(name)
+            pubs = self.get_publishers_info_by_topic(name)
+            if not any(i.node_name == recorder for i in subs) or \
+                    not any(i.node_name == publisher for i in pubs):
                 missing.append(name)
         return missing

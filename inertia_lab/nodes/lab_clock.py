@@ -34,6 +34,9 @@ class LabClockNode(Node):
         start = float(p['start_time_s'])
         self._lab_ns = time.time_ns() if start < 0 else round(start * 1e9)
         self._running = not bool(p['start_paused'])
+        # Until the first start there is no lab time at all: nothing is published, so no node
+        # produces a sample before the recorder is connected.
+        self._started = self._running
         self._last_wall = time.monotonic_ns()
         self._pub = self.create_publisher(Clock, '/clock', CLOCK)
         self.create_service(Trigger, '~/start', self._on_start)
@@ -45,11 +48,13 @@ class LabClockNode(Node):
         if self._running:
             self._lab_ns += round((wall - self._last_wall) * self._speed)
         self._last_wall = wall
-        self._pub.publish(Clock(clock=ns_to_stamp(self._lab_ns)))
+        if self._started:
+            self._pub.publish(Clock(clock=ns_to_stamp(self._lab_ns)))
 
     def _on_start(self, _req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
         self._tick()
-        self._running = True
+        self._running = self._started = True
+        self._tick()
         res.success, res.message = True, f'lab time running at {self._speed:g}x'
         return res
 

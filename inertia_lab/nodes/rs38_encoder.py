@@ -157,15 +157,22 @@ class RS38EncoderNode(Node):
         stamps = self._encoder.sampling_instants_ns(ks * self._period_ns)
         angle, speed = self._true_state(stamps)
         samples = self._encoder.sample(stamps, angle)
+        stop_ns = self._stop_ns()
         for sample, true_angle, true_speed in zip(samples, angle.tolist(), speed.tolist()):
             stamp = ns_to_stamp(sample.stamp_ns)
             self._pub.publish(_joint(stamp, sample.position_rad, sample.velocity_rad_s))
             self._truth_pub.publish(_joint(stamp, true_angle, true_speed))
-            if self._trajectory is not None:
+            if self._release_ns <= sample.stamp_ns <= stop_ns:
                 self._run_samples += 1
         self._published['/drive_wheel/joint_states'] += len(samples)
         self._published['/sim/rig/joint_states'] += len(samples)
         self._advance_phase(int(stamps[-1]))
+
+    def _stop_ns(self) -> int:
+        """Lab time (ns) of the current run's stop; -1 without a run."""
+        if self._trajectory is None:
+            return -1
+        return self._release_ns + round(self._trajectory.stop_time_s * 1e9)
 
     def _true_state(self, stamps_ns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if self._trajectory is None:
@@ -196,7 +203,7 @@ class RS38EncoderNode(Node):
             'viscous_friction_nm_s': load.viscous_nm_s,
             'release_ns': self._release_ns,
             'landing_ns': self._release_ns + round(tr.landing_time_s * 1e9),
-            'stop_ns': self._release_ns + round(tr.stop_time_s * 1e9),
+            'stop_ns': self._stop_ns(),
             'fall_time_s': repr(tr.landing_time_s), 'rundown_time_s': repr(tr.stop_duration_s),
             'peak_speed_rad_s': repr(tr.landing_speed_rad_s),
             'encoder_samples_in_run': self._run_samples,

@@ -1,0 +1,298 @@
+"""Read rosbag2 MCAP bags (a bag directory, split into several files or not, or one ``.mcap``).
+
+Messages are read through the ``mcap`` library's reader, not rosbags' ``AnyReader``: the latter
+yields none of the messages of MCAP files that repeat their schema and channel records (as the
+MCAP Go library writes them, e.g. the real rosbag2's ``talker`` test bag). Every read checks
+the number of messages per topic against ``metadata.yaml`` (or, without it, the MCAP summary
+statistics) and raises :class:`~inertia_lab.errors.BagError` on a mismatch: a reader that
+quietly returns fewer messages than the bag holds would bias every estimate computed from it,
+and a warning in a log is easy to miss. ``check_counts=False`` reads what is there.
+
+Times are integers in nanoseconds since the epoch of the recording clock (lab time when the
+recorder ran with ``use_sim_time``). Decoding uses the rosbags typestore of ROS 2 Jazzy.
+"""
+
+from __future__ import annotations
+
+import heapq
+import struct
+from collections import Counter
+from collections.abc import Iterable, Iterator
+from contextlib import ExitStack
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, TYPE_CHECKING, Any, NamedTuple
+
+import zstandard
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap.records import Channel, Schema
+from rosbags.interfaces import Qos
+from rosbags.rosbag2 import ReaderError
+from rosbags.rosbag2.metadata import parse_qos
+from ruamel.yaml import YAML
+from ruamel.yaml.error import YAMLError
+
+from inertia_lab.bag.writer import default_typestore
+from inertia_lab.errors import BagError
+
+if TYPE_CHECKING:
+    from rosbags.typesys.store import Typestore
+
+__all__ = ['BagInfo', 'BagMessage', 'TopicInfo', 'bag_files', 'decode', 'read_info',
+           'read_messages']
+
+_CORRUPT = (McapError, struct.error, EOFError, OSError, ValueError, KeyError, IndexError,
+            zstandard.ZstdError)
+
+
+class BagMessage(NamedTuple):
+    """One message: topic, type ``pkg/msg/Type``, log time (int ns) and serialized CDR."""
+
+    topic: str
+    msgtype: str
+    log_time_ns: int
+    data: bytes
+
+
+@dataclass(frozen=True)
+class TopicInfo:
+    """A topic of a bag: name, type, message count, the publishers' offered QoS profiles."""
+
+    name: str
+    type: str
+    count: int
+    offered_qos: tuple[Qos, ...] = ()
+    serialization_format: str = 'cdr'
+
+
+@dataclass(frozen=True)
+class BagInfo:
+    """What a bag holds: files, topics, counts, start time and duration (int ns)."""
+
+    path: Path
+    files: tuple[Path, ...]
+    topics: dict[str, TopicInfo] = field(default_factory=dict)
+    message_count: int = 0
+    start_ns: int = 0
+    duration_ns: int = 0
+    from_metadata: bool = False
+    compression_mode: str = ''
+
+    @property
+    def end_ns(self) -> int:
+        """Log time of the last message (int ns)."""
+        return self.start_ns + self.duration_ns
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Topic → message count."""
+        return {name: t.count for name, t in self.topics.items()}
+
+
+# -- locating and describing ----------------------------------------------------------------
+def _load_metadata(path: Path) -> dict[str, Any] | None:
+    meta = path / 'metadata.yaml'
+    if not meta.is_file():
+        return None
+    try:
+        doc = YAML(typ='safe').load(meta.read_text('utf8'))
+        info = doc['rosbag2_bagfile_information']
+        if not isinstance(info, dict):
+            raise TypeError('not a mapping')
+    except (YAMLError, OSError, KeyError, TypeError) as exc:
+        raise BagError(f'{meta}: not a rosbag2 metadata file ({exc})') from None
+    return info
+
+
+def bag_files(path: str | Path) -> list[Path]:
+    """The storage files of a bag, in recording order.
+
+    ``path`` is a bag directory (its ``metadata.yaml`` lists the files; without it, every
+    ``.mcap`` in the directory, in natural order) or a single ``.mcap`` file.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise BagError(f'bag {path} does not exist')
+    if path.is_file():
+        return [path]
+    info = _load_metadata(path)
+    if info is not None:
+        if str(info.get('storage_identifier', 'mcap')) != 'mcap':
+            raise BagError(f'bag {path}: storage {info.get("storage_identifier")!r} is not '
+                           'supported (only mcap)')
+        files = [path / str(name) for name in info.get('relative_file_paths') or []]
+        missing = [f.name for f in files if not f.is_file()]
+        if missing:
+            raise BagError(f'bag {path}: file(s) listed in metadata.yaml missing: '
+                           + ', '.join(missing))
+        if not files:
+            raise BagError(f'bag {path}: metadata.yaml lists no storage file')
+        return files
+    files = sorted((*path.glob('*.mcap'), *path.glob('*.mcap.zstd')), key=_natural_key)
+    if not files:
+        raise BagError(f'{path} is not a bag (no metadata.yaml, no .mcap file)')
+    return files
+
+
+def _natural_key(path: Path) -> tuple[Any, ...]:
+    import re
+    return tuple(int(part) if part.isdigit() else part
+                 for part in re.split(r'(\d+)', path.name))
+
+
+def _open(stack: ExitStack, path: Path) -> IO[bytes]:
+    stream: IO[bytes] = stack.enter_context(path.open('rb'))
+    if path.suffix == '.zstd':
+        stream = stack.enter_context(zstandard.ZstdDecompressor().stream_reader(stream))
+    return stream
+
+
+def _summary_info(path: Path, files: list[Path]) -> BagInfo:
+    """Describe a bag without metadata.yaml from its MCAP summaries."""
+    counts: Counter[str] = Counter()
+    types: dict[str, str] = {}
+    qos: dict[str, tuple[Qos, ...]] = {}
+    start, end = None, None
+    for file in files:
+        with ExitStack() as stack:
+            try:
+                reader = make_reader(_open(stack, file))
+                summary = reader.get_summary()
+            except _CORRUPT as exc:
+                raise BagError(f'{file}: not a readable MCAP file ({_reason(exc)})') from None
+            if summary is None or summary.statistics is None:
+                raise BagError(f'{file}: MCAP file without summary (truncated: recording '
+                               'not closed?)')
+            stats = summary.statistics
+            for cid, channel in summary.channels.items():
+                schema = summary.schemas.get(channel.schema_id)
+                types.setdefault(channel.topic, schema.name if schema else '')
+                counts[channel.topic] += stats.channel_message_counts.get(cid, 0)
+                if channel.topic not in qos:
+                    qos[channel.topic] = _channel_qos(channel)
+            if stats.message_count:
+                start = stats.message_start_time if start is None \
+                    else min(start, stats.message_start_time)
+                end = stats.message_end_time if end is None \
+                    else max(end, stats.message_end_time)
+    topics = {name: TopicInfo(name, types[name], counts[name], qos[name]) for name in types}
+    start = start or 0
+    return BagInfo(path, tuple(files), topics, sum(counts.values()), start,
+                   (end or start) - start)
+
+
+def _channel_qos(channel: Channel) -> tuple[Qos, ...]:
+    text = channel.metadata.get('offered_qos_profiles', '')
+    try:
+        return tuple(parse_qos(text))
+    except (ReaderError, KeyError, TypeError):
+        return ()
+
+
+def read_info(path: str | Path) -> BagInfo:
+    """Describe the bag at ``path``: topics, types, counts, offered QoS, start and duration.
+
+    From ``metadata.yaml`` when the bag has one, else from the MCAP summary sections.
+    """
+    path = Path(path)
+    files = bag_files(path)
+    info = _load_metadata(path) if path.is_dir() else None
+    if info is None:
+        return _summary_info(path, files)
+    try:
+        topics: dict[str, TopicInfo] = {}
+        for item in info.get('topics_with_message_count') or []:
+            meta = item['topic_metadata']
+            try:
+                offered = tuple(parse_qos(meta.get('offered_qos_profiles') or []))
+            except (ReaderError, KeyError, TypeError):
+                offered = ()
+            topics[meta['name']] = TopicInfo(meta['name'], meta['type'],
+                                             int(item['message_count']), offered,
+                                             meta.get('serialization_format', 'cdr'))
+        return BagInfo(path, tuple(files), topics, int(info['message_count']),
+                       int(info['starting_time']['nanoseconds_since_epoch']),
+                       int(info['duration']['nanoseconds']), True,
+                       str(info.get('compression_mode') or ''))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise BagError(f'{path / "metadata.yaml"}: incomplete rosbag2 metadata '
+                       f'(missing {exc})') from None
+
+
+# -- reading ----------------------------------------------------------------------------------
+def _reason(exc: BaseException) -> str:
+    text = str(exc).splitlines()[0] if str(exc) else ''
+    return f'{type(exc).__name__}: {text}' if text else type(exc).__name__
+
+
+def _iter_file(file: Path, topics: set[str] | None, stack: ExitStack,
+               types: dict[str, str], decompress: bool) -> Iterator[BagMessage]:
+    try:
+        reader = make_reader(_open(stack, file))
+    except _CORRUPT as exc:
+        raise BagError(f'{file}: not a readable MCAP file ({_reason(exc)})') from None
+    unzstd = zstandard.ZstdDecompressor() if decompress else None
+    try:
+        schema: Schema | None
+        for schema, channel, message in reader.iter_messages(
+                topics=sorted(topics) if topics is not None else None, log_time_order=True):
+            msgtype = schema.name if schema is not None and schema.name \
+                else types.get(channel.topic, '')
+            data = message.data if unzstd is None else unzstd.decompress(message.data)
+            yield BagMessage(channel.topic, msgtype, message.log_time, data)
+    except _CORRUPT as exc:
+        raise BagError(f'{file}: truncated or corrupt MCAP file ({_reason(exc)})') from None
+
+
+def read_messages(path: str | Path, *, topics: Iterable[str] | None = None,
+                  check_counts: bool = True) -> Iterator[BagMessage]:
+    """Yield every message of the bag at ``path`` (all its files) in log-time order.
+
+    ``topics`` restricts the read to those topics. With ``check_counts`` (default) the messages
+    read per topic are compared with ``metadata.yaml`` (or the MCAP statistics) and a mismatch
+    raises :class:`BagError` at the end of the iteration. The bag is located and described
+    eagerly: a missing path or a non-bag raises at the call, not at the first ``next()``.
+    """
+    path = Path(path)
+    info = read_info(path)
+    wanted = set(topics) if topics is not None else None
+    return _read(info, wanted, check_counts)
+
+
+def _read(info: BagInfo, wanted: set[str] | None, check: bool) -> Iterator[BagMessage]:
+    types = {name: t.type for name, t in info.topics.items()}
+    seen: Counter[str] = Counter()
+    with ExitStack() as stack:
+        iters = [_iter_file(f, wanted, stack, types, info.compression_mode == 'message')
+                 for f in info.files]
+        merged = iters[0] if len(iters) == 1 else heapq.merge(
+            *iters, key=lambda m: m.log_time_ns)
+        for msg in merged:
+            seen[msg.topic] += 1
+            yield msg
+    if not check:
+        return
+    expected = {name: t.count for name, t in info.topics.items()
+                if wanted is None or name in wanted}
+    bad = sorted(f'{name} {seen.get(name, 0)}/{count}' for name, count in expected.items()
+                 if seen.get(name, 0) != count)
+    bad += sorted(f'{name} {count}/0' for name, count in seen.items() if name not in expected)
+    if bad:
+        source = 'metadata.yaml' if info.from_metadata else 'MCAP statistics'
+        raise BagError(f'bag {info.path}: messages read/expected by {source} differ: '
+                       + ', '.join(bad))
+
+
+def decode(msgtype: str, raw: bytes | memoryview, typestore: Typestore | None = None) -> Any:
+    """Deserialize CDR bytes of ``msgtype`` (``pkg/msg/Type``) into a rosbags message object.
+
+    Uses the ROS 2 Jazzy typestore unless ``typestore`` is given.
+    """
+    store = typestore if typestore is not None else default_typestore()
+    try:
+        return store.deserialize_cdr(raw, msgtype)
+    except KeyError:
+        raise BagError(f'message type {msgtype} is unknown to the typestore') from None
+    except (AssertionError, ValueError, IndexError, struct.error) as exc:
+        raise BagError(f'cannot decode a {msgtype} message ({_reason(exc)})') from None

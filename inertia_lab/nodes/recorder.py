@@ -1,0 +1,471 @@
+"""``recorder``: record lab topics into a rosbag2 MCAP bag (the lab's ``ros2 bag record``).
+
+Subscribes raw (serialized CDR, no deserialization) to every lab topic of
+:data:`inertia_lab.topics.TOPICS` at start, with the QoS of its registry profile (latched topics
+transient-local, so that states published before the recorder started are still recorded), and
+every 0.5 s looks for further topics, subscribing with a QoS adapted to the publishers' offered
+QoS (transient-local if all publishers offer it, reliable if all offer it). The publishers'
+offered QoS profiles are stored in the bag. Log time = the node clock at receive (int ns; lab
+time with ``use_sim_time``).
+
+Readiness: once subscribed to every lab topic it publishes the latched std_msgs/String
+``/recorder/status`` = ``'recording <bag path>'`` and prints the same line on stdout.
+
+SIGINT and SIGTERM close the bag cleanly (MCAP summary + metadata.yaml) after draining the
+messages already received, and print per-topic counts (received, written).
+
+Usage: ``recorder [-o DIR] [--all | --topics T ...] [--exclude-regex R] [--ros-args ...]``
+"""
+
+from __future__ import annotations
+
+from inertia_lab.ros.env import apply_ros_defaults
+
+apply_ros_defaults()
+
+import argparse  # noqa: E402
+import datetime  # noqa: E402
+import importlib  # noqa: E402
+import json  # noqa: E402
+import re  # noqa: E402
+import shutil  # noqa: E402
+import signal  # noqa: E402
+import sys  # noqa: E402
+import threading  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable, Sequence  # noqa: E402
+from dataclasses import dataclass, field  # noqa: E402
+from pathlib import Path  # noqa: E402
+from types import FrameType  # noqa: E402
+from typing import Any, NoReturn  # noqa: E402
+
+import rclpy  # noqa: E402
+from rclpy.duration import Duration, Infinite  # noqa: E402
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E402
+                       ReliabilityPolicy)
+from rclpy.signals import SignalHandlerOptions  # noqa: E402
+from rclpy.utilities import remove_ros_args  # noqa: E402
+from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,  # noqa: E402
+                                QosReliability, QosTime)
+
+from inertia_lab.bag.writer import BagWriter  # noqa: E402
+from inertia_lab.errors import BagError  # noqa: E402
+from inertia_lab.ros import qos as lab_qos  # noqa: E402
+from inertia_lab.topics import TOPICS  # noqa: E402
+
+__all__ = ['DISCOVERY_PERIOD_S', 'MATCHED_SERVICE', 'NODE_NAME', 'STATUS_TOPIC', 'Recorder', 'default_output',
+           'main', 'parse_args', 'qos_to_bag', 'recorder_subscribed']
+
+NODE_NAME = 'recorder'
+#: Latched std_msgs/String 'recording <path>', published once subscribed to every lab topic.
+STATUS_TOPIC = '/recorder/status'
+#: Trigger service answering a JSON map topic → matched publisher count.
+MATCHED_SERVICE = '~/matched_publishers'
+#: Period of the topic discovery (s).
+DISCOVERY_PERIOD_S = 0.5
+#: Depth of the subscriptions to discovered (non-lab) topics (messages).
+DISCOVERED_DEPTH = 1000
+#: Topics left out of the default selection (recorded with --all or --topics).
+_INFRA_TOPICS = frozenset({'/rosout', '/parameter_events'})
+#: Longest drain of already-received messages at shutdown (s).
+_DRAIN_S = 1.0
+#: Longest wait of one executor turn (s): bounds the reaction time to SIGINT/SIGTERM.
+_SPIN_S = 0.1
+
+_PROFILES: dict[str, QoSProfile] = {
+    'sensor': lab_qos.SENSOR_STREAM, 'latched': lab_qos.LATCHED,
+    'status': lab_qos.STATUS, 'clock': lab_qos.CLOCK,
+}
+
+
+# -- CLI ----------------------------------------------------------------------------------------
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        print(f'ERROR: {message}', file=sys.stderr)
+        raise SystemExit(1)
+
+
+def default_output(now: datetime.datetime | None = None) -> Path:
+    """The default bag directory: ``bags/inertia_lab_YYYYmmdd_HHMMSS`` (local time)."""
+    now = now or datetime.datetime.now()
+    return Path('bags') / now.strftime('inertia_lab_%Y%m%d_%H%M%S')
+
+
+def parse_args(argv: Sequence[str]) -> argparse.Namespace:
+    """Parse the recorder's own arguments (ROS arguments removed, no program name)."""
+    parser = _Parser(prog='recorder', description='Record lab topics into a rosbag2 MCAP bag.')
+    parser.add_argument('-o', '--output', type=Path, default=None,
+                        help='bag directory to create (must not exist); default '
+                             'bags/inertia_lab_YYYYmmdd_HHMMSS')
+    sel = parser.add_mutually_exclusive_group()
+    sel.add_argument('-a', '--all', action='store_true',
+                     help='also record /rosout and /parameter_events (default: the lab topics '
+                          'and every further discovered topic except those two)')
+    sel.add_argument('--topics', nargs='+', metavar='T', default=None,
+                     help='record only these topics')
+    parser.add_argument('-e', '--exclude-regex', metavar='R', default=None,
+                        help='do not record topics whose name matches R (re.search)')
+    args = parser.parse_args(list(argv))
+    if args.exclude_regex is not None:
+        try:
+            args.exclude = re.compile(args.exclude_regex)
+        except re.error as exc:
+            parser.error(f'--exclude-regex {args.exclude_regex!r}: {exc}')
+    else:
+        args.exclude = None
+    if args.topics is not None:
+        bad = [t for t in args.topics if not t.startswith('/')]
+        if bad:
+            parser.error('--topics: names must be absolute (start with /): ' + ' '.join(bad))
+    if args.output is None:
+        args.output = default_output()
+    if args.output.exists():
+        parser.error(f'output {args.output} exists already; not overwriting it')
+    return args
+
+
+# -- QoS --------------------------------------------------------------------------------------
+def _enum(cls: Any, value: Any, unknown: Any) -> Any:
+    try:
+        return cls(int(value))
+    except (ValueError, TypeError):
+        return unknown
+
+
+def _qos_time(duration: Duration) -> QosTime:
+    nanoseconds = duration.nanoseconds
+    if nanoseconds <= 0 or nanoseconds >= Infinite.nanoseconds:
+        # rosbag2's encoding of 'infinite' (RMW_DURATION_INFINITE / unspecified).
+        return QosTime(0, 0) if nanoseconds <= 0 else QosTime(2147483647, 4294967295)
+    return QosTime(nanoseconds // 1_000_000_000, nanoseconds % 1_000_000_000)
+
+
+def qos_to_bag(profile: QoSProfile) -> Qos:
+    """Convert an rclpy QoS profile into the rosbags record stored in ``offered_qos_profiles``."""
+    return Qos(_enum(QosHistory, profile.history, QosHistory.UNKNOWN), int(profile.depth),
+               _enum(QosReliability, profile.reliability, QosReliability.UNKNOWN),
+               _enum(QosDurability, profile.durability, QosDurability.UNKNOWN),
+               _qos_time(profile.deadline), _qos_time(profile.lifespan),
+               _enum(QosLiveliness, profile.liveliness, QosLiveliness.UNKNOWN),
+               _qos_time(profile.liveliness_lease_duration),
+               bool(profile.avoid_ros_namespace_conventions))
+
+
+def _adapted_qos(offered: Sequence[QoSProfile], depth: int) -> QoSProfile:
+    """Reliable / transient-local only if every publisher offers it (always compatible)."""
+    reliable = bool(offered) and all(
+        p.reliability == ReliabilityPolicy.RELIABLE for p in offered)
+    latched = bool(offered) and all(
+        p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=(ReliabilityPolicy.RELIABLE if reliable
+                                   else ReliabilityPolicy.BEST_EFFORT),
+                      durability=(DurabilityPolicy.TRANSIENT_LOCAL if latched
+                                  else DurabilityPolicy.VOLATILE))
+
+
+def _compatible(requested: QoSProfile, offered: Sequence[QoSProfile]) -> bool:
+    for pub in offered:
+        if requested.reliability == ReliabilityPolicy.RELIABLE \
+                and pub.reliability != ReliabilityPolicy.RELIABLE:
+            return False
+        if requested.durability == DurabilityPolicy.TRANSIENT_LOCAL \
+                and pub.durability != DurabilityPolicy.TRANSIENT_LOCAL:
+            return False
+    return True
+
+
+def _import_type(msgtype: str) -> type:
+    """``pkg/msg/Type`` → the rclpy message class; raise ValueError if it cannot be imported."""
+    parts = msgtype.split('/')
+    if len(parts) != 3 or parts[1] != 'msg':
+        raise ValueError(f'not a message type: {msgtype!r}')
+    try:
+        return getattr(importlib.import_module(f'{parts[0]}.msg'), parts[2])
+    except (ImportError, AttributeError) as exc:
+        raise ValueError(f'cannot import {msgtype}: {exc}') from None
+
+
+# -- the node -----------------------------------------------------------------------------------
+@dataclass
+class _TopicRecord:
+    name: str
+    msgtype: str
+    qos: QoSProfile
+    subscription: Any
+    received: int = 0
+    written: int = 0
+    offered: list[Qos] | None = None
+    errors: int = 0
+
+
+@dataclass
+class _Selection:
+    lab_only_listed: tuple[str, ...] | None = None
+    include_infra: bool = False
+    exclude: re.Pattern[str] | None = None
+    own: frozenset[str] = field(default_factory=lambda: frozenset({STATUS_TOPIC}))
+
+    def wants(self, name: str) -> bool:
+        if name in self.own:
+            return False
+        if self.exclude is not None and self.exclude.search(name):
+            return False
+        if self.lab_only_listed is not None:
+            return name in self.lab_only_listed
+        if any(part.startswith('_') for part in name.split('/')):
+            return False  # hidden topics (e.g. /_action/...)
+        return self.include_infra or name not in _INFRA_TOPICS
+
+
+class Recorder:
+    """The recording logic of the ``recorder`` node: subscriptions, discovery, the bag."""
+
+    def __init__(self, node: Node, writer: BagWriter, selection: _Selection) -> None:
+        """Subscribe to the selected lab topics now and start the discovery timer."""
+        self.node = node
+        self.writer = writer
+        self.selection = selection
+        self.records: dict[str, _TopicRecord] = {}
+        self._warned: set[str] = set()
+        self.closing = False
+        for item in TOPICS:
+            if selection.wants(item.name):
+                self._subscribe(item.name, item.type, _PROFILES[item.qos])
+        self._timer = node.create_timer(DISCOVERY_PERIOD_S, self.discover)
+        self._status = node.create_publisher(_import_type('std_msgs/msg/String'),
+                                             STATUS_TOPIC, lab_qos.LATCHED)
+        from std_srvs.srv import Trigger
+        node.create_service(Trigger, MATCHED_SERVICE, self._on_matched)
+
+    def matched_publishers(self) -> dict[str, int]:
+        """Topic → publishers its subscription has matched at the DDS level."""
+        return {name: r.subscription.get_publisher_count() for name, r in self.records.items()}
+
+    def _on_matched(self, _request: Any, response: Any) -> Any:
+        # A launcher starts lab time only once every publisher it started is matched here:
+        # the graph can show both endpoints before DDS has matched them.
+        response.success = True
+        response.message = json.dumps(self.matched_publishers())
+        return response
+
+    # readiness
+    def announce(self) -> str:
+        """Publish (latched) and print 'recording <path>'; return the line."""
+        line = f'recording {self.writer.path}'
+        msg = self._status.msg_type()
+        msg.data = line
+        self._status.publish(msg)
+        print(f'recorder: {line}', flush=True)
+        return line
+
+    # subscriptions
+    def _subscribe(self, name: str, msgtype: str, qos: QoSProfile) -> bool:
+        if not self.writer.knows_type(msgtype):
+            self._warn_once(name, f'not recording {name}: type {msgtype} is unknown to the '
+                                  'bag typestore')
+            return False
+        try:
+            cls = _import_type(msgtype)
+        except ValueError as exc:
+            self._warn_once(name, f'not recording {name}: {exc}')
+            return False
+        callback: Callable[[bytes], None] = (lambda data, topic=name: self._on_message(
+            topic, data))
+        sub = self.node.create_subscription(cls, name, callback, qos, raw=True)
+        old = self.records.get(name)
+        if old is not None:
+            self.node.destroy_subscription(old.subscription)
+            old.subscription, old.qos = sub, qos
+        else:
+            self.records[name] = _TopicRecord(name, msgtype, qos, sub)
+        return True
+
+    def _warn_once(self, key: str, text: str) -> None:
+        if key not in self._warned:
+            self._warned.add(key)
+            self.node.get_logger().warning(text)
+
+    def discover(self) -> None:
+        """Subscribe to new selected topics; re-subscribe where publishers' QoS is weaker."""
+        if self.closing:
+            return
+        for name, types in self.node.get_topic_names_and_types():
+            if not self.selection.wants(name):
+                continue
+            record = self.records.get(name)
+            if record is None and len(types) != 1:
+                self._warn_once(name, f'not recording {name}: several types {types}')
+                continue
+            infos = self.node.get_publishers_info_by_topic(name)
+            offered = [info.qos_profile for info in infos]
+            if not offered:
+                continue
+            if record is None:
+                qos = _adapted_qos(offered, DISCOVERED_DEPTH)
+                if self._subscribe(name, types[0], qos):
+                    self.node.get_logger().info(
+                        f'recording {name} ({types[0]}, {_describe(qos)})')
+            elif not _compatible(record.qos, offered):
+                qos = _adapted_qos(offered, record.qos.depth)
+                self.node.get_logger().warning(
+                    f'{name}: publishers offer weaker QoS than {_describe(record.qos)}; '
+                    f're-subscribing {_describe(qos)}')
+                self._subscribe(name, record.msgtype, qos)
+
+    def _offered(self, record: _TopicRecord) -> list[Qos]:
+        infos = self.node.get_publishers_info_by_topic(record.name)
+        if infos:
+            return [qos_to_bag(info.qos_profile) for info in infos]
+        return [qos_to_bag(record.qos)]
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        record = self.records[topic]
+        record.received += 1
+        stamp = self.node.get_clock().now().nanoseconds
+        if record.offered is None:
+            try:
+                record.offered = self._offered(record)
+            except Exception as exc:  # noqa: BLE001 - never lose the message for metadata
+                self._warn_once(f'qos:{topic}', f'{topic}: offered QoS unknown ({exc})')
+                record.offered = [qos_to_bag(record.qos)]
+        try:
+            self.writer.write(topic, record.msgtype, stamp, data, record.offered)
+        except BagError as exc:
+            record.errors += 1
+            self._warn_once(f'write:{topic}', f'{exc}')
+            return
+        record.written += 1
+
+    @property
+    def received(self) -> int:
+        """Messages received in total."""
+        return sum(r.received for r in self.records.values())
+
+    def stop_discovery(self) -> None:
+        """Stop looking for new topics (at shutdown)."""
+        self.closing = True
+        self._timer.cancel()
+
+    def summary(self) -> str:
+        """Per-topic counts, one line per topic."""
+        width = max((len(n) for n in self.records), default=10)
+        lines = [f'  {r.name:<{width}}  received {r.received:>8}  written {r.written:>8}'
+                 for r in sorted(self.records.values(), key=lambda r: r.name)]
+        total_r = sum(r.received for r in self.records.values())
+        total_w = sum(r.written for r in self.records.values())
+        lines.append(f'  {"total":<{width}}  received {total_r:>8}  written {total_w:>8}')
+        return '\n'.join(lines)
+
+
+def _describe(qos: QoSProfile) -> str:
+    rel = 'reliable' if qos.reliability == ReliabilityPolicy.RELIABLE else 'best-effort'
+    dur = 'transient-local' if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL \
+        else 'volatile'
+    return f'{rel}, {dur}, depth {qos.depth}'
+
+
+def recorder_subscribed(node: Node, topics: Sequence[str] | None = None,
+                        recorder_name: str = NODE_NAME) -> bool:
+    """True if ``node`` sees a subscription of the recorder on every topic of ``topics``.
+
+    Default: every lab topic. For a launcher that must not publish before the recorder listens.
+    """
+    names = [t.name for t in TOPICS] if topics is None else list(topics)
+    for name in names:
+        infos = node.get_subscriptions_info_by_topic(name)
+        if not any(info.node_name == recorder_name for info in infos):
+            return False
+    return True
+
+
+def _make_executor() -> Any:
+    try:
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    except Exception:  # noqa: BLE001 - any failure: the portable executor
+        return SingleThreadedExecutor()
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Entry point of ``recorder``; returns the exit code (0, or 1 with ``ERROR:``)."""
+    argv = list(sys.argv if args is None else args)
+    try:
+        own_args = remove_ros_args(argv)[1:]
+    except Exception as exc:  # noqa: BLE001 - rclpy's UnknownROSArgsError and kin
+        print(f'ERROR: bad --ros-args: {str(exc).splitlines()[0]}', file=sys.stderr)
+        return 1
+    options = parse_args(own_args)
+    selection = _Selection(
+        lab_only_listed=tuple(options.topics) if options.topics is not None else None,
+        include_infra=bool(options.all), exclude=options.exclude)
+    writer = BagWriter(options.output)
+    try:
+        writer.open()
+    except BagError as exc:
+        print(f'ERROR: {exc}', file=sys.stderr)
+        return 1
+
+    stop = threading.Event()
+
+    def on_signal(_signum: int, _frame: FrameType | None) -> None:
+        stop.set()
+
+    # rclpy's own handlers would raise KeyboardInterrupt anywhere (even inside a bag write):
+    # ours only set a flag, checked between two executor turns (at most _SPIN_S apart).
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # noqa: BLE001 - e.g. malformed --ros-args
+        writer.close()
+        shutil.rmtree(writer.path, ignore_errors=True)
+        print(f'ERROR: cannot initialize ROS: {str(exc).splitlines()[0]}', file=sys.stderr)
+        return 1
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    node: Node | None = None
+    recorder: Recorder | None = None
+    try:
+        node = Node(NODE_NAME)
+        recorder = Recorder(node, writer, selection)
+        executor = _make_executor()
+        executor.add_node(node)
+        recorder.announce()
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=_SPIN_S)
+        _drain(executor, recorder)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        close_error: BagError | None = None
+        try:
+            writer.close()
+        except BagError as exc:
+            close_error = exc
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    if close_error is not None:
+        print(f'ERROR: {close_error}', file=sys.stderr)
+        return 1
+    if recorder is not None:
+        print(f'recorder: closed {writer.path} ({writer.message_count} messages)\n'
+              + recorder.summary(), flush=True)
+    return 0
+
+
+def _drain(executor: Any, recorder: Recorder) -> None:
+    """Handle the messages already received (until none for 50 ms, at most 1 s)."""
+    recorder.stop_discovery()
+    deadline = time.monotonic() + _DRAIN_S
+    while rclpy.ok() and time.monotonic() < deadline:
+        before = recorder.received
+        executor.spin_once(timeout_sec=0.05)
+        if recorder.received == before:
+            break
+
+
+if __name__ == '__main__':
+    sys.exit(main())

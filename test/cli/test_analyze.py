@@ -1,0 +1,78 @@
+"""``inertia-lab analyze``: a bag in, the session's results and Tables 4/5/3 out."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'estimation'))
+
+from synthetic import make_drop  # noqa: E402
+
+from inertia_lab.bag.writer import BagWriter, default_typestore  # noqa: E402
+from inertia_lab.cli.analyze import analyze_bag, decode_joint_state  # noqa: E402
+from inertia_lab.cli.main import main  # noqa: E402
+from inertia_lab.report.tables import format_gravitational  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+NS = 1_000_000_000
+
+
+def _bag(path: Path) -> Path:
+    ts = default_typestore()
+    JS, Header, Time = (ts.types[t] for t in (
+        'sensor_msgs/msg/JointState', 'std_msgs/msg/Header', 'builtin_interfaces/msg/Time'))
+    d = make_drop('IV', noise_counts=0.1, seed=2)
+    with BagWriter(path) as bag:
+        t0 = int(d.stamps[0])
+        bag.write('/transmission/gear', 'std_msgs/msg/String', t0 - 1,
+                  ts.serialize_cdr(ts.types['std_msgs/msg/String'](data='IV'),
+                                   'std_msgs/msg/String'))
+        bag.write('/rig/drop_mass', 'std_msgs/msg/Float64', t0 - 1,
+                  ts.serialize_cdr(ts.types['std_msgs/msg/Float64'](data=600.0),
+                                   'std_msgs/msg/Float64'))
+        for s, p, v in zip(d.stamps.tolist(), d.position.tolist(), d.velocity.tolist()):
+            m = JS(header=Header(stamp=Time(sec=s // NS, nanosec=s % NS), frame_id='rs38'),
+                   name=['drive_sprocket'], position=np.array([p]), velocity=np.array([v]),
+                   effort=np.array([math.nan]))
+            bag.write('/drive_wheel/joint_states', 'sensor_msgs/msg/JointState', s,
+                      ts.serialize_cdr(m, 'sensor_msgs/msg/JointState'))
+    return path
+
+
+def test_the_fast_joint_state_decoder_agrees_with_the_typestore() -> None:
+    ts = default_typestore()
+    JS, Header, Time = (ts.types[t] for t in (
+        'sensor_msgs/msg/JointState', 'std_msgs/msg/Header', 'builtin_interfaces/msg/Time'))
+    m = JS(header=Header(stamp=Time(sec=7, nanosec=123), frame_id='abc'),
+           name=['a', 'drive_sprocket'], position=np.array([1.5, -2.25]),
+           velocity=np.array([0.1, 3.0]), effort=np.array([]))
+    raw = ts.serialize_cdr(m, 'sensor_msgs/msg/JointState')
+    assert decode_joint_state(raw) == (7, 123, ['a', 'drive_sprocket'], (1.5, -2.25),
+                                       (0.1, 3.0))
+
+
+def test_analyze_finds_the_drop_and_prints_json_and_tables(tmp_path: Path, capsys) -> None:
+    bag = _bag(tmp_path / 'bag')
+    result = analyze_bag(bag, ROOT / 'config' / 'lab.yaml')['gravitational']
+    (run,) = result['runs']
+    assert run['valid'] and run['i_echiv_kg_m2'] == pytest.approx(840.0, rel=0.01)
+    assert result['gears']['IV']['runs'][0]['i_echiv_kg_m2'] == run['i_echiv_kg_m2']
+    text = format_gravitational(result, {'IV': 840.0})
+    assert 'Table 5 analogue' in text and 'error %' in text
+    assert main(['analyze', str(bag), '--json']) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out['gravitational']['runs'][0]['i_echiv_kg_m2'] == run['i_echiv_kg_m2']
+    assert main(['analyze', str(bag), '--truth']) == 0
+    assert 'Table 3 analogue' in capsys.readouterr().out
+
+
+def test_a_missing_bag_is_one_error_line_and_exit_1(tmp_path: Path, capsys) -> None:
+    assert main(['analyze', str(tmp_path / 'nope')]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith('ERROR: ') and 'Traceback' not in err

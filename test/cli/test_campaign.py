@@ -1,0 +1,104 @@
+"""End to end: the campaign starts every node as its own process, engages gears, drops the
+weight and records one bag; the bag holds what the instruments published, complete and
+decodable by two independent readers (rosbags and mcap_ros2)."""
+
+from __future__ import annotations
+
+import argparse
+from collections import Counter
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from inertia_lab.bag.reader import decode, read_info, read_messages
+from inertia_lab.cli.campaign import CampaignResult, run_campaign
+from inertia_lab.cli.summary import published_counts
+
+ROOT = Path(__file__).resolve().parents[2]
+SPEED = 20.0
+
+
+@pytest.fixture(scope='module')
+def campaign(tmp_path_factory: pytest.TempPathFactory) -> CampaignResult:
+    out = tmp_path_factory.mktemp('campaign') / 'bag'
+    args = argparse.Namespace(params_file=ROOT / 'config' / 'lab.yaml', output=out,
+                              speed=SPEED, real_time=False, gears=['IV', 'N'], drops=1,
+                              quiet=True)
+    return run_campaign(args)
+
+
+def test_every_gear_was_engaged_and_every_drop_completed(campaign: CampaignResult) -> None:
+    assert [run['gear'] for run in campaign.runs] == ['IV', 'N']
+    assert all(run['complete'] == 'True' for run in campaign.runs)
+
+
+def test_bag_is_a_rosbag2_v9_mcap_directory(campaign: CampaignResult) -> None:
+    meta = (campaign.bag / 'metadata.yaml').read_text()
+    assert 'version: 9' in meta and 'storage_identifier: mcap' in meta
+    with (campaign.bag / read_info(campaign.bag).files[0].name).open('rb') as stream:
+        header = make_reader(stream).get_header()
+    assert header.profile == 'ros2'
+
+
+def test_bag_holds_the_lab_topics_with_their_types(campaign: CampaignResult) -> None:
+    info = read_info(campaign.bag)
+    expected = {
+        '/drive_wheel/joint_states': 'sensor_msgs/msg/JointState',
+        '/transmission/gear': 'std_msgs/msg/String',
+        '/transmission/control_pressure': 'sensor_msgs/msg/FluidPressure',
+        '/sim/rig/joint_states': 'sensor_msgs/msg/JointState',
+        '/sim/rig/phase': 'std_msgs/msg/String',
+        '/sim/rig/run': 'diagnostic_msgs/msg/DiagnosticStatus',
+        '/rig/drop_mass': 'std_msgs/msg/Float64',
+    }
+    for name, msgtype in expected.items():
+        assert info.topics[name].type == msgtype
+        assert info.topics[name].count > 0
+
+
+def test_nothing_published_was_lost(campaign: CampaignResult) -> None:
+    published = published_counts(campaign.bag.parent / f'{campaign.bag.name}_logs')
+    recorded = read_info(campaign.bag).counts
+    for name in ('/drive_wheel/joint_states', '/sim/rig/joint_states',
+                 '/transmission/control_pressure'):
+        assert published[name] > 0
+        assert recorded[name] == published[name], name
+
+
+def test_encoder_stamps_are_regular_and_gap_free(campaign: CampaignResult) -> None:
+    stamps = []
+    for msg in read_messages(campaign.bag, topics=['/drive_wheel/joint_states']):
+        m = decode(msg.msgtype, msg.data)
+        stamps.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)
+        assert list(m.name) == ['drive_sprocket']
+    stamps.sort()
+    steps = Counter(b - a for a, b in zip(stamps, stamps[1:]))
+    assert set(steps) == {10_000_000}  # 100 Hz, no gap, no duplicate
+
+
+def test_gear_sequence_in_the_bag_follows_the_commands(campaign: CampaignResult) -> None:
+    gears = [decode(m.msgtype, m.data).data
+             for m in read_messages(campaign.bag, topics=['/transmission/gear'])]
+    assert gears[0] == 'N' and 'IV' in gears and gears[-1] == 'N'
+
+
+def test_every_message_decodes_with_rosbags_and_with_mcap_ros2(
+        campaign: CampaignResult) -> None:
+    n_rosbags = 0
+    for msg in read_messages(campaign.bag):
+        decode(msg.msgtype, msg.data)
+        n_rosbags += 1
+    n_mcap = 0
+    for path in read_info(campaign.bag).files:
+        with path.open('rb') as stream:
+            reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+            for _schema, _channel, _message, _decoded in reader.iter_decoded_messages():
+                n_mcap += 1
+    assert n_rosbags == n_mcap == read_info(campaign.bag).message_count > 0
+
+
+def test_lab_time_covers_every_run(campaign: CampaignResult) -> None:
+    run_time = sum(float(r['fall_time_s']) + float(r['rundown_time_s']) for r in campaign.runs)
+    assert campaign.lab_s >= run_time
