@@ -26,7 +26,6 @@ setup(
     maintainer_email='inertia-lab@example.org',
     description='Emulated tracked-vehicle inertia test lab on ROS 2 Jazzy (Alexa et al. 2020).',
     license='Apache-2.0',
-    tests_require=['pytest'],
     entry_points={
         'console_scripts': [
             *(f'{node} = {package_name}.nodes.{node}:main' for node in NODES),

@@ -49,6 +49,29 @@ rs38_encoder:
     seed: 0
     diagnostics_period_s: 1.0
 
+gravitational_estimator:
+  ros__parameters:
+    use_sim_time: true
+    # What the measurement assumes about the rig (the engineer's numbers, not the simulator's):
+    drum_radius_m: 0.2689       # r in Eq. 19 and Eq. 22
+    fall_height_m: 5.0          # H in Eq. 18-19 (classical method)
+    gravity_m_s2: 9.81
+    pulses_per_rev: 1024        # RS-38 lines, counted x4: q = 2 pi / 4096 rad
+    method: position            # eps1, eps2 from the position fit (velocity fit kept beside)
+    rest_time_s: 0.5            # lab time quiet at rest that arms a drop
+    stop_time_s: 1.0            # lab time quiet that means the sprocket stopped
+    rest_band_counts: 1
+    release_counts: 2
+    guard_s: 0.1                # excluded after release and around landing
+    landing_window_s: 1.0
+    landing_k: 4.0
+    tail_fraction: 0.2          # run-down below 20 % of the landing speed is left out
+    max_fall_s: 600.0
+    max_rundown_s: 300.0
+    min_fit_samples: 20
+    update_period_s: 0.5
+    diagnostics_period_s: 1.0
+
 campaign:
   ros__parameters:
     gears: ["N", "I", "II", "III", "IV"]
@@ -57,3 +80,55 @@ campaign:
     settle_before_release_s: 1.0   # lab time at rest after a gear is engaged
     settle_after_stop_s: 1.0       # lab time at rest after the sprocket stops
     run_timeout_s: 600.0           # lab time; a run that has not stopped by then fails
+
+# Three-wire pendulum of Section 5.2 with the 3DM-GX1 (Table 6). Geometry and platform mass are
+# the paper's; damping and sensor noise figures are illustrative assumptions.
+gx1_imu:
+  ros__parameters:
+    use_sim_time: true
+    part: platform              # or a part of config/parts_catalog.yaml (set between swings)
+    catalog_path: ""            # "": config/parts_catalog.yaml (source tree or package share)
+    platform_radius_m: 0.345    # R (paper)
+    disk_radius_m: 0.18         # r (paper)
+    wire_length_m: 3.22         # L (paper)
+    platform_mass_kg: 13.7      # m_p (paper)
+    platform_inertia_kg_m2: 0.6968574194863997  # exact-geometry small-angle period 3.25577 s
+    gravity_m_s2: 9.81
+    viscous_damping_n_m_s: 2.0e-3   # illustrative: about -15 % amplitude over 20 oscillations
+    drag_damping_n_m_s2: 2.0e-3     # illustrative
+    initial_twist_deg: 25.0     # paper: 20-25 deg
+    min_rest_s: 2.0             # lab time at rest after ~/stop before ~/swing is accepted
+    sample_rate_hz: 100.0
+    gyro_bias_deg_s: 0.7        # illustrative
+    gyro_arw_deg_sqrt_h: 3.5
+    bias_model: gauss_markov
+    bias_instability_deg_s: 0.05  # illustrative
+    bias_tau_s: 300.0             # illustrative
+    gyro_lsb_deg_s: 0.0091552734375   # 600 deg/s over 16 bit
+    yaw_noise_deg: 0.1          # illustrative
+    tilt_noise_deg: 0.05        # illustrative
+    accel_noise_m_s2: 0.02      # illustrative
+    accel_lsb_m_s2: 0.0014968872070312501  # 10 g over 16 bit
+    seed: 0
+    diagnostics_period_s: 1.0
+
+pendulum_estimator:
+  ros__parameters:
+    use_sim_time: true
+    catalog_path: ""            # part masses, radii, counts, ratios (same catalog as gx1_imu)
+    platform_radius_m: 0.345
+    disk_radius_m: 0.18
+    wire_length_m: 3.22
+    platform_mass_kg: 13.7
+    gravity_m_s2: 9.81
+    samples_per_series: 10      # paper: 10 samples ...
+    oscillations_per_sample: 20 # ... of 20 oscillations (Eq. 33)
+    hysteresis_rad_s: 0.05
+    fit_half_window_s: 0.4      # about T/8
+    max_gap_s: 0.05
+    min_period_s: 0.5
+    max_period_s: 20.0
+    max_interval_deviation: 0.25
+    motion_threshold_rad_s: 0.1 # |rate| above: swinging
+    rest_duration_s: 1.0        # |rate| below for this long: at rest (swing over)
+    diagnostics_period_s: 1.0

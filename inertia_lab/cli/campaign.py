@@ -13,7 +13,6 @@ import json
 import datetime as dt
 import os
 import sys
-import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -95,25 +94,23 @@ def run_campaign(args: argparse.Namespace) -> CampaignResult:
 def _run(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim_time: bool,
          env: dict[str, str], say: Any) -> CampaignResult:
     from inertia_lab.cli.launch import ProcessGroup
+    from inertia_lab.cli.operator import operator_session
     os.environ.update(env)
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-
-    from inertia_lab.cli.operator import LabOperator
 
     log_dir = bag.parent / f'{bag.name}_logs'
     group = ProcessGroup(log_dir, env)
     ros = ['--ros-args', '--params-file', str(params_file),
            '-p', f'use_sim_time:={"true" if sim_time else "false"}']
     result = CampaignResult(bag)
-    rclpy.init()
-    operator = LabOperator(sim_time)
-    executor = SingleThreadedExecutor()
-    executor.add_node(operator)
-    stop = threading.Event()
-    spinner = threading.Thread(target=_spin, args=(executor, stop), daemon=True)
-    spinner.start()
+    with operator_session(sim_time) as operator:
+        _drive(plan, params_file, bag, speed, sim_time, say, group, ros, operator, result)
+    return result
+
+
+def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim_time: bool,
+           say: Any, group: Any, ros: list[str], operator: Any, result: CampaignResult) -> None:
     wall0 = time.monotonic()
+    log_dir = group.log_dir
     try:
         say(f'recording to {bag}  (logs: {log_dir})')
         group.start('recorder', 'inertia_lab.nodes.recorder',
@@ -152,11 +149,6 @@ def _run(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim_t
         _hold_lab_time(operator, group, sim_time)
         group.stop_all(['rs38_encoder', 'gear_select', 'lab_clock'])
         group.stop('recorder', timeout_s=30.0)
-        stop.set()
-        spinner.join(timeout=2.0)
-        operator.destroy_node()
-        rclpy.try_shutdown()
-    return result
 
 
 def _hold_lab_time(operator: Any, group: Any, sim_time: bool) -> None:
@@ -168,16 +160,6 @@ def _hold_lab_time(operator: Any, group: Any, sim_time: bool) -> None:
         except InertiaLabError:
             pass
     time.sleep(DRAIN_S)
-
-
-def _spin(executor: Any, stop: threading.Event) -> None:
-    while not stop.is_set():
-        try:
-            executor.spin_once(timeout_sec=0.05)
-        except Exception:  # shutting down
-            if stop.is_set():
-                return
-            raise
 
 
 def _check(group: Any) -> None:

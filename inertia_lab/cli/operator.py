@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -25,7 +26,7 @@ from std_srvs.srv import Trigger
 from inertia_lab.errors import InertiaLabError
 from inertia_lab.ros.qos import LATCHED
 
-__all__ = ['LabOperator', 'OperatorError']
+__all__ = ['LabOperator', 'OperatorError', 'operator_session']
 
 
 class OperatorError(InertiaLabError):
@@ -165,3 +166,36 @@ class LabOperator(Node):
                     not any(i.node_name == publisher for i in pubs):
                 missing.append(name)
         return missing
+
+
+@contextmanager
+def operator_session(use_sim_time: bool, wall_timeout_s: float = 60.0) -> Iterator[LabOperator]:
+    """rclpy initialised, a :class:`LabOperator` spinning in a background thread; all torn
+    down on exit. The caller's thread blocks in ``wait_for``; callbacks run in the thread."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    rclpy.init()
+    operator = LabOperator(use_sim_time, wall_timeout_s)
+    executor = SingleThreadedExecutor()
+    executor.add_node(operator)
+    stop = threading.Event()
+
+    def spin() -> None:
+        while not stop.is_set():
+            try:
+                executor.spin_once(timeout_sec=0.05)
+            except Exception:  # shutting down
+                if stop.is_set():
+                    return
+                raise
+
+    thread = threading.Thread(target=spin, daemon=True)
+    thread.start()
+    try:
+        yield operator
+    finally:
+        stop.set()
+        thread.join(timeout=2.0)
+        operator.destroy_node()
+        rclpy.try_shutdown()

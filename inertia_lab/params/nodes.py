@@ -12,6 +12,8 @@ from typing import Any
 from inertia_lab.instruments.gear_select import GearSelectorConfig
 from inertia_lab.instruments.hydraulics import PressureCurve, PressureModel
 from inertia_lab.instruments.rs38 import EncoderConfig
+from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
+from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, PENDULUM_SIM_SPECS
 from inertia_lab.params.spec import GEARS, ParamSpec
 from inertia_lab.physics.rig import STANDARD_GRAVITY, Drop, GearLoad
 
@@ -125,6 +127,9 @@ NODE_SPECS: dict[str, tuple[ParamSpec, ...]] = {
     'gear_select': GEAR_SELECT_SPECS,
     'lab_clock': CLOCK_SPECS,
     'campaign': CAMPAIGN_SPECS,
+    'gravitational_estimator': GRAVITATIONAL_SPECS,
+    'gx1_imu': PENDULUM_SIM_SPECS,
+    'pendulum_estimator': PENDULUM_ESTIMATOR_SPECS,
 }
 
 

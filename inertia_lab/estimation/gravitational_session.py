@@ -1,0 +1,319 @@
+"""One gravitational-method session: the adapter between lab messages and :class:`DropEstimator`.
+
+The live node (``gravitational_estimator``) and the offline analyzer (``inertia-lab analyze``)
+both feed one :class:`GravitationalSession` with the messages of ``/transmission/gear``,
+``/rig/drop_mass`` and ``/drive_wheel/joint_states`` in stamp order, so their results are equal
+by construction. Messages are duck-typed: rclpy messages and rosbags-decoded ones have the same
+field names (``msg.data``; ``msg.header.stamp.sec/.nanosec``, ``msg.name``, ``msg.position``,
+``msg.velocity``).
+
+Input screening happens in two layers, and no rejected sample is ever fitted:
+
+* here, per message: ``missing_joint`` (no ``drive_sprocket`` in ``name``), ``missing_value``
+  (position or velocity array shorter than ``name``), ``bad_stamp`` (``sec < 0``, ``nanosec``
+  outside [0, 1e9) or a zero stamp, i.e. a message stamped before lab time started);
+* in the core (:class:`~inertia_lab.estimation.segmentation.SampleScreen`): ``non_finite``,
+  ``duplicate_stamp``, ``non_monotonic_stamp``, ``gap``.
+
+:meth:`GravitationalSession.rejected` merges both, per reason.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, replace
+from typing import Any
+
+from inertia_lab.estimation.drop import (
+    DropConfig,
+    DropEstimator,
+    DropResult,
+    Event,
+    FitUpdate,
+    GearSummary,
+    Phase,
+    PhaseChange,
+    PhaseFit,
+)
+from inertia_lab.estimation.segmentation import REJECT_REASONS
+
+__all__ = ['JOINT', 'PHASE_FIT_KEYS', 'RUN_KEYS', 'SESSION_REJECT_REASONS',
+           'GravitationalSession', 'classical_values', 'diagnostic_values', 'drop_config_from',
+           'fit_dict', 'fit_values', 'gear_values', 'result_dict', 'run_values']
+
+#: Joint of the RS-38 on the drive sprocket in ``/drive_wheel/joint_states``.
+JOINT = 'drive_sprocket'
+
+#: Reasons a message is rejected by the session before it reaches the core.
+SESSION_REJECT_REASONS: tuple[str, ...] = ('missing_joint', 'missing_value', 'bad_stamp')
+
+_NS = 1_000_000_000
+
+
+def drop_config_from(params: Mapping[str, Any]) -> DropConfig:
+    """:class:`DropConfig` from resolved ``gravitational_estimator`` parameters.
+
+    Rig constants (``drum_radius_m`` m, ``fall_height_m`` m, ``gravity_m_s2`` m/s²,
+    ``pulses_per_rev``: q = 2π / (4 · pulses_per_rev) rad) and every DropConfig field present
+    under its own name (thresholds). The mass is not a parameter (``/rig/drop_mass``).
+    """
+    fields = DropConfig.__dataclass_fields__
+    kw: dict[str, Any] = {name: params[name] for name in fields
+                          if name in params and name not in ('m_kg', 'r_m', 'h_m', 'g',
+                                                             'resolution_rad')}
+    return DropConfig(r_m=float(params['drum_radius_m']), h_m=float(params['fall_height_m']),
+                      g=float(params['gravity_m_s2']),
+                      resolution_rad=2.0 * math.pi / (4.0 * int(params['pulses_per_rev'])),
+                      **kw)
+
+
+def _invalidate(r: DropResult, reason: str) -> DropResult:
+    return replace(r, valid=False, reason=reason, eps1_rad_s2=None, eps2_rad_s2=None,
+                   i_echiv_kg_m2=None, i_echiv_velocity_kg_m2=None,
+                   i_echiv_position_kg_m2=None, friction_torque_n_m=None)
+
+
+def fit_dict(fit: PhaseFit | None) -> dict[str, Any] | None:
+    """JSON-able dict of a :class:`PhaseFit` (``None`` stays ``None``)."""
+    return None if fit is None else asdict(fit)
+
+
+def result_dict(result: DropResult) -> dict[str, Any]:
+    """JSON-able dict of a :class:`DropResult` (the ``runs[]`` items of analyze's JSON)."""
+    d = asdict(result)
+    d['rejected'] = {r: getattr(result.rejected, r) for r in REJECT_REASONS}
+    return d
+
+
+class GravitationalSession:
+    """Holds a :class:`DropEstimator` and every :class:`DropResult` of a session.
+
+    Args:
+        config: Core configuration (rig constants and thresholds; ``m_kg`` is only the mass
+            used before any ``/rig/drop_mass`` arrives).
+        joint: Joint name to read from the JointState messages.
+    """
+
+    def __init__(self, config: DropConfig | None = None, joint: str = JOINT) -> None:
+        self.config = config if config is not None else DropConfig()
+        self.joint = joint
+        self.estimator = DropEstimator(self.config)
+        self.results: list[DropResult] = []
+        self.gear: str = ''
+        self.run_gear: str = ''          # gear of the current/last drop (label at release)
+        self.mass_kg: float | None = None
+        self.last_fit: FitUpdate | None = None
+        self.last_count: int | None = None
+        self.last_stamp_ns: int | None = None
+        self._rejects = dict.fromkeys(SESSION_REJECT_REASONS, 0)
+        self._mass_at_release: bool = False
+        self.messages = 0
+
+    # -- inputs -------------------------------------------------------------------------------
+    def on_gear(self, label: str) -> None:
+        """``/transmission/gear`` (std_msgs/String ``data``, or the label itself)."""
+        label = getattr(label, 'data', label)
+        self.gear = str(label)
+        self.estimator.set_gear(self.gear)
+
+    def on_drop_mass(self, kg: float) -> None:
+        """``/rig/drop_mass`` (std_msgs/Float64 ``data`` kg, or the number itself).
+
+        Raises:
+            ConfigError: not a finite number > 0 (the mass in use is kept).
+        """
+        kg = getattr(kg, 'data', kg)
+        self.estimator.set_mass(kg)
+        self.mass_kg = float(kg)
+
+    def on_joint_state(self, msg: Any) -> list[Event]:
+        """One ``/drive_wheel/joint_states`` message; return the core's events."""
+        header = msg.header
+        stamp = header.stamp
+        return self.on_sample(stamp.sec, stamp.nanosec, msg.name, msg.position, msg.velocity)
+
+    def on_sample(self, sec: int, nanosec: int, names: Sequence[str],
+                  position: Sequence[float], velocity: Sequence[float]) -> list[Event]:
+        """The fields of one JointState (stamp ``sec``/``nanosec``; arrays in rad, rad/s)."""
+        self.messages += 1
+        try:
+            i = names.index(self.joint) if names[0] != self.joint else 0
+        except (ValueError, IndexError):
+            self._rejects['missing_joint'] += 1
+            return []
+        if i >= len(position) or i >= len(velocity):
+            self._rejects['missing_value'] += 1
+            return []
+        if sec < 0 or not 0 <= nanosec < _NS or (sec == 0 and nanosec == 0):
+            self._rejects['bad_stamp'] += 1
+            return []
+        p = float(position[i])
+        v = float(velocity[i])
+        stamp_ns = sec * _NS + nanosec
+        events = self.estimator.feed(stamp_ns, p, v)
+        if p == p and p - p == 0.0:              # finite (cheaper than math.isfinite here)
+            self.last_count = round(p / self.config.resolution_rad)
+        self.last_stamp_ns = stamp_ns
+        if events:
+            self._collect(events)
+        return events
+
+    def finish(self) -> list[Event]:
+        """End of the stream (end of a bag, node shutdown): a drop in progress ends invalid."""
+        events = self.estimator.finish(self.last_stamp_ns)
+        self._collect(events)
+        return events
+
+    def _collect(self, events: list[Event]) -> None:
+        for k, e in enumerate(events):
+            if isinstance(e, FitUpdate):
+                self.last_fit = e
+            elif isinstance(e, PhaseChange):
+                if e.phase is Phase.FALLING:
+                    self._mass_at_release = self.mass_kg is not None
+                    self.run_gear = self.gear
+            elif isinstance(e, DropResult):
+                if not self._mass_at_release and e.valid:
+                    e = events[k] = _invalidate(e, 'no drop mass known at release '
+                                                   '(nothing received on /rig/drop_mass)')
+                self.results.append(e)
+
+    # -- outputs ------------------------------------------------------------------------------
+    @property
+    def phase(self) -> str:
+        """Current phase of the drop ('waiting', 'rest', 'falling', ...)."""
+        return self.estimator.phase.value
+
+    @property
+    def accepted(self) -> int:
+        """Samples fed to the fits' screen and accepted."""
+        return self.estimator.accepted
+
+    def rejected(self) -> dict[str, int]:
+        """Rejected messages/samples per reason (session reasons, then the core's)."""
+        core = self.estimator.rejected
+        out = dict(self._rejects)
+        out.update({r: getattr(core, r) for r in REJECT_REASONS})
+        return out
+
+    def summary(self) -> GearSummary:
+        """Per-gear Table 5 (``computer_assisted``) and Table 3 (``classical``) analogues."""
+        c = self.config
+        return GearSummary.from_results(self.results, c.r_m, c.h_m, c.g)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able result: config, counters, every run, per-gear statistics.
+
+        Layout: ``{'method': 'gravitational', 'config': {...DropConfig}, 'messages': int,
+        'accepted': int, 'rejected': {reason: int}, 'runs': [result_dict...], 'gears':
+        {gear: {'n', 'runs': [{run_index, eps1_rad_s2, eps2_rad_s2, fall, rundown,
+        i_echiv_kg_m2, ...}], 'mean_kg_m2', 'std_kg_m2'}}, 'classical': {gear: {m1_kg, m2_kg,
+        n1, n2, t1_mean_s, t2_mean_s, i_echiv_kg_m2}}}``.
+        """
+        summary = self.summary()
+        gears: dict[str, Any] = {}
+        for g in summary.computer_assisted:
+            gears[g.gear] = {'n': g.n, 'values_kg_m2': list(g.values),
+                             'mean_kg_m2': g.mean_kg_m2, 'std_kg_m2': g.std_kg_m2, 'runs': []}
+        runs = [result_dict(r) for r in self.results]
+        for r, d in zip(self.results, runs):
+            entry = gears.setdefault(r.gear, {'n': 0, 'values_kg_m2': [], 'mean_kg_m2': None,
+                                              'std_kg_m2': None, 'runs': []})
+            entry['runs'].append({k: d[k] for k in (
+                'run_index', 'valid', 'reason', 'mass_kg', 'eps1_rad_s2', 'eps2_rad_s2',
+                'fall', 'rundown', 'fall_time_s', 'i_echiv_kg_m2', 'i_echiv_velocity_kg_m2',
+                'i_echiv_position_kg_m2', 'friction_torque_n_m')})
+        classical = {c.gear: {k: v for k, v in asdict(c).items() if k != 'gear'}
+                     for c in summary.classical}
+        return {'method': 'gravitational', 'config': asdict(self.config),
+                'messages': self.messages, 'accepted': self.accepted,
+                'rejected': self.rejected(), 'runs': runs, 'gears': gears,
+                'classical': classical}
+
+
+
+# -- key/value layouts of the estimator's DiagnosticStatus messages (pure, no rclpy) ----------
+def _v(x: Any) -> str:
+    """A value as text: floats by ``repr`` (exact round trip), ``None`` as '' (never NaN),
+    booleans as 'true'/'false'."""
+    if x is None:
+        return ''
+    if isinstance(x, bool):
+        return 'true' if x else 'false'
+    if isinstance(x, float):
+        return repr(x)
+    return str(x)
+
+
+#: Fields of a :class:`PhaseFit`, as published with a ``fall_``/``rundown_`` prefix.
+PHASE_FIT_KEYS: tuple[str, ...] = tuple(PhaseFit.__dataclass_fields__)
+
+
+def fit_values(fit: FitUpdate, gear: str, count: int | None) -> dict[str, str]:
+    """Keys of ``/estimates/gravitational/fit``: run_index, gear, phase, n, stamp_ns,
+    eps_velocity_rad_s2, eps_position_rad_s2 (rad/s²), c_cor (Eq. 23), r2 (Eq. 24), se_pct
+    (%), count (encoder count of the last sample)."""
+    return {'run_index': _v(fit.run_index), 'gear': gear, 'phase': fit.phase.value,
+            'n': _v(fit.n), 'stamp_ns': _v(fit.stamp_ns),
+            'eps_velocity_rad_s2': _v(fit.eps_velocity),
+            'eps_position_rad_s2': _v(fit.eps_position), 'c_cor': _v(fit.c_cor),
+            'r2': _v(fit.r2), 'se_pct': _v(fit.se_pct), 'count': _v(count)}
+
+
+#: Scalar fields of a :class:`DropResult` published on ``/estimates/gravitational/run``.
+RUN_KEYS: tuple[str, ...] = (
+    'run_index', 'gear', 'mass_kg', 'valid', 'reason', 'method', 'release_ns', 'landing_ns',
+    'tail_start_ns', 'stop_ns', 'fall_time_s', 'rundown_time_s', 'linear_rundown_time_s',
+    'peak_speed_rad_s', 'eps1_rad_s2', 'eps2_rad_s2', 'i_echiv_kg_m2',
+    'i_echiv_velocity_kg_m2', 'i_echiv_position_kg_m2', 'friction_torque_n_m', 'n_samples',
+    'stamp_ns')
+
+
+def run_values(r: DropResult) -> dict[str, str]:
+    """Keys of ``/estimates/gravitational/run``: :data:`RUN_KEYS`, then ``fall_<f>`` and
+    ``rundown_<f>`` for every :data:`PHASE_FIT_KEYS` field ``f`` ('' when the phase was not
+    reached), then ``rejected_<reason>`` per core reject reason. Invalid runs: ``valid`` =
+    'false', ``reason`` says why, and every undetermined quantity is ''."""
+    out = {k: _v(getattr(r, k)) for k in RUN_KEYS}
+    for prefix, fit in (('fall_', r.fall), ('rundown_', r.rundown)):
+        for k in PHASE_FIT_KEYS:
+            out[prefix + k] = _v(None if fit is None else getattr(fit, k))
+    for reason in REJECT_REASONS:
+        out['rejected_' + reason] = _v(getattr(r.rejected, reason))
+    return out
+
+
+def gear_values(g: Any) -> dict[str, str]:
+    """Keys of one status of ``/estimates/gravitational/gears`` (a
+    :class:`~inertia_lab.estimation.drop.GearStats`): gear, n, i_echiv_<k>_kg_m2 for k = 1..n
+    (kg·m², Eq. 22, valid runs in order), mean_kg_m2, std_kg_m2 ('' below two runs)."""
+    out = {'gear': g.gear, 'n': _v(g.n)}
+    for k, value in enumerate(g.values, 1):
+        out[f'i_echiv_{k}_kg_m2'] = _v(value)
+    out['mean_kg_m2'] = _v(g.mean_kg_m2)
+    out['std_kg_m2'] = _v(g.std_kg_m2)
+    return out
+
+
+def classical_values(c: Any) -> dict[str, str]:
+    """Keys of one status of ``/estimates/gravitational/classical`` (a
+    :class:`~inertia_lab.estimation.drop.ClassicalGearStats`): gear, m1_kg, m2_kg, n1, n2,
+    t1_mean_s, t2_mean_s (s), i_echiv_kg_m2 (Eq. 19)."""
+    return {k: _v(getattr(c, k)) for k in ('gear', 'm1_kg', 'm2_kg', 'n1', 'n2', 't1_mean_s',
+                                           't2_mean_s', 'i_echiv_kg_m2')}
+
+
+def diagnostic_values(s: GravitationalSession) -> dict[str, str]:
+    """Keys of the estimator's ``/diagnostics`` status: phase, gear, mass_kg, run_index, runs,
+    valid_runs, messages, accepted, rejected_total, rejected_<reason> (session and core
+    reasons), last_stamp_ns."""
+    rejected = s.rejected()
+    out = {'phase': s.phase, 'gear': s.gear, 'mass_kg': _v(s.mass_kg),
+           'run_index': _v(s.estimator.run_index), 'runs': _v(len(s.results)),
+           'valid_runs': _v(sum(1 for r in s.results if r.valid)),
+           'messages': _v(s.messages), 'accepted': _v(s.accepted),
+           'rejected_total': _v(sum(rejected.values()))}
+    out.update({'rejected_' + k: _v(v) for k, v in rejected.items()})
+    out['last_stamp_ns'] = _v(s.last_stamp_ns)
+    return out

@@ -1,0 +1,146 @@
+"""gravitational_estimator: the computer-assisted gravitational method, live (Alexa et al. 2020).
+
+Subscribes only what the instrument and the engineer provide: ``/drive_wheel/joint_states``
+(RS-38 samples), ``/transmission/gear`` (latched label) and ``/rig/drop_mass`` (latched marked
+weight, kg; the mass is not a parameter). Every message goes to one
+:class:`~inertia_lab.estimation.gravitational_session.GravitationalSession`, the same object
+``inertia-lab analyze`` feeds from a bag, so live and offline results are equal.
+
+Publishes:
+
+* ``/estimates/gravitational/fit`` (DiagnosticStatus) and ``/estimates/gravitational/epsilon``
+  (Float64, rad/s², the running ε of the configured ``method``) at every FitUpdate;
+* ``/estimates/gravitational/run`` (DiagnosticStatus, latched) at every run: Eq. 22's I_echiv,
+  or ``valid=false`` with the reason;
+* ``/estimates/gravitational/gears`` (Table 5 analogue) and ``/estimates/gravitational/classical``
+  (Table 3 analogue, Eq. 19), DiagnosticArray, latched, republished after each run;
+* ``/diagnostics`` once per ``diagnostics_period_s`` (lab time): state and sample/reject counts.
+
+Key names: :mod:`inertia_lab.estimation.gravitational_session` (``fit_values``, ``run_values``,
+``gear_values``, ``classical_values``, ``diagnostic_values``).
+"""
+
+from __future__ import annotations
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, String
+
+from inertia_lab.errors import ConfigError
+from inertia_lab.estimation.drop import DropResult, FitUpdate
+from inertia_lab.estimation.gravitational_session import (
+    GravitationalSession,
+    classical_values,
+    diagnostic_values,
+    drop_config_from,
+    fit_values,
+    gear_values,
+    run_values,
+)
+from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
+from inertia_lab.ros.diagnostics import diagnostic_array, status
+from inertia_lab.ros.parameters import declare_and_resolve
+from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
+from inertia_lab.ros.runner import run_node
+
+__all__ = ['GravitationalEstimatorNode', 'main']
+
+HARDWARE_ID = 'rs38_drive_sprocket'
+
+
+class GravitationalEstimatorNode(Node):
+    """ROS wrapper of :class:`GravitationalSession` (no estimation logic of its own)."""
+
+    def __init__(self) -> None:
+        super().__init__('gravitational_estimator')
+        p = declare_and_resolve(self, GRAVITATIONAL_SPECS)
+        self.session = GravitationalSession(drop_config_from(p))   # ConfigError: exit 2
+        self._method = self.session.config.method
+        self._fit_pub = self.create_publisher(DiagnosticStatus, '/estimates/gravitational/fit',
+                                              STATUS)
+        self._eps_pub = self.create_publisher(Float64, '/estimates/gravitational/epsilon',
+                                              STATUS)
+        self._run_pub = self.create_publisher(DiagnosticStatus, '/estimates/gravitational/run',
+                                              LATCHED)
+        self._gears_pub = self.create_publisher(DiagnosticArray,
+                                                '/estimates/gravitational/gears', LATCHED)
+        self._classical_pub = self.create_publisher(DiagnosticArray,
+                                                    '/estimates/gravitational/classical',
+                                                    LATCHED)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
+        self.create_subscription(JointState, '/drive_wheel/joint_states', self._on_joint,
+                                 SENSOR_STREAM)
+        self.create_subscription(String, '/transmission/gear', self._on_gear, LATCHED)
+        self.create_subscription(Float64, '/rig/drop_mass', self._on_mass, LATCHED)
+        self.create_timer(float(p['diagnostics_period_s']), self._diagnostics)
+
+    # -- inputs ------------------------------------------------------------------------------
+    def _on_gear(self, msg: String) -> None:
+        self.session.on_gear(msg.data)
+
+    def _on_mass(self, msg: Float64) -> None:
+        try:
+            self.session.on_drop_mass(msg.data)
+        except ConfigError as err:
+            self.get_logger().warning(f'/rig/drop_mass ignored: {err}')
+
+    def _on_joint(self, msg: JointState) -> None:
+        events = self.session.on_joint_state(msg)
+        if not events:
+            return
+        for e in events:
+            if isinstance(e, FitUpdate):
+                self._publish_fit(e)
+            elif isinstance(e, DropResult):
+                self._publish_run(e)
+
+    # -- outputs -----------------------------------------------------------------------------
+    def _publish_fit(self, fit: FitUpdate) -> None:
+        s = self.session
+        self._fit_pub.publish(status(
+            'gravitational_fit', HARDWARE_ID, 'ok',
+            f'run {fit.run_index} {fit.phase.value}, n = {fit.n}',
+            fit_values(fit, s.run_gear, s.last_count)))
+        eps = fit.eps_position if self._method == 'position' else fit.eps_velocity
+        if eps is not None:
+            self._eps_pub.publish(Float64(data=float(eps)))
+
+    def _publish_run(self, r: DropResult) -> None:
+        if r.valid:
+            text = (f'run {r.run_index} gear {r.gear}: I_echiv = {r.i_echiv_kg_m2:.1f} kg·m² '
+                    f'(Eq. 22, {r.method} fit)')
+        else:
+            text = f'run {r.run_index} gear {r.gear} invalid: {r.reason}'
+        (self.get_logger().info if r.valid else self.get_logger().warning)(text)
+        self._run_pub.publish(status('gravitational_run', HARDWARE_ID,
+                                     'ok' if r.valid else 'warn', text, run_values(r)))
+        summary = self.session.summary()
+        stamp = self.get_clock().now().to_msg()
+        self._gears_pub.publish(diagnostic_array(stamp, *(
+            status(f'gravitational_gear_{g.gear}', HARDWARE_ID, 'ok',
+                   f'gear {g.gear}: {g.n} runs, mean {g.mean_kg_m2:.1f} kg·m²', gear_values(g))
+            for g in summary.computer_assisted)))
+        self._classical_pub.publish(diagnostic_array(stamp, *(
+            status(f'gravitational_classical_{c.gear}', HARDWARE_ID, 'ok',
+                   f'gear {c.gear}: I = {c.i_echiv_kg_m2:.1f} kg·m² (Eq. 19)',
+                   classical_values(c))
+            for c in summary.classical)))
+
+    def _diagnostics(self) -> None:
+        s = self.session
+        level = 'ok' if s.gear and s.mass_kg is not None else 'warn'
+        self._diag_pub.publish(diagnostic_array(
+            self.get_clock().now().to_msg(),
+            status('gravitational_estimator', HARDWARE_ID, level,
+                   f'{s.phase}, gear {s.gear or "unknown"}, {len(s.results)} runs',
+                   diagnostic_values(s))))
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``gravitational_estimator``."""
+    return run_node(GravitationalEstimatorNode, args, 'gravitational_estimator')
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

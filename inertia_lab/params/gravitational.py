@@ -1,0 +1,60 @@
+"""Parameter specifications of the ``gravitational_estimator`` node (and ``analyze``).
+
+The estimator reads the rig constants it needs (r, H, g, encoder lines) from its own section
+``gravitational_estimator:`` of the lab's parameter file, so that an engineer states what the
+measurement assumes rather than the estimator reading the simulator's truth. The falling mass is
+not a parameter: it arrives on ``/rig/drop_mass`` (marked weight). The thresholds are the
+fields of :class:`~inertia_lab.estimation.drop.DropConfig` of the same names.
+"""
+
+from __future__ import annotations
+
+from inertia_lab.estimation.drop import DropConfig
+from inertia_lab.params.spec import ParamSpec
+from inertia_lab.physics.rig import STANDARD_GRAVITY
+
+__all__ = ['GRAVITATIONAL_SPECS']
+
+_D = DropConfig()
+_POS = {'low': 0.0, 'low_open': True}
+
+GRAVITATIONAL_SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec('drum_radius_m', 0.2689, 'Drum radius r used in Eq. 19 and Eq. 22', 'm', **_POS),
+    ParamSpec('fall_height_m', 5.0, 'Fall height H used in Eq. 18-19 (classical method)', 'm',
+              **_POS),
+    ParamSpec('gravity_m_s2', STANDARD_GRAVITY, 'Gravitational acceleration g', 'm/s²',
+              **_POS),
+    ParamSpec('pulses_per_rev', 1024, 'RS-38 lines per revolution (counted x4): the count q',
+              'pulses/rev', low=1, high=1_000_000),
+    ParamSpec('method', _D.method, 'Fit giving eps1, eps2 for I_echiv (the other is kept '
+              'beside it)', choices=('position', 'velocity')),
+    ParamSpec('rest_time_s', _D.rest_time_s, 'Quiet time that means rest (arms a drop)', 's',
+              **_POS),
+    ParamSpec('stop_time_s', _D.stop_time_s, 'Quiet time that means the sprocket stopped', 's',
+              **_POS),
+    ParamSpec('rest_band_counts', _D.rest_band_counts, 'Count flicker tolerated at rest',
+              'counts', low=0, high=1000),
+    ParamSpec('release_counts', _D.release_counts,
+              'Counts away from rest that mean release (> rest_band_counts)', 'counts', low=1,
+              high=100_000),
+    ParamSpec('guard_s', _D.guard_s, 'Samples excluded after release and around landing', 's',
+              **_POS),
+    ParamSpec('landing_window_s', _D.landing_window_s, 'Sliding fit window of the landing '
+              'detector', 's', **_POS),
+    ParamSpec('landing_k', _D.landing_k, 'Significance of the landing deceleration', 'se',
+              **_POS),
+    ParamSpec('tail_fraction', _D.tail_fraction, 'Run-down speed / landing speed where the '
+              'excluded tail starts', '', low=0.0, high=1.0, high_open=True),
+    ParamSpec('gap_factor', _D.gap_factor, 'Sample interval, in median intervals, that is a gap',
+              '', low=1.0, low_open=True),
+    ParamSpec('max_fall_s', _D.max_fall_s, 'No landing after this lab time: invalid run', 's',
+              **_POS),
+    ParamSpec('max_rundown_s', _D.max_rundown_s, 'No stop after this lab time: invalid run',
+              's', **_POS),
+    ParamSpec('min_fit_samples', _D.min_fit_samples, 'Samples each phase fit needs', '',
+              low=3, high=10_000_000),
+    ParamSpec('update_period_s', _D.update_period_s, 'Period of the running fit updates (lab '
+              'time)', 's', **_POS),
+    ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics updates (lab time)', 's',
+              **_POS),
+)

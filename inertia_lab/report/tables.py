@@ -1,0 +1,116 @@
+"""Text tables of the gravitational method in the layout of Alexa et al. 2020, Tables 3-5.
+
+Every function takes the JSON-able result of
+:meth:`~inertia_lab.estimation.gravitational_session.GravitationalSession.to_dict` (what
+``inertia-lab analyze --json`` prints under ``gravitational``), so a campaign, a live session
+and an offline analysis print the same tables. ``truth`` maps a gear label to the true
+equivalent inertia (kg·m²) -- from the bag's ``/sim/rig/run`` messages
+(:func:`truth_from_rig_runs`) or from the parameter file -- and adds the truth and the error %.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+__all__ = ['error_pct', 'format_gravitational', 'format_table3', 'format_table4',
+           'format_table5', 'truth_from_rig_runs']
+
+
+def error_pct(value: float | None, truth: float | None) -> float | None:
+    """Relative error ``100 (value - truth) / truth`` (%), ``None`` if either is unknown."""
+    if value is None or truth is None or truth == 0:
+        return None
+    return 100.0 * (value - truth) / truth
+
+
+def truth_from_rig_runs(runs: Iterable[Mapping[str, str]]) -> dict[str, float]:
+    """Gear → true inertia from ``/sim/rig/run`` key/value dicts (keys ``gear`` and
+    ``inertia_kg_m2``); the last run of a gear wins."""
+    return {r['gear']: float(r['inertia_kg_m2']) for r in runs
+            if r.get('gear') and r.get('inertia_kg_m2')}
+
+
+def _f(x: Any, fmt: str, width: int) -> str:
+    if not isinstance(x, (int, float)):
+        return f'{"–":>{width}}'
+    sign = fmt[0] if fmt[0] in '+- ' else ''
+    return format(x, f'{sign}{width}{fmt[len(sign):]}')
+
+
+def _rows(lines: list[str]) -> str:
+    return '\n'.join(lines)
+
+
+def format_table4(result: Mapping[str, Any]) -> str:
+    """Table 4 analogue: per run, ε1 and ε2 (rad/s², by the result's method) with the velocity
+    line fit's C_cor (Eq. 23), R² (Eq. 24) and ES % of each phase."""
+    lines = ['Table 4 analogue: angular accelerations and fit statistics per run',
+             f'{"gear":>4} {"run":>4} {"m kg":>6} {"eps1":>9} {"Ccor1":>7} {"R2_1":>7} '
+             f'{"ES1%":>6} {"eps2":>9} {"Ccor2":>7} {"R2_2":>7} {"ES2%":>6}  note']
+    for r in result.get('runs', []):
+        fall, rd = r.get('fall') or {}, r.get('rundown') or {}
+        lines.append(
+            f'{r["gear"]:>4} {r["run_index"]:>4} {_f(r["mass_kg"], ".0f", 6)} '
+            f'{_f(r["eps1_rad_s2"], ".4f", 9)} {_f(fall.get("c_cor"), ".4f", 7)} '
+            f'{_f(fall.get("r2"), ".4f", 7)} {_f(fall.get("se_pct"), ".2f", 6)} '
+            f'{_f(r["eps2_rad_s2"], ".4f", 9)} {_f(rd.get("c_cor"), ".4f", 7)} '
+            f'{_f(rd.get("r2"), ".4f", 7)} {_f(rd.get("se_pct"), ".2f", 6)}  '
+            + ('' if r['valid'] else f'invalid: {r["reason"]}'))
+    return _rows(lines)
+
+
+def format_table5(result: Mapping[str, Any], truth: Mapping[str, float] | None = None) -> str:
+    """Table 5 analogue: per gear, each valid run's I_echiv (Eq. 22), mean and standard
+    deviation (kg·m²); with ``truth``: the true inertia and the error % of each."""
+    head = f'{"gear":>4} {"run":>4} {"I_echiv kg·m²":>14} {"I (vel. fit)":>13}'
+    if truth is not None:
+        head += f' {"truth":>9} {"error %":>8}'
+    lines = ['Table 5 analogue: equivalent inertia, computer-assisted method (Eq. 22)', head]
+    for gear, g in result.get('gears', {}).items():
+        t = truth.get(gear) if truth is not None else None
+        for r in g['runs']:
+            if not r['valid']:
+                continue
+            row = (f'{gear:>4} {r["run_index"]:>4} {_f(r["i_echiv_kg_m2"], ".1f", 14)} '
+                   f'{_f(r["i_echiv_velocity_kg_m2"], ".1f", 13)}')
+            if truth is not None:
+                row += f' {_f(t, ".1f", 9)} {_f(error_pct(r["i_echiv_kg_m2"], t), "+.2f", 8)}'
+            lines.append(row)
+        row = f'{gear:>4} {"mean":>4} {_f(g["mean_kg_m2"], ".1f", 14)} ' \
+              f'{"± " + format(g["std_kg_m2"], ".1f") if g["std_kg_m2"] is not None else "":>13}'
+        if truth is not None:
+            row += f' {_f(t, ".1f", 9)} {_f(error_pct(g["mean_kg_m2"], t), "+.2f", 8)}'
+        lines.append(row)
+    return _rows(lines)
+
+
+def format_table3(result: Mapping[str, Any], truth: Mapping[str, float] | None = None) -> str:
+    """Table 3 analogue: per gear with two masses, mean fall times t1, t2 (s) and I by Eq. 19
+    (kg·m²); with ``truth``: the true inertia and the error %."""
+    head = f'{"gear":>4} {"m1 kg":>6} {"t1 s":>7} {"m2 kg":>6} {"t2 s":>7} {"I kg·m²":>9}'
+    if truth is not None:
+        head += f' {"truth":>9} {"error %":>8}'
+    lines = ['Table 3 analogue: equivalent inertia, classical method (Eq. 19)', head]
+    classical = result.get('classical', {})
+    for gear, c in classical.items():
+        t = truth.get(gear) if truth is not None else None
+        row = (f'{gear:>4} {c["m1_kg"]:6.0f} {c["t1_mean_s"]:7.3f} {c["m2_kg"]:6.0f} '
+               f'{c["t2_mean_s"]:7.3f} {c["i_echiv_kg_m2"]:9.1f}')
+        if truth is not None:
+            row += f' {_f(t, ".1f", 9)} {_f(error_pct(c["i_echiv_kg_m2"], t), "+.2f", 8)}'
+        lines.append(row)
+    if not classical:
+        lines.append('  (no gear was dropped with two different masses)')
+    return _rows(lines)
+
+
+def format_gravitational(result: Mapping[str, Any],
+                         truth: Mapping[str, float] | None = None) -> str:
+    """Tables 4, 5 and 3 analogues, with the reject counts."""
+    rejected = {k: v for k, v in result.get('rejected', {}).items() if v}
+    counts = (f'{result.get("messages", 0)} joint states, {result.get("accepted", 0)} samples '
+              f'accepted, rejected: ' + (', '.join(f'{k} {v}' for k, v in rejected.items())
+                                         or 'none'))
+    return '\n\n'.join([counts, format_table4(result), format_table5(result, truth),
+                        format_table3(result, truth)])
