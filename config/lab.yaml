@@ -6,8 +6,8 @@
 
 lab_clock:
   ros__parameters:
-    speed_factor: 20.0          # lab seconds per wall second (the campaign's --speed overrides)
-    publish_rate_hz: 200.0      # /clock messages per wall second
+    speed_factor: 30.0          # lab seconds per wall second (campaign --speed overrides)
+    publish_rate_hz: 100.0      # /clock messages per wall second
     start_paused: false
     start_time_s: -1.0          # -1: start lab time at the wall time of start
 
@@ -47,6 +47,7 @@ rs38_encoder:
     sample_rate_hz: 100.0
     jitter_s: 0.0
     seed: 0
+    truth_decimation: 10        # /sim/rig/joint_states at 10 Hz (every 10th sample)
     diagnostics_period_s: 1.0
 
 gravitational_estimator:
@@ -75,10 +76,12 @@ gravitational_estimator:
 campaign:
   ros__parameters:
     gears: ["N", "I", "II", "III", "IV"]
-    drops_per_gear: 3
-    drop_mass_kg: 600.0
+    drops_per_gear: 3              # computer-assisted drops of drop_mass_kg (Tables 4, 5)
+    drop_mass_kg: 600.0            # also the classical m2 (its fall times feed Eq. 19)
+    classical_mass_kg: 500.0       # the classical m1 (Table 2)
+    classical_drops_per_gear: 3
     settle_before_release_s: 1.0   # lab time at rest after a gear is engaged
-    settle_after_stop_s: 1.0       # lab time at rest after the sprocket stops
+    settle_after_stop_s: 2.0       # lab time at rest after the sprocket stops
     run_timeout_s: 600.0           # lab time; a run that has not stopped by then fails
 
 # Three-wire pendulum of Section 5.2 with the 3DM-GX1 (Table 6). Geometry and platform mass are
@@ -110,6 +113,7 @@ gx1_imu:
     accel_noise_m_s2: 0.02      # illustrative
     accel_lsb_m_s2: 0.0014968872070312501  # 10 g over 16 bit
     seed: 0
+    truth_decimation: 10        # /sim/rig/joint_states at 10 Hz (every 10th sample)
     diagnostics_period_s: 1.0
 
 pendulum_estimator:

@@ -34,7 +34,8 @@ def main() -> None:
             out = Path(tmp) / f'bench_{speed:g}'
             result = run_campaign(argparse.Namespace(
                 params_file=ROOT / 'config' / 'lab.yaml', output=out, speed=speed,
-                real_time=False, gears=None, drops=args.drops, quiet=True))
+                real_time=False, gears=None, drops=args.drops, classical_drops=None,
+                quiet=True))
             published = published_counts(out.parent / f'{out.name}_logs')
             recorded = read_info(out).counts
             cells = [f'{published.get(t, 0):>9} pub {recorded.get(t, 0):>9} rec '

@@ -42,6 +42,8 @@ class CampaignResult:
     wall_s: float = 0.0
     lab_s: float = 0.0
     published: dict[str, int] = field(default_factory=dict)
+    estimates: list[dict[str, str]] = field(default_factory=list)
+    params_file: Path | None = None
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -57,6 +59,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--gears', nargs='+', default=None, help='override campaign.gears')
     parser.add_argument('--drops', type=int, default=None,
                         help='override campaign.drops_per_gear')
+    parser.add_argument('--classical-drops', type=int, default=None,
+                        help='override campaign.classical_drops_per_gear')
     parser.add_argument('--quiet', action='store_true', help='print only the summary')
 
 
@@ -75,6 +79,8 @@ def run_campaign(args: argparse.Namespace) -> CampaignResult:
         given['gears'] = args.gears
     if args.drops is not None:
         given['drops_per_gear'] = args.drops
+    if getattr(args, 'classical_drops', None) is not None:
+        given['classical_drops_per_gear'] = args.classical_drops
     plan = resolve(CAMPAIGN_SPECS, given, node='campaign')
     clock = load_node_parameters(params_file, 'lab_clock')
     speed = 1.0 if args.real_time else float(
@@ -101,7 +107,7 @@ def _run(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim_t
     group = ProcessGroup(log_dir, env)
     ros = ['--ros-args', '--params-file', str(params_file),
            '-p', f'use_sim_time:={"true" if sim_time else "false"}']
-    result = CampaignResult(bag)
+    result = CampaignResult(bag, params_file=params_file)
     with operator_session(sim_time) as operator:
         _drive(plan, params_file, bag, speed, sim_time, say, group, ros, operator, result)
     return result
@@ -121,34 +127,51 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
                          '-p', 'start_paused:=true', '-p', f'speed_factor:={speed!r}'])
         group.start('gear_select', 'inertia_lab.nodes.gear_select', ros)
         group.start('rs38_encoder', 'inertia_lab.nodes.rs38_encoder', ros)
+        group.start('gravitational_estimator', 'inertia_lab.nodes.gravitational_estimator',
+                    ros)
         _wait_ready(operator, group, sim_time)
         lab0 = operator.now_s()
         say(f'lab ready; lab time runs at {speed:g}x' if sim_time else 'lab ready (real time)')
-        total = len(plan['gears']) * plan['drops_per_gear']
-        done = 0
+        drops = [plan['drop_mass_kg']] * plan['drops_per_gear'] \
+            + [plan['classical_mass_kg']] * plan['classical_drops_per_gear']
+        total = len(plan['gears']) * len(drops)
         for gear in plan['gears']:
             say(f'[gear {gear}] engaging through the hydraulic gear-select unit ...')
             operator.engage(gear)
-            operator.set_double('rs38_encoder', 'drop_mass_kg', plan['drop_mass_kg'])
             operator.sleep_lab(plan['settle_before_release_s'])
-            for drop in range(plan['drops_per_gear']):
+            for mass in drops:
                 _check(group)
+                ok, why = operator.set_double('rs38_encoder', 'drop_mass_kg', mass)
+                if not ok:
+                    raise InertiaLabError(f'cannot load {mass:g} kg: {why}')
                 run = operator.release(plan['run_timeout_s'], speed)
-                done += 1
                 result.runs.append(run)
-                say(f'[{done}/{total}] gear {gear:>3} drop {drop + 1}: '
-                    f'{float(run["drop_mass_kg"]):g} kg, fall {float(run["fall_time_s"]):7.3f} s,'
-                    f' peak {float(run["peak_speed_rad_s"]):6.3f} rad/s, run-down '
-                    f'{float(run["rundown_time_s"]):6.3f} s, '
-                    f'{run["encoder_samples_in_run"]} encoder samples')
+                estimate = operator.wait_estimate(len(result.runs))
+                result.estimates.append(estimate)
+                say(_progress_line(len(result.runs), total, run, estimate))
                 operator.sleep_lab(plan['settle_after_stop_s'])
         result.lab_s = operator.now_s() - lab0
         _check(group)
     finally:
         result.wall_s = time.monotonic() - wall0
         _hold_lab_time(operator, group, sim_time)
-        group.stop_all(['rs38_encoder', 'gear_select', 'lab_clock'])
+        group.stop_all(['rs38_encoder', 'gear_select', 'gravitational_estimator', 'lab_clock'])
         group.stop('recorder', timeout_s=30.0)
+
+
+def _progress_line(done: int, total: int, run: dict[str, str],
+                   estimate: dict[str, str]) -> str:
+    line = (f'[{done}/{total}] gear {run["gear"]:>3} {float(run["drop_mass_kg"]):4g} kg: '
+            f'fall {float(run["fall_time_s"]):7.3f} s, peak '
+            f'{float(run["peak_speed_rad_s"]):6.3f} rad/s, run-down '
+            f'{float(run["rundown_time_s"]):6.3f} s')
+    if not estimate:
+        return line + ' | no estimate received'
+    if estimate.get('valid') != 'true':
+        return line + f' | estimate invalid: {estimate.get("reason")}'
+    value, truth = float(estimate['i_echiv_kg_m2']), float(run['inertia_kg_m2'])
+    return (line + f' | I_echiv {value:8.1f} kg·m² (truth {truth:g}, '
+            f'{100 * (value / truth - 1):+.2f} %)')
 
 
 def _hold_lab_time(operator: Any, group: Any, sim_time: bool) -> None:
@@ -189,6 +212,12 @@ def _wait_ready(operator: Any, group: Any, sim_time: bool) -> None:
         time.sleep(0.05)
     else:
         raise InertiaLabError(f'the recorder is not connected to {", ".join(missing)}')
+    listening = {'gravitational_estimator': ['/drive_wheel/joint_states', '/transmission/gear',
+                                             '/rig/drop_mass']}
+    for node, wanted in listening.items():
+        if node in group.processes:
+            operator.wait_for(f'{node} to subscribe',
+                              lambda n=node, w=wanted: not operator.unsubscribed(n, w))
     time.sleep(MATCH_SETTLE_S)
     if sim_time:
         ok, message = operator.call_trigger('/lab_clock/start')

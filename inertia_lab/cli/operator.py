@@ -53,6 +53,9 @@ class LabOperator(Node):
         self.create_subscription(Bool, '/transmission/shift_in_progress', self._on_shift,
                                  LATCHED)
         self.create_subscription(DiagnosticStatus, '/sim/rig/run', self._on_run, LATCHED)
+        self.estimates: dict[int, dict[str, str]] = {}
+        self.create_subscription(DiagnosticStatus, '/estimates/gravitational/run',
+                                 self._on_estimate, LATCHED)
         self._service_clients: dict[str, Any] = {}
 
     # -- callbacks (executor thread) ---------------------------------------------------------
@@ -73,6 +76,11 @@ class LabOperator(Node):
         self.runs[int(values['run_id'])] = values
         self._notify()
 
+    def _on_estimate(self, msg: DiagnosticStatus) -> None:
+        values = {kv.key: kv.value for kv in msg.values}
+        self.estimates[int(values['run_index'])] = values
+        self._notify()
+
     # -- waiting (main thread) ---------------------------------------------------------------
     def now_s(self) -> float:
         """Lab time (s)."""
@@ -87,7 +95,7 @@ class LabOperator(Node):
                 left = deadline - time.monotonic()
                 if left <= 0:
                     raise OperatorError(f'timed out waiting for {what}')
-                self._cv.wait(min(left, 0.05))
+                self._cv.wait(min(left, 0.005))
 
     def sleep_lab(self, seconds: float) -> None:
         """Wait ``seconds`` of lab time."""
@@ -154,6 +162,20 @@ class LabOperator(Node):
         self.wait_for(f'run {run_id} to stop',
                       lambda: self.runs.get(run_id, {}).get('complete') == 'True', wall)
         return self.runs[run_id]
+
+    def wait_estimate(self, run_index: int, wall_timeout_s: float = 30.0) -> dict[str, str]:
+        """The gravitational estimator's latched result for its run ``run_index``, or {}."""
+        try:
+            self.wait_for(f'estimate of run {run_index}',
+                          lambda: run_index in self.estimates, wall_timeout_s)
+        except OperatorError:
+            return {}
+        return self.estimates[run_index]
+
+    def unsubscribed(self, node: str, topics: list[str]) -> list[str]:
+        """Topics among ``topics`` on which ``node`` has no visible subscription yet."""
+        return [name for name in topics
+                if not any(i.node_name == node for i in self.get_subscriptions_info_by_topic(name))]
 
     def unmatched(self, recorder: str, topics: dict[str, str]) -> list[str]:
         """Topics (name → publishing node) whose publisher or ``recorder`` subscription is not

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from inertia_lab.bag.reader import decode, read_info, read_messages
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG
@@ -12,7 +12,8 @@ from inertia_lab.ros.diagnostics import PUBLISHED_TAG
 if TYPE_CHECKING:
     from inertia_lab.cli.campaign import CampaignResult
 
-__all__ = ['PUBLISHED_TAG', 'published_counts', 'print_campaign_summary', 'recorded_in_runs']
+__all__ = ['PUBLISHED_TAG', 'live_vs_offline', 'print_campaign_summary', 'published_counts',
+           'recorded_in_runs']
 
 
 
@@ -61,7 +62,36 @@ def print_campaign_summary(result: CampaignResult, out: TextIO) -> None:
         rec = info.counts.get(name, 0)
         lost = '' if pub is None else str(pub - rec)
         out.write(f'{name:<36} {"" if pub is None else pub:>10} {rec:>10} {lost:>6}\n')
+    _print_estimates(result, out)
     ratio = result.lab_s / result.wall_s if result.wall_s > 0 else float('nan')
     out.write(f'\nlab time {result.lab_s:.1f} s, wall time {result.wall_s:.1f} s, '
               f'{ratio:.1f}x real time; bag {result.bag} '
               f'({info.message_count} messages)\n')
+
+
+def live_vs_offline(live: list[dict[str, str]], offline: dict[str, Any]) -> tuple[int, float]:
+    """Compare the live node's per-run I_echiv with the offline analysis of the same bag;
+    return (runs compared, largest relative difference)."""
+    by_run = {int(r['run_index']): r for r in offline.get('runs', [])}
+    worst, compared = 0.0, 0
+    for estimate in live:
+        if not estimate or estimate.get('valid') != 'true':
+            continue
+        other = by_run.get(int(estimate['run_index']))
+        if other is None or other.get('i_echiv_kg_m2') is None:
+            return compared, float('inf')
+        a, b = float(estimate['i_echiv_kg_m2']), float(other['i_echiv_kg_m2'])
+        worst = max(worst, abs(a - b) / abs(b))
+        compared += 1
+    return compared, worst
+
+
+def _print_estimates(result: CampaignResult, out: TextIO) -> None:
+    from inertia_lab.cli.analyze import analyze_bag
+    from inertia_lab.report.tables import format_gravitational, truth_from_rig_runs
+    analysis = analyze_bag(result.bag, result.params_file)
+    grav = analysis['gravitational']
+    out.write('\n' + format_gravitational(grav, truth_from_rig_runs(result.runs)) + '\n')
+    compared, worst = live_vs_offline(result.estimates, grav)
+    out.write(f'\nlive gravitational_estimator vs offline `inertia-lab analyze` of the bag: '
+              f'{compared} runs, largest relative difference {worst:.1e}\n')

@@ -24,7 +24,7 @@ from inertia_lab.params.nodes import GEAR_SELECT_SPECS, gear_selector_from
 from inertia_lab.params.spec import GEARS
 from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.ros.parameters import declare_and_resolve
-from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
+from inertia_lab.ros.qos import LATCHED, LATEST_ONLY, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.stamps import ns_to_stamp
 
@@ -54,7 +54,7 @@ class GearSelectNode(Node):
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
         self.create_subscription(String, '/transmission/gear_command', self._on_command, STATUS)
         self.create_subscription(JointState, '/drive_wheel/joint_states', self._on_joint,
-                                 SENSOR_STREAM)
+                                 LATEST_ONLY)
         for gear in GEARS:
             self.create_service(Trigger, f'~/engage_{gear}',
                                 lambda req, res, g=gear: self._on_engage(g, res))

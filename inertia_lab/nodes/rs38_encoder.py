@@ -29,7 +29,6 @@ from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
-from inertia_lab.ros.stamps import ns_to_stamp
 
 __all__ = ['RS38EncoderNode', 'main']
 
@@ -59,6 +58,10 @@ class RS38EncoderNode(Node):
         self._next_k: int | None = None
         self._published = {'/drive_wheel/joint_states': 0, '/sim/rig/joint_states': 0}
         self._run_samples = 0
+        self._truth_every = int(self._params['truth_decimation'])
+        # One message object each, refilled per sample (publish() serializes at once).
+        self._msg = _joint(0.0, 0.0)
+        self._truth_msg = _joint(0.0, 0.0)
         self._pub = self.create_publisher(JointState, '/drive_wheel/joint_states', SENSOR_STREAM)
         self._truth_pub = self.create_publisher(JointState, '/sim/rig/joint_states',
                                                 SENSOR_STREAM)
@@ -158,14 +161,23 @@ class RS38EncoderNode(Node):
         angle, speed = self._true_state(stamps)
         samples = self._encoder.sample(stamps, angle)
         stop_ns = self._stop_ns()
-        for sample, true_angle, true_speed in zip(samples, angle.tolist(), speed.tolist()):
-            stamp = ns_to_stamp(sample.stamp_ns)
-            self._pub.publish(_joint(stamp, sample.position_rad, sample.velocity_rad_s))
-            self._truth_pub.publish(_joint(stamp, true_angle, true_speed))
+        msg, truth = self._msg, self._truth_msg
+        for k, sample, true_angle, true_speed in zip(ks.tolist(), samples, angle.tolist(),
+                                                     speed.tolist()):
+            stamp = msg.header.stamp
+            stamp.sec, stamp.nanosec = divmod(sample.stamp_ns, 1_000_000_000)
+            msg.position[0] = sample.position_rad
+            msg.velocity[0] = sample.velocity_rad_s
+            self._pub.publish(msg)
+            if k % self._truth_every == 0:
+                truth.header.stamp = stamp
+                truth.position[0] = true_angle
+                truth.velocity[0] = true_speed
+                self._truth_pub.publish(truth)
+                self._published['/sim/rig/joint_states'] += 1
             if self._release_ns <= sample.stamp_ns <= stop_ns:
                 self._run_samples += 1
         self._published['/drive_wheel/joint_states'] += len(samples)
-        self._published['/sim/rig/joint_states'] += len(samples)
         self._advance_phase(int(stamps[-1]))
 
     def _stop_ns(self) -> int:
@@ -227,9 +239,8 @@ class RS38EncoderNode(Node):
         print(PUBLISHED_TAG + json.dumps(self._published), flush=True)
 
 
-def _joint(stamp, position: float, velocity: float) -> JointState:  # type: ignore[no-untyped-def]
+def _joint(position: float, velocity: float) -> JointState:
     msg = JointState()
-    msg.header.stamp = stamp
     msg.header.frame_id = ''
     msg.name = [JOINT]
     msg.position = [position]

@@ -70,6 +70,9 @@ RIG_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('jitter_s', 0.0, 'Standard deviation of the sampling instant (0 = none)', 's',
               low=0.0, high=0.01),
     ParamSpec('seed', 0, 'Seed of the jitter generator', '', low=0),
+    ParamSpec('truth_decimation', 10,
+              'Publish /sim/rig/joint_states every N-th encoder sample (1 = every sample)', '',
+              low=1, high=1_000_000),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics updates (lab time)', 's',
               **POSITIVE),
 )
@@ -101,9 +104,9 @@ GEAR_SELECT_SPECS: tuple[ParamSpec, ...] = (
 )
 
 CLOCK_SPECS: tuple[ParamSpec, ...] = (
-    ParamSpec('speed_factor', 20.0, 'Lab time per wall time', '', low=0.0, low_open=True,
+    ParamSpec('speed_factor', 30.0, 'Lab time per wall time', '', low=0.0, low_open=True,
               high=10_000.0),
-    ParamSpec('publish_rate_hz', 200.0, 'Wall-clock rate of /clock messages', 'Hz', low=1.0,
+    ParamSpec('publish_rate_hz', 100.0, 'Wall-clock rate of /clock messages', 'Hz', low=1.0,
               high=10_000.0),
     ParamSpec('start_paused', False, 'Hold /clock until ~/start is called'),
     ParamSpec('start_time_s', -1.0, 'Lab time at start (s since epoch); -1 = wall time now',
@@ -114,9 +117,14 @@ CAMPAIGN_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('gears', list(GEARS), 'Gears tested, in order', choices=GEARS, min_length=1),
     ParamSpec('drops_per_gear', 3, 'Computer-assisted drops per gear', '', low=0, high=1000),
     ParamSpec('drop_mass_kg', 600.0, 'Mass of the computer-assisted drops', 'kg', **POSITIVE),
+    ParamSpec('classical_mass_kg', 500.0,
+              'Mass m1 of the classical method (Eq. 19); m2 is drop_mass_kg', 'kg', **POSITIVE),
+    ParamSpec('classical_drops_per_gear', 3,
+              'Drops of classical_mass_kg per gear (0 = no classical method)', '', low=0,
+              high=1000),
     ParamSpec('settle_before_release_s', 1.0, 'Rest after a gear is engaged (lab time)', 's',
               **NON_NEGATIVE),
-    ParamSpec('settle_after_stop_s', 1.0, 'Rest after the sprocket stops (lab time)', 's',
+    ParamSpec('settle_after_stop_s', 2.0, 'Rest after the sprocket stops (lab time)', 's',
               **NON_NEGATIVE),
     ParamSpec('run_timeout_s', 600.0, 'A run not stopped after this lab time fails', 's',
               **POSITIVE),

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 
-__all__ = ['CLOCK', 'LATCHED', 'PROFILES', 'SENSOR_STREAM', 'STATUS', 'describe']
+__all__ = ['CLOCK', 'LATCHED', 'LATEST_ONLY', 'PROFILES', 'SENSOR_STREAM', 'STATUS', 'describe']
 
 #: Instrument streams (encoder, IMU, pressure): reliable so that recording is lossless, with a
 #: deep queue for the bursts of a faster-than-real-time session.
@@ -21,6 +21,12 @@ LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                     reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.VOLATILE)
+
+#: An interlock that needs only the latest sample (gear_select watching the sprocket speed):
+#: best effort, depth 1, so it never holds back or loads the stream it watches.
+LATEST_ONLY = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.VOLATILE)
 
 #: /clock as rosgraph publishes it (reliable, volatile, shallow).
 CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,

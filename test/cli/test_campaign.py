@@ -25,13 +25,32 @@ def campaign(tmp_path_factory: pytest.TempPathFactory) -> CampaignResult:
     out = tmp_path_factory.mktemp('campaign') / 'bag'
     args = argparse.Namespace(params_file=ROOT / 'config' / 'lab.yaml', output=out,
                               speed=SPEED, real_time=False, gears=['IV', 'N'], drops=1,
-                              quiet=True)
+                              classical_drops=1, quiet=True)
     return run_campaign(args)
 
 
 def test_every_gear_was_engaged_and_every_drop_completed(campaign: CampaignResult) -> None:
-    assert [run['gear'] for run in campaign.runs] == ['IV', 'N']
+    assert [(run['gear'], run['drop_mass_kg']) for run in campaign.runs] == [
+        ('IV', '600.0'), ('IV', '500.0'), ('N', '600.0'), ('N', '500.0')]
     assert all(run['complete'] == 'True' for run in campaign.runs)
+
+
+def test_live_estimates_are_within_one_percent_of_the_truth(campaign: CampaignResult) -> None:
+    assert len(campaign.estimates) == len(campaign.runs)
+    for run, estimate in zip(campaign.runs, campaign.estimates):
+        assert estimate['valid'] == 'true', estimate.get('reason')
+        assert float(estimate['i_echiv_kg_m2']) == pytest.approx(
+            float(run['inertia_kg_m2']), rel=0.01)
+
+
+def test_offline_analysis_of_the_bag_equals_the_live_estimates(
+        campaign: CampaignResult) -> None:
+    from inertia_lab.cli.analyze import analyze_bag
+    from inertia_lab.cli.summary import live_vs_offline
+    offline = analyze_bag(campaign.bag, ROOT / 'config' / 'lab.yaml')['gravitational']
+    compared, worst = live_vs_offline(campaign.estimates, offline)
+    assert compared == len(campaign.runs)
+    assert worst <= 1e-12
 
 
 def test_bag_is_a_rosbag2_v9_mcap_directory(campaign: CampaignResult) -> None:
