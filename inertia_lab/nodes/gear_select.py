@@ -18,6 +18,7 @@ from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger
 from diagnostic_msgs.msg import DiagnosticArray
 
+from inertia_lab.ros.logging import log_outcome
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG
 from inertia_lab.instruments.gear_select import GearSelector
 from inertia_lab.params.nodes import GEAR_SELECT_SPECS, gear_selector_from
@@ -76,7 +77,7 @@ class GearSelectNode(Node):
         result = self._selector.command(gear, self._now_s(), turning)
         text = ('accepted: ' if result.accepted else 'refused: ') + result.message
         self._result_pub.publish(String(data=text))
-        (self.get_logger().info if result.accepted else self.get_logger().warning)(text)
+        log_outcome(self, result.accepted, text)
         self._publish_state(self._selector.update(self._now_s()))
         return result.accepted, result.message
 

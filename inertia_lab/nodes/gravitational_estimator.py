@@ -39,6 +39,7 @@ from inertia_lab.estimation.gravitational_session import (
     run_values,
 )
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
+from inertia_lab.ros.logging import log_outcome
 from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
@@ -112,7 +113,7 @@ class GravitationalEstimatorNode(Node):
                     f'(Eq. 22, {r.method} fit)')
         else:
             text = f'run {r.run_index} gear {r.gear} invalid: {r.reason}'
-        (self.get_logger().info if r.valid else self.get_logger().warning)(text)
+        log_outcome(self, r.valid, text)
         self._run_pub.publish(status('gravitational_run', HARDWARE_ID,
                                      'ok' if r.valid else 'warn', text, run_values(r)))
         summary = self.session.summary()

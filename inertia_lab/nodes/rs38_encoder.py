@@ -20,6 +20,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import Trigger
 
+from inertia_lab.ros.logging import log_outcome
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG
 from inertia_lab.errors import ConfigError
 from inertia_lab.instruments.rs38 import RS38Encoder
@@ -110,8 +111,8 @@ class RS38EncoderNode(Node):
     def _on_release(self, _request: Trigger.Request,
                     response: Trigger.Response) -> Trigger.Response:
         response.success, response.message = self._release()
-        (self.get_logger().info if response.success else self.get_logger().warning)(
-            ('release: ' if response.success else 'release refused: ') + response.message)
+        log_outcome(self, response.success, ('release: ' if response.success else
+                                             'release refused: ') + response.message)
         return response
 
     def _release(self) -> tuple[bool, str]:

@@ -1,0 +1,103 @@
+"""The rig and gear-select nodes refuse what a real rig would refuse, with a reason."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, String
+
+from inertia_lab.cli.launch import ProcessGroup
+from inertia_lab.cli.operator import LabOperator, operator_session
+from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM
+
+ROOT = Path(__file__).resolve().parents[2]
+ROS = ['--ros-args', '--params-file', str(ROOT / 'config' / 'lab.yaml'),
+       '-p', 'use_sim_time:=true']
+
+
+@pytest.fixture()
+def lab(tmp_path: Path) -> Iterator[tuple[ProcessGroup, LabOperator]]:
+    group = ProcessGroup(tmp_path / 'logs', dict(os.environ))
+    group.start('lab_clock', 'inertia_lab.nodes.lab_clock',
+                ['--ros-args', '-p', 'speed_factor:=20.0'])
+    group.start('rs38_encoder', 'inertia_lab.nodes.rs38_encoder', ROS)
+    try:
+        with operator_session(use_sim_time=True, wall_timeout_s=30.0) as operator:
+            operator.wait_for('lab time', lambda: operator.now_s() > 0)
+            yield group, operator
+    finally:
+        group.stop_all()
+
+
+def publish_gear(operator: LabOperator, gear: str) -> None:
+    gear_pub = operator.create_publisher(String, '/transmission/gear', LATCHED)
+    shift_pub = operator.create_publisher(Bool, '/transmission/shift_in_progress', LATCHED)
+    gear_pub.publish(String(data=gear))
+    shift_pub.publish(Bool(data=False))
+    operator.wait_for('the rig to see the gear', lambda: operator.gear == gear)
+    time.sleep(0.3)
+
+
+def test_release_is_refused_while_no_gear_is_engaged(lab) -> None:  # type: ignore[no-untyped-def]
+    _, operator = lab
+    ok, message = operator.call_trigger('/rs38_encoder/release')
+    assert not ok and 'no gear engaged' in message
+
+
+def test_release_and_weight_change_are_refused_during_a_run(lab) -> None:  # type: ignore[no-untyped-def]
+    _, operator = lab
+    publish_gear(operator, 'I')
+    ok, message = operator.call_trigger('/rs38_encoder/release')
+    assert ok, message
+    again, why = operator.call_trigger('/rs38_encoder/release')
+    assert not again and 'in progress' in why
+    changed, reason = operator.set_double('rs38_encoder', 'drop_mass_kg', 500.0)
+    assert not changed and 'during a run' in reason
+
+
+def test_a_weight_too_light_for_the_friction_is_refused(lab) -> None:  # type: ignore[no-untyped-def]
+    _, operator = lab
+    publish_gear(operator, 'I')
+    changed, reason = operator.set_double('rs38_encoder', 'drop_mass_kg', 100.0)
+    assert changed, reason
+    ok, message = operator.call_trigger('/rs38_encoder/release')
+    assert not ok and 'cannot move the sprocket' in message
+
+
+def test_an_invalid_weight_is_refused_naming_the_parameter(lab) -> None:  # type: ignore[no-untyped-def]
+    _, operator = lab
+    changed, reason = operator.set_double('rs38_encoder', 'drop_mass_kg', -5.0)
+    assert not changed and "'drop_mass_kg'" in reason
+
+
+def test_gear_select_refuses_a_shift_while_the_sprocket_turns(tmp_path: Path) -> None:
+    group = ProcessGroup(tmp_path / 'logs', dict(os.environ))
+    group.start('gear_select', 'inertia_lab.nodes.gear_select',
+                ['--ros-args', '-p', 'use_sim_time:=false'])
+    try:
+        with operator_session(use_sim_time=False, wall_timeout_s=30.0) as operator:
+            operator.wait_for('gear N', lambda: operator.gear == 'N')
+            joint = operator.create_publisher(JointState, '/drive_wheel/joint_states',
+                                              SENSOR_STREAM)
+            msg = JointState(name=['drive_sprocket'], position=[0.0], velocity=[1.5],
+                             effort=[float('nan')])
+            operator.wait_for('gear_select to listen', lambda: joint.get_subscription_count())
+            for _ in range(5):
+                joint.publish(msg)
+                time.sleep(0.05)
+            ok, message = operator.call_trigger('/gear_select/engage_II')
+            assert not ok and 'turns' in message
+            msg.velocity = [0.0]
+            for _ in range(5):
+                joint.publish(msg)
+                time.sleep(0.05)
+            ok, message = operator.call_trigger('/gear_select/engage_II')
+            assert ok, message
+            operator.wait_for('gear II', lambda: operator.gear == 'II')
+    finally:
+        group.stop_all()
