@@ -81,6 +81,9 @@ PENDULUM_SIM_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('accel_lsb_m_s2', 10 * 9.81 / 65536.0, 'Accelerometer quantisation step',
               'm/s²', **_NONNEG),
     ParamSpec('seed', 0, 'Seed of the sensor-noise generator', '', low=0),
+    ParamSpec('truth_decimation', 10,
+              'Publish /sim/pendulum/state every N-th IMU sample (1 = every sample)', '',
+              low=1, high=1_000_000),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics updates (lab time)', 's',
               **_POS),
 )

@@ -1,0 +1,105 @@
+"""pendulum_estimator: periods and moments of inertia from the 3DM-GX1 on the three-wire
+pendulum (Alexa et al. 2020, Eq. 33-36, Table 6; reduction by Eq. 26/27).
+
+Subscribes ONLY /pendulum/imu/data and /pendulum/item (never /sim/...). Geometry and platform
+mass come from its parameters, part masses, radii, counts, ratios and efficiencies from the
+parts catalog. All the work is done by
+:class:`inertia_lab.estimation.pendulum_session.PendulumSession` (see there for the method and
+the message layouts). Publishes /estimates/pendulum/period (live, Float64),
+/estimates/pendulum/sample, /estimates/pendulum/series, /estimates/pendulum/reduced (latched
+DiagnosticStatus) and /estimates/pendulum/table (latched DiagnosticArray, one status per item).
+"""
+
+from __future__ import annotations
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.node import Node
+from sensor_msgs.msg import Imu
+from std_msgs.msg import Float64, String
+
+from inertia_lab.estimation.pendulum_session import (IMU_TOPIC, ITEM_TOPIC, PendulumEvent,
+                                                     PendulumSession, SessionConfig)
+from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS
+from inertia_lab.ros.diagnostics import diagnostic_array, status
+from inertia_lab.ros.parameters import declare_and_resolve
+from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
+from inertia_lab.ros.runner import run_node
+from inertia_lab.ros.stamps import ns_to_stamp
+
+__all__ = ['PendulumEstimatorNode', 'main']
+
+HARDWARE_ID = 'trifilar_pendulum'
+
+
+class PendulumEstimatorNode(Node):
+    """Feeds the session with the IMU and item messages and publishes its events."""
+
+    def __init__(self) -> None:
+        super().__init__('pendulum_estimator')
+        params = declare_and_resolve(self, PENDULUM_ESTIMATOR_SPECS)
+        self._session = PendulumSession(SessionConfig.from_params(params))
+        self._period_pub = self.create_publisher(Float64, '/estimates/pendulum/period', STATUS)
+        self._sample_pub = self.create_publisher(DiagnosticStatus, '/estimates/pendulum/sample',
+                                                 LATCHED)
+        self._series_pub = self.create_publisher(DiagnosticStatus, '/estimates/pendulum/series',
+                                                 LATCHED)
+        self._table_pub = self.create_publisher(DiagnosticArray, '/estimates/pendulum/table',
+                                                LATCHED)
+        self._reduced_pub = self.create_publisher(DiagnosticStatus,
+                                                  '/estimates/pendulum/reduced', LATCHED)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
+        self._table_pub.publish(diagnostic_array(self.get_clock().now().to_msg()))
+        self.create_subscription(Imu, IMU_TOPIC, self._on_imu, SENSOR_STREAM)
+        self.create_subscription(String, ITEM_TOPIC, self._on_item, LATCHED)
+        self.create_timer(float(params['diagnostics_period_s']), self._diagnostics)
+
+    def _on_imu(self, msg: Imu) -> None:
+        self._publish(self._session.feed_imu(msg))
+
+    def _on_item(self, msg: String) -> None:
+        self._publish(self._session.feed_item(msg))
+        self.get_logger().info(f'item on the platform: {msg.data}')
+
+    def _publish(self, events: list[PendulumEvent]) -> None:
+        for e in events:
+            if e.kind == 'period':
+                self._period_pub.publish(Float64(data=float(e.period_s or 0.0)))
+                continue
+            if e.kind == 'table':
+                rows = [status(f'pendulum_table/{r["item"]}', HARDWARE_ID, 'ok', r['item'], r)
+                        for r in e.rows]
+                self._table_pub.publish(diagnostic_array(ns_to_stamp(e.stamp_ns), *rows))
+            elif e.kind == 'sample':
+                self._sample_pub.publish(status('pendulum_sample', HARDWARE_ID,
+                                                'ok' if e.ok else 'warn', e.message, e.values))
+            elif e.kind == 'series':
+                self._series_pub.publish(status('pendulum_series', HARDWARE_ID, 'ok',
+                                                e.message, e.values))
+            elif e.kind == 'reduced':
+                self._reduced_pub.publish(status('pendulum_reduced', HARDWARE_ID, 'ok',
+                                                 e.message, e.values))
+            # one logging call site per severity: rclpy refuses a site that changes severity
+            if e.ok:
+                self.get_logger().info(e.message)
+            else:
+                self.get_logger().warning(e.message)
+
+    def _diagnostics(self) -> None:
+        s = self._session
+        counts = s.counts.as_dict()
+        level = 'warn' if s.counts.samples_invalid or s.item is None else 'ok'
+        state = 'swinging' if s.moving else 'at rest'
+        self._diag_pub.publish(diagnostic_array(
+            self.get_clock().now().to_msg(),
+            status('pendulum_estimator', HARDWARE_ID, level,
+                   f'{state}, item {s.item or "unknown"}',
+                   {'state': state, 'item': s.item or '', **counts})))
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``pendulum_estimator``."""
+    return run_node(PendulumEstimatorNode, args, 'pendulum_estimator')
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
