@@ -83,6 +83,13 @@ campaign:
     settle_before_release_s: 1.0   # lab time at rest after a gear is engaged
     settle_after_stop_s: 2.0       # lab time at rest after the sprocket stops
     run_timeout_s: 600.0           # lab time; a run that has not stopped by then fails
+    # Three-wire pendulum (Section 5.2): the platform alone, then each catalog part, each
+    # pendulum_samples samples of n = 20 oscillations (Table 6).
+    pendulum_items: ["platform", "tensioning_wheel", "road_wheel", "support_roller",
+                     "flywheel", "torque_converter_turbine", "gearbox_input_gear"]
+    pendulum_samples: 10
+    pendulum_speed_factor: 60.0    # lab seconds per wall second while the platform swings
+    pendulum_rest_s: 2.5           # lab time at rest between swings (gx1_imu min_rest_s = 2)
 
 # Three-wire pendulum of Section 5.2 with the 3DM-GX1 (Table 6). Geometry and platform mass are
 # the paper's; damping and sensor noise figures are illustrative assumptions.
@@ -136,3 +143,39 @@ pendulum_estimator:
     motion_threshold_rad_s: 0.1 # |rate| above: swinging
     rest_duration_s: 1.0        # |rate| below for this long: at rest (swing over)
     diagnostics_period_s: 1.0
+
+# Coefficient of inertia masses δ (Eq. 9-14, 16, 37). The paper prints none of these vehicle
+# data (NOTES.md "Not in the paper"): EVERY value below is an ILLUSTRATIVE ASSUMPTION for a
+# ~40 t tracked vehicle with a hydromechanical transmission, not data from the paper.
+# Ratios are omega_in / omega_out. A quantity left out (0 / []) is "not given": see README.
+delta_estimator:
+  ros__parameters:
+    use_sim_time: true
+    vehicle_mass_kg: 40000.0    # M_a, illustrative
+    track_mass_kg: 3600.0       # m_s, both tracks (2 x 1800 kg), illustrative
+    sprocket_radius_m: 0.30     # r_rm, illustrative; = sprocket_radius_m of parts_catalog.yaml,
+                                # to which the pendulum reduces I_pr (Eq. 26)
+    gears:                      # gearbox (CVP) i_cv, eta_cv per gear, illustrative
+      I:   {ratio: 4.0, efficiency: 0.95}
+      II:  {ratio: 2.5, efficiency: 0.96}
+      III: {ratio: 1.6, efficiency: 0.97}
+      IV:  {ratio: 1.0, efficiency: 0.98}
+    intermediate: {ratio: 1.5, efficiency: 0.97}   # i_mi, eta_mi, illustrative
+    final_drive: {ratio: 4.0, efficiency: 0.96}    # i_dl, eta_dl, illustrative
+    reducer: {ratio: 1.0, efficiency: 1.0}         # i_R, eta_R: as parts_catalog.yaml, illustr.
+    # i_cd = i_cv i_mi i_dl = 24 / 15 / 9.6 / 6: at n_t = 2200 rpm, v = 2.9 / 4.6 / 7.2 /
+    # 11.5 m/s = 10 / 17 / 26 / 41 km/h (Eq. 13).
+    converter:                  # torque-converter characteristic, illustrative
+      abscissa: turbine_speed   # or speed_ratio (abscissa_values = n_t / n_p)
+      abscissa_values:        [0.0, 300.0, 600.0, 900.0, 1200.0, 1500.0, 1800.0, 2000.0, 2200.0]
+      # K_h ~ 2.5 - 1.765 n_t/n_p: 2.5 at stall, 1 from the coupling point (n_t = 1800 rpm,
+      # n_t/n_p = 0.84) on; highest efficiency K_h n_t/n_p = 0.89 at n_t = 1409 rpm (the
+      # spline of K_h wiggles by about 1 % around 1 past the kink at the coupling point)
+      transformation_ratio:   [2.5, 2.18, 1.88, 1.61, 1.37, 1.18, 1.0, 1.0, 1.0]
+      pump_speed_rpm:         [1600.0, 1640.0, 1700.0, 1780.0, 1880.0, 2000.0, 2140.0, 2250.0,
+                               2370.0]
+    operating_point: design     # n_t of the highest converter efficiency (see README)
+    operating_turbine_speed_rpm: 1200.0   # used only with operating_point: turbine_speed
+    curve_samples: 101
+    fallback_i_pr_kg_m2: 0.0    # 0: use only the pendulum's I_pr (Eq. 26)
+    fallback_i_ep_kg_m2: 0.0    # 0: use only the pendulum's I_EP (Eq. 27)

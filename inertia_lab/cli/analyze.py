@@ -23,15 +23,17 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from inertia_lab.bag.reader import BagMessage, decode, read_messages
-from inertia_lab.errors import ConfigError
+from inertia_lab.errors import BagError, ConfigError
 from inertia_lab.estimation.gravitational_session import GravitationalSession, drop_config_from
 from inertia_lab.params import load_node_parameters, resolve
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 
 __all__ = ['ANALYZERS', 'Analyzer', 'GravitationalAnalyzer', 'add_arguments', 'analyze_bag',
-           'decode_joint_state', 'main_analyze', 'truth_from_params']
+           'decode_imu_rate', 'decode_joint_state', 'main_analyze', 'truth_from_bag']
 
 DEFAULT_PARAMS = Path('config/lab.yaml')
+#: Name of the effective parameter file a campaign stores in its bag directory.
+BAG_PARAMS_NAME = 'lab_params.yaml'
 
 
 class Analyzer(Protocol):
@@ -61,8 +63,33 @@ def decode_joint_state(raw: bytes | memoryview) -> tuple[int, int, list[str], tu
     """``(sec, nanosec, name, position, velocity)`` of a little-endian CDR
     ``sensor_msgs/msg/JointState``, with :mod:`struct` (≈10x faster than a generic decoder;
     the same IEEE doubles). Big-endian or malformed data falls back to
-    :func:`inertia_lab.bag.reader.decode` (which raises BagError if it cannot read it)."""
-    b = bytes(raw)
+    :func:`inertia_lab.bag.reader.decode` (which raises BagError if it cannot read it).
+
+    The messages of one topic share a layout (frame_id, names, array lengths): the last one
+    decoded is kept as ``(end, bytes[12:end], Struct, ...)``; a message whose bytes 12..end
+    are the same has the same offsets, so one precompiled unpack reads it (several times
+    faster than parsing the layout again, with the same values)."""
+    b = raw if type(raw) is bytes else bytes(raw)
+    layout = _JS_LAYOUT
+    if layout is not None:
+        end, prefix, st, k, names, k_vel = layout
+        try:
+            if b[1] == 1 and b[12:end] == prefix:
+                v = st.unpack_from(b, 4)
+                if v[k + 2] == k_vel:
+                    return v[0], v[1], list(names), v[2:k + 2], v[k + 3:]
+        except (IndexError, struct.error):
+            pass
+    return _decode_joint_state_parse(b, raw)
+
+
+_JS_LAYOUT: tuple[int, bytes, struct.Struct, int, tuple[str, ...], int] | None = None
+
+
+def _decode_joint_state_parse(b: bytes, raw: bytes | memoryview
+                              ) -> tuple[int, int, list[str], tuple[float, ...],
+                                         tuple[float, ...]]:
+    global _JS_LAYOUT  # noqa: PLW0603 - a one-entry cache of the last layout seen
     try:
         if b[1] != 1:                         # not CDR_LE
             raise ValueError('not little-endian CDR')
@@ -80,16 +107,24 @@ def decode_joint_state(raw: bytes | memoryview) -> tuple[int, int, list[str], tu
             names.append(b[o + 4:o + 3 + n].decode())
             o += 4 + n
         arrays = []
+        marks = []                            # (offset of the count, offset of the data)
         for _ in range(2):
             o += -(o - 4) % 4
             k = _U32.unpack_from(b, o)[0]
+            c = o
             o += 4
             if k:
                 o += -(o - 4) % 8
+            marks.append((c, o, k))
             arrays.append(struct.unpack_from(f'<{k}d', b, o))
             o += 8 * k
         if o > len(b):
             raise ValueError('truncated')
+        (c0, d0, k0), (c1, d1, k1) = marks
+        end = c0 + 4                          # bytes 12..end fix every offset up to the data
+        fmt = (f'<iI{c0 + 4 - 12}x' + f'{d0 - c0 - 4}x{k0}d' + f'{c1 - d0 - 8 * k0}x'
+               + f'I{d1 - c1 - 4}x{k1}d')
+        _JS_LAYOUT = (end, b[12:end], struct.Struct(fmt), k0, tuple(names), k1)
         return sec, nanosec, names, arrays[0], arrays[1]
     except (ValueError, IndexError, struct.error, UnicodeDecodeError):
         msg = decode('sensor_msgs/msg/JointState', raw)
@@ -106,15 +141,6 @@ def _params_file(path: str | Path | None) -> Path:
         return DEFAULT_PARAMS
     from ament_index_python.packages import get_package_share_directory
     return Path(get_package_share_directory('inertia_lab')) / 'config' / 'lab.yaml'
-
-
-def truth_from_params(params_file: str | Path | None = None) -> dict[str, float]:
-    """Gear → true inertia (kg·m²) of the simulated rig, from the ``rs38_encoder`` section."""
-    from inertia_lab.params.nodes import RIG_SPECS
-    given = load_node_parameters(_params_file(params_file), 'rs38_encoder')
-    p = resolve(RIG_SPECS, given, node='rs38_encoder', ignore=('use_sim_time',))
-    from inertia_lab.params.spec import GEARS
-    return {g: float(p[f'gears.{g}.inertia_kg_m2']) for g in GEARS}
 
 
 # -- the gravitational analyzer ----------------------------------------------------------------
@@ -161,8 +187,80 @@ class GravitationalAnalyzer:
         return format_gravitational(result, truth)
 
 
-#: Analyzer factories, in output order (the pendulum analyzer is appended here).
-ANALYZERS: list[Callable[[str | Path | None], Analyzer]] = [GravitationalAnalyzer]
+# -- the pendulum analyzer --------------------------------------------------------------------
+def decode_imu_rate(raw: bytes | memoryview) -> tuple[int, float]:
+    """(stamp ns, angular_velocity.z rad/s) of a little-endian CDR sensor_msgs/Imu, read at
+    fixed offsets: header (stamp, frame_id), then 8-aligned orientation (4 doubles) and
+    orientation_covariance (9 doubles) precede angular_velocity (x, y, z).
+
+    Raises:
+        BagError: not a little-endian CDR Imu of plausible size.
+    """
+    data = bytes(raw[:4096])
+    if len(data) < 16 or data[1] != 1:
+        raise BagError('not a little-endian CDR sensor_msgs/Imu message')
+    sec, nanosec, strlen = _IMU_HEAD.unpack_from(data, 4)
+    body = 12 + strlen                      # offset inside the CDR body, after frame_id
+    body = (body + 7) & ~7                  # doubles are 8-aligned
+    offset = 4 + body + 13 * 8 + 16         # skip orientation + covariance, then x and y
+    if offset + 8 > len(raw):
+        raise BagError('truncated sensor_msgs/Imu message')
+    (rate_z,) = _DOUBLE.unpack_from(data, offset)
+    return sec * 1_000_000_000 + nanosec, rate_z
+
+
+_IMU_HEAD = struct.Struct('<iII')
+_DOUBLE = struct.Struct('<d')
+
+
+class PendulumAnalyzer:
+    """Three-wire pendulum (Eq. 33-36, amplitude-corrected, Eq. 26/27) over a bag: the same
+    :class:`~inertia_lab.estimation.pendulum_session.PendulumSession` the live
+    ``pendulum_estimator`` node feeds."""
+
+    name = 'pendulum'
+    topics = ('/pendulum/imu/data', '/pendulum/item')
+
+    def __init__(self, params_file: str | Path | None = None) -> None:
+        from inertia_lab.estimation.pendulum_session import PendulumSession, SessionConfig
+        from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS
+        path = _params_file(params_file)
+        given = load_node_parameters(path, 'pendulum_estimator')
+        p = resolve(PENDULUM_ESTIMATOR_SPECS, given, node='pendulum_estimator',
+                    ignore=('use_sim_time',))
+        self.session = PendulumSession(SessionConfig.from_params(p))
+        self.events: list[Any] = []
+
+    def feed(self, msg: BagMessage) -> None:
+        """One message of :attr:`topics`."""
+        if msg.topic == '/pendulum/imu/data':
+            events = self.session.feed_rate(*decode_imu_rate(msg.data))
+        else:
+            events = self.session.feed_item(decode(msg.msgtype, msg.data))
+        if events:
+            self.events += events
+
+    def finish(self) -> dict[str, Any]:
+        """End of the bag; samples, series, the Table 6 analogue, reduction and counters."""
+        self.events += self.session.finish()
+        return {
+            'samples': [e.values for e in self.events if e.kind == 'sample'],
+            'series': [e.values for e in self.events if e.kind == 'series'],
+            'table': list(self.session.table_rows()),
+            'reduced': self.session.reduced_values(),
+            'counts': self.session.counts.as_dict(),
+        }
+
+    def format_text(self, result: Mapping[str, Any],
+                    truth: Mapping[str, float] | None = None) -> str:
+        """Table 6 analogue."""
+        from inertia_lab.report.tables import format_table6
+        return format_table6(result, truth)
+
+
+#: Analyzer factories, in output order.
+ANALYZERS: list[Callable[[str | Path | None], Analyzer]] = [GravitationalAnalyzer,
+                                                           PendulumAnalyzer]
 
 
 def analyze_bag(path: str | Path, params_file: str | Path | None = None,
@@ -175,12 +273,23 @@ def analyze_bag(path: str | Path, params_file: str | Path | None = None,
         BagError: the bag cannot be read (or holds fewer messages than its metadata says).
         ConfigError: the parameter file is invalid.
     """
-    return _run(path, params_file, analyzers)[0]
+    return run_analyzers(path, params_file, analyzers)[0]
 
 
-def _run(path: str | Path, params_file: str | Path | None,
+def bag_params_file(bag: str | Path) -> Path | None:
+    """The parameter file the lab ran with, stored in the bag directory by the campaign
+    (:data:`BAG_PARAMS_NAME`), if there is one."""
+    candidate = Path(bag) / BAG_PARAMS_NAME
+    return candidate if candidate.is_file() else None
+
+
+def run_analyzers(path: str | Path, params_file: str | Path | None,
          analyzers: list[Callable[[str | Path | None], Analyzer]] | None
          ) -> tuple[dict[str, Any], list[Analyzer]]:
+    """Run the analyzers over the bag; without ``params_file``, the one stored in the bag
+    (if any) or the default config."""
+    if params_file is None:
+        params_file = bag_params_file(path)
     active = [make(params_file) for make in (analyzers if analyzers is not None else ANALYZERS)]
     route: dict[str, list[Analyzer]] = {}
     for a in active:
@@ -206,20 +315,38 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              'their own sections')
     parser.add_argument('--json', action='store_true', help='print the result as JSON')
     parser.add_argument('--truth', action='store_true',
-                        help="compare with the simulated rig's true inertias (rs38_encoder "
-                             'section of the parameter file): truth and error %%')
+                        help='add truth and error %% columns from the simulated truth recorded '
+                             'in the bag (/sim/rig/run, /sim/pendulum/run)')
 
 
 def main_analyze(args: argparse.Namespace) -> int:
     """``inertia-lab analyze``: print the tables (or JSON); 0 on success."""
-    result, active = _run(args.bag, args.params_file, None)
+    result, active = run_analyzers(args.bag, args.params_file, None)
     if args.json:
         json.dump(result, sys.stdout, indent=1, allow_nan=False)
         sys.stdout.write('\n')
         return 0
-    truth = truth_from_params(args.params_file) if args.truth else None
+    truth = truth_from_bag(args.bag) if args.truth else {}
     print(f'bag {result["bag"]}: {result["messages"]} messages analysed')
     for a in active:
         print()
-        print(a.format_text(result[a.name], truth))
+        print(a.format_text(result[a.name], truth.get(a.name)))
     return 0
+
+
+def truth_from_bag(path: str | Path) -> dict[str, dict[str, float]]:
+    """The simulated truth recorded in the bag's ``/sim/…`` topics, for comparison columns
+    only (no estimate reads it): gear → inertia at the sprocket (``/sim/rig/run``) and item →
+    inertia of the part, or of the platform (``/sim/pendulum/run``)."""
+    from inertia_lab.report.tables import truth_from_rig_runs
+    rig: list[dict[str, str]] = []
+    items: dict[str, float] = {}
+    for m in read_messages(path, topics=['/sim/rig/run', '/sim/pendulum/run']):
+        values = {kv.key: kv.value for kv in decode(m.msgtype, m.data).values}
+        if m.topic == '/sim/rig/run':
+            rig.append(values)
+        elif values.get('item'):
+            items['platform'] = float(values['platform_inertia_kg_m2'])
+            if values['item'] != 'platform':
+                items[values['item']] = float(values['part_inertia_kg_m2'])
+    return {'gravitational': truth_from_rig_runs(rig), 'pendulum': items}

@@ -12,6 +12,7 @@ import argparse
 import json
 import datetime as dt
 import os
+import shutil
 import sys
 import time
 from dataclasses import dataclass, field
@@ -19,7 +20,9 @@ from pathlib import Path
 from typing import Any
 
 from inertia_lab.errors import ConfigError, InertiaLabError
+from inertia_lab.cli.analyze import BAG_PARAMS_NAME
 from inertia_lab.params import load_node_parameters, resolve
+from inertia_lab.params.yamlfile import dump_parameters, safe_load
 from inertia_lab.params.nodes import CAMPAIGN_SPECS
 from inertia_lab.ros.env import ros_environment
 from inertia_lab.topics import TOPICS
@@ -27,8 +30,12 @@ from inertia_lab.topics import TOPICS
 __all__ = ['CampaignResult', 'add_arguments', 'run_campaign']
 
 DEFAULT_PARAMS = Path('config/lab.yaml')
-#: Wall time (s) given to in-flight messages after lab time is held and before nodes stop.
-DRAIN_S = 0.5
+#: Wall time (s) between two looks at the recorder's counts while lab time is held, and the
+#: longest wait for them to settle before nodes are stopped anyway.
+QUIESCENCE_POLL_S = 0.25
+#: Swings beyond pendulum_samples allowed for replacing invalid samples of one item.
+EXTRA_SWINGS = 5
+QUIESCENCE_TIMEOUT_S = 20.0
 #: Wall time (s) after the recorder's subscriptions are visible, for DDS matching to settle.
 MATCH_SETTLE_S = 0.3
 
@@ -61,6 +68,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='override campaign.drops_per_gear')
     parser.add_argument('--classical-drops', type=int, default=None,
                         help='override campaign.classical_drops_per_gear')
+    parser.add_argument('--pendulum-items', nargs='*', default=None, metavar='ITEM',
+                        help="override campaign.pendulum_items ('platform' and catalog parts; "
+                             'none = no pendulum campaign)')
+    parser.add_argument('--pendulum-samples', type=int, default=None,
+                        help='override campaign.pendulum_samples')
     parser.add_argument('--quiet', action='store_true', help='print only the summary')
 
 
@@ -79,8 +91,11 @@ def run_campaign(args: argparse.Namespace) -> CampaignResult:
         given['gears'] = args.gears
     if args.drops is not None:
         given['drops_per_gear'] = args.drops
-    if getattr(args, 'classical_drops', None) is not None:
-        given['classical_drops_per_gear'] = args.classical_drops
+    for option, name in (('classical_drops', 'classical_drops_per_gear'),
+                         ('pendulum_items', 'pendulum_items'),
+                         ('pendulum_samples', 'pendulum_samples')):
+        if getattr(args, option, None) is not None:
+            given[name] = getattr(args, option)
     plan = resolve(CAMPAIGN_SPECS, given, node='campaign')
     clock = load_node_parameters(params_file, 'lab_clock')
     speed = 1.0 if args.real_time else float(
@@ -105,58 +120,177 @@ def _run(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim_t
 
     log_dir = bag.parent / f'{bag.name}_logs'
     group = ProcessGroup(log_dir, env)
-    ros = ['--ros-args', '--params-file', str(params_file),
+    effective = _effective_params(params_file, plan, speed, log_dir / BAG_PARAMS_NAME)
+    ros = ['--ros-args', '--params-file', str(effective),
            '-p', f'use_sim_time:={"true" if sim_time else "false"}']
-    result = CampaignResult(bag, params_file=params_file)
+    result = CampaignResult(bag, params_file=effective)
     with operator_session(sim_time) as operator:
-        _drive(plan, params_file, bag, speed, sim_time, say, group, ros, operator, result)
+        _drive(plan, effective, bag, speed, sim_time, say, group, ros, operator, result)
+    if bag.is_dir():
+        shutil.copyfile(effective, bag / BAG_PARAMS_NAME)
+        result.params_file = bag / BAG_PARAMS_NAME
     return result
+
+
+def _effective_params(params_file: Path, plan: dict[str, Any], speed: float,
+                      out: Path) -> Path:
+    """Write the parameter file every node runs with: ``params_file`` with the campaign's
+    overrides applied (the plan, the speed, the samples per pendulum series). The campaign
+    stores it in the bag, so that ``analyze`` and ``report`` use what the live nodes used."""
+    doc = safe_load(params_file.read_text(encoding='utf-8')) or {}
+    def section(node: str) -> dict[str, Any]:
+        return doc.setdefault(node, {}).setdefault('ros__parameters', {})
+    section('campaign').update(plan)
+    section('lab_clock')['speed_factor'] = float(speed)
+    section('pendulum_estimator')['samples_per_series'] = int(plan['pendulum_samples'])
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(dump_parameters(doc), encoding='utf-8')
+    return out
 
 
 def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim_time: bool,
            say: Any, group: Any, ros: list[str], operator: Any, result: CampaignResult) -> None:
     wall0 = time.monotonic()
-    log_dir = group.log_dir
+    lab0: float | None = None
     try:
-        say(f'recording to {bag}  (logs: {log_dir})')
+        say(f'recording to {bag}  (logs: {group.log_dir})')
         group.start('recorder', 'inertia_lab.nodes.recorder',
                     ['-o', str(bag), '--exclude-regex', '^/clock$', *ros])
         if sim_time:
             group.start('lab_clock', 'inertia_lab.nodes.lab_clock',
                         ['--ros-args', '--params-file', str(params_file),
                          '-p', 'start_paused:=true', '-p', f'speed_factor:={speed!r}'])
-        group.start('gear_select', 'inertia_lab.nodes.gear_select', ros)
-        group.start('rs38_encoder', 'inertia_lab.nodes.rs38_encoder', ros)
         group.start('gravitational_estimator', 'inertia_lab.nodes.gravitational_estimator',
                     ros)
-        _wait_ready(operator, group, sim_time)
-        lab0 = operator.now_s()
-        say(f'lab ready; lab time runs at {speed:g}x' if sim_time else 'lab ready (real time)')
         drops = [plan['drop_mass_kg']] * plan['drops_per_gear'] \
             + [plan['classical_mass_kg']] * plan['classical_drops_per_gear']
-        total = len(plan['gears']) * len(drops)
-        for gear in plan['gears']:
-            say(f'[gear {gear}] engaging through the hydraulic gear-select unit ...')
-            operator.engage(gear)
-            operator.sleep_lab(plan['settle_before_release_s'])
-            for mass in drops:
-                _check(group)
-                ok, why = operator.set_double('rs38_encoder', 'drop_mass_kg', mass)
+        if plan['gears'] and drops:
+            group.start('gear_select', 'inertia_lab.nodes.gear_select', ros)
+            group.start('rs38_encoder', 'inertia_lab.nodes.rs38_encoder', ros)
+            _wait_ready(operator, group, sim_time)
+            lab0 = operator.now_s()
+            say(f'gravitational tests; lab time runs at {speed:g}x' if sim_time
+                else 'gravitational tests (real time)')
+            _gravitational(plan, drops, speed, say, group, operator, result)
+            _hold_lab_time(operator, group, sim_time)
+            group.stop('rs38_encoder')
+            group.stop('gear_select')
+        if plan['pendulum_items']:
+            group.start('gx1_imu', 'inertia_lab.nodes.gx1_imu', ros)
+            group.start('pendulum_estimator', 'inertia_lab.nodes.pendulum_estimator', ros)
+            pendulum_speed = float(plan['pendulum_speed_factor'])
+            if sim_time:
+                ok, why = operator.set_double('lab_clock', 'speed_factor', pendulum_speed)
                 if not ok:
-                    raise InertiaLabError(f'cannot load {mass:g} kg: {why}')
-                run = operator.release(plan['run_timeout_s'], speed)
-                result.runs.append(run)
-                estimate = operator.wait_estimate(len(result.runs))
-                result.estimates.append(estimate)
-                say(_progress_line(len(result.runs), total, run, estimate))
-                operator.sleep_lab(plan['settle_after_stop_s'])
-        result.lab_s = operator.now_s() - lab0
+                    raise InertiaLabError(f'cannot set the pendulum speed: {why}')
+            _wait_ready(operator, group, sim_time)
+            lab0 = operator.now_s() if lab0 is None else lab0
+            say(f'three-wire pendulum; lab time runs at {pendulum_speed:g}x' if sim_time
+                else 'three-wire pendulum (real time)')
+            _pendulum(plan, pendulum_speed if sim_time else 1.0, say, group, operator)
+        result.lab_s = operator.now_s() - lab0 if lab0 is not None else 0.0
         _check(group)
     finally:
         result.wall_s = time.monotonic() - wall0
         _hold_lab_time(operator, group, sim_time)
-        group.stop_all(['rs38_encoder', 'gear_select', 'gravitational_estimator', 'lab_clock'])
+        group.stop_all(['rs38_encoder', 'gear_select', 'gx1_imu', 'gravitational_estimator',
+                        'pendulum_estimator', 'lab_clock'])
         group.stop('recorder', timeout_s=30.0)
+
+
+def _gravitational(plan: dict[str, Any], drops: list[float], speed: float, say: Any,
+                   group: Any, operator: Any, result: CampaignResult) -> None:
+    """Computer-assisted and classical drops in every gear (Section 5.1)."""
+    total = len(plan['gears']) * len(drops)
+    for gear in plan['gears']:
+        say(f'[gear {gear}] engaging through the hydraulic gear-select unit ...')
+        operator.engage(gear)
+        operator.sleep_lab(plan['settle_before_release_s'])
+        for mass in drops:
+            _check(group)
+            ok, why = operator.set_double('rs38_encoder', 'drop_mass_kg', mass)
+            if not ok:
+                raise InertiaLabError(f'cannot load {mass:g} kg: {why}')
+            run = operator.release(plan['run_timeout_s'], speed)
+            result.runs.append(run)
+            estimate = operator.wait_estimate(len(result.runs))
+            result.estimates.append(estimate)
+            say(_progress_line(len(result.runs), total, run, estimate))
+            operator.sleep_lab(plan['settle_after_stop_s'])
+
+
+def _pendulum(plan: dict[str, Any], speed: float, say: Any, group: Any,
+              operator: Any) -> None:
+    """The platform and every part, ``pendulum_samples`` swings each (Section 5.2)."""
+    items, samples = plan['pendulum_items'], plan['pendulum_samples']
+    # the platform and parts are measured until each has a full series of valid samples
+    for number, item in enumerate(items, 1):
+        ok, why = operator.set_string('gx1_imu', 'part', item)
+        if not ok:
+            raise InertiaLabError(f'cannot mount {item!r} on the pendulum: {why}')
+        operator.wait_for(f'{item} mounted', lambda i=item: operator.item == i)
+        operator.sleep_lab(plan['pendulum_rest_s'])
+        series_before = len(operator.pendulum_series)
+        swings = 0
+        # Swing until the estimator completes the series: an invalid sample (noise, a gap)
+        # is replaced by another swing, as an engineer would repeat a spoiled measurement.
+        while len(operator.pendulum_series) == series_before:
+            if swings >= samples + EXTRA_SWINGS:
+                raise InertiaLabError(f'no complete series of {item} after {swings} swings')
+            _check(group)
+            before = len(operator.pendulum_samples)
+            _swing(operator, plan['pendulum_rest_s'])
+            swings += 1
+            operator.wait_for(f'swing {swings} of {item}',
+                              lambda b=before: len(operator.pendulum_samples) > b,
+                              wall_timeout_s=600.0 / speed + 30.0)
+            operator.call_trigger('/gx1_imu/stop')
+            sample = operator.pendulum_samples[-1]
+            say(f'[pendulum {number}/{len(items)}] {item:<24} swing {swings:>2}: '
+                + (f'sample {sample.get("series_sample", "")}, '
+                   f'T = {float(sample["period_s"]):.5f} s, '
+                   f'phi0 {float(sample["amplitude_deg"]):.1f}°'
+                   if sample.get('valid') == 'True' else f'invalid: {sample.get("reason")}'))
+            operator.sleep_lab(plan['pendulum_rest_s'])
+            if swings >= samples:
+                # the series event follows the last sample; give it a moment to arrive
+                try:
+                    operator.wait_for(f'series of {item}',
+                                      lambda b=series_before: len(operator.pendulum_series) > b,
+                                      wall_timeout_s=2.0)
+                except InertiaLabError:
+                    pass
+        say(_series_line(operator.pendulum_series[-1], operator.pendulum_runs))
+
+
+def _swing(operator: Any, rest_s: float) -> None:
+    for _ in range(20):
+        ok, why = operator.call_trigger('/gx1_imu/swing')
+        if ok:
+            return
+        if 'min_rest_s' not in why:
+            raise InertiaLabError(f'swing refused: {why}')
+        operator.sleep_lab(max(rest_s / 4, 0.1))
+    raise InertiaLabError('the pendulum never came to rest for a swing')
+
+
+def _series_line(series: dict[str, str], runs: dict[int, dict[str, str]]) -> str:
+    item = series.get('item', '')
+    last = runs[max(runs)] if runs else {}
+    if item == 'platform':
+        value, truth = series.get('inertia_corrected_kg_m2'), last.get('platform_inertia_kg_m2')
+        small = series.get('inertia_small_angle_kg_m2')
+    else:
+        value, truth = series.get('part_inertia_corrected_kg_m2'), last.get('part_inertia_kg_m2')
+        small = series.get('part_inertia_small_angle_kg_m2')
+    line = f'    {item}: T = {float(series["mean_period_s"]):.5f} s (Eq. 34)'
+    if value and truth:
+        v, t, s = float(value), float(truth), float(small) if small else float('nan')
+        line += (f', I = {v:.4f} kg·m² amplitude-corrected ({100 * (v / t - 1):+.3f} %), '
+                 f'{s:.4f} by Eq. 35/36 ({100 * (s / t - 1):+.2f} %); truth {t:.4f}')
+    elif series.get('part_inertia_status'):
+        line += f', {series["part_inertia_status"]}'
+    return line
 
 
 def _progress_line(done: int, total: int, run: dict[str, str],
@@ -175,14 +309,30 @@ def _progress_line(done: int, total: int, run: dict[str, str],
 
 
 def _hold_lab_time(operator: Any, group: Any, sim_time: bool) -> None:
-    """Stop lab time and give the last published messages time to reach the recorder, so
-    that stopping a publisher cannot drop what it has just sent."""
-    if sim_time and 'lab_clock' in group.processes and group.processes['lab_clock'].alive():
+    """Stop lab time, then wait until the recorder has received everything in flight (its
+    counts stop growing), so that stopping a publisher cannot drop what it has just sent."""
+    if sim_time and _alive(group, 'lab_clock'):
         try:
             operator.call_trigger('/lab_clock/pause')
         except InertiaLabError:
             pass
-    time.sleep(DRAIN_S)
+    if not _alive(group, 'recorder'):
+        return
+    deadline = time.monotonic() + QUIESCENCE_TIMEOUT_S
+    last: str | None = None
+    while time.monotonic() < deadline:
+        try:
+            ok, counts = operator.call_trigger('/recorder/received_counts')
+        except InertiaLabError:
+            return
+        if ok and counts == last:
+            return
+        last = counts
+        time.sleep(QUIESCENCE_POLL_S)
+
+
+def _alive(group: Any, name: str) -> bool:
+    return name in group.processes and group.processes[name].alive()
 
 
 def _check(group: Any) -> None:
@@ -196,8 +346,8 @@ def _check(group: Any) -> None:
 def _wait_ready(operator: Any, group: Any, sim_time: bool) -> None:
     """Wait until every started node's topics are published and subscribed by the recorder,
     then start lab time (nothing is published before it runs)."""
-    topics = {t.name: t.publisher for t in TOPICS
-              if t.publisher in group.processes and t.name != '/clock'}
+    alive = {name for name, process in group.processes.items() if process.alive()}
+    topics = {t.name: t.publisher for t in TOPICS if t.publisher in alive and t.name != '/clock'}
     deadline = time.monotonic() + 60.0
     missing = list(topics)
     while time.monotonic() < deadline:
@@ -213,9 +363,10 @@ def _wait_ready(operator: Any, group: Any, sim_time: bool) -> None:
     else:
         raise InertiaLabError(f'the recorder is not connected to {", ".join(missing)}')
     listening = {'gravitational_estimator': ['/drive_wheel/joint_states', '/transmission/gear',
-                                             '/rig/drop_mass']}
+                                             '/rig/drop_mass'],
+                 'pendulum_estimator': ['/pendulum/imu/data', '/pendulum/item']}
     for node, wanted in listening.items():
-        if node in group.processes:
+        if node in alive:
             operator.wait_for(f'{node} to subscribe',
                               lambda n=node, w=wanted: not operator.unsubscribed(n, w))
     time.sleep(MATCH_SETTLE_S)

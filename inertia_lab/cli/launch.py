@@ -48,6 +48,7 @@ class ProcessGroup:
         self.log_dir = log_dir
         self.env = dict(env)
         self.processes: dict[str, NodeProcess] = {}
+        self.stopped: set[str] = set()
         log_dir.mkdir(parents=True, exist_ok=True)
 
     def start(self, name: str, module: str, args: Sequence[str] = ()) -> NodeProcess:
@@ -63,14 +64,16 @@ class ProcessGroup:
         return process
 
     def failed(self) -> list[NodeProcess]:
-        """Processes that have exited."""
-        return [p for p in self.processes.values() if not p.alive()]
+        """Processes that have exited without being stopped."""
+        return [p for p in self.processes.values()
+                if not p.alive() and p.name not in self.stopped]
 
     def stop(self, name: str, timeout_s: float = 10.0) -> int | None:
         """Stop one node: SIGINT, then SIGTERM, then SIGKILL; return its exit code."""
         process = self.processes.get(name)
         if process is None:
             return None
+        self.stopped.add(name)
         for sig, wait in ((signal.SIGINT, timeout_s), (signal.SIGTERM, 3.0),
                           (signal.SIGKILL, 3.0)):
             if not process.alive():

@@ -12,7 +12,7 @@ __all__ = ['build_parser', 'main']
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
-    from inertia_lab.cli import analyze, campaign
+    from inertia_lab.cli import analyze, campaign, report
     parser = argparse.ArgumentParser(
         prog='inertia-lab', description='Emulated tracked-vehicle inertia test lab (ROS 2).')
     sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
@@ -22,6 +22,9 @@ def build_parser() -> argparse.ArgumentParser:
     ana = sub.add_parser('analyze', help='run the estimators offline over a recorded bag')
     analyze.add_arguments(ana)
     ana.set_defaults(func=analyze.main_analyze)
+    rep = sub.add_parser('report', help='write a markdown report with figures of a bag')
+    report.add_arguments(rep)
+    rep.set_defaults(func=report.main_report)
     return parser
 
 

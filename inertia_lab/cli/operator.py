@@ -53,6 +53,17 @@ class LabOperator(Node):
         self.create_subscription(Bool, '/transmission/shift_in_progress', self._on_shift,
                                  LATCHED)
         self.create_subscription(DiagnosticStatus, '/sim/rig/run', self._on_run, LATCHED)
+        self.pendulum_samples: list[dict[str, str]] = []
+        self.pendulum_series: list[dict[str, str]] = []
+        self.pendulum_runs: dict[int, dict[str, str]] = {}
+        self.item: str | None = None
+        for topic, store in (('/estimates/pendulum/sample', self.pendulum_samples),
+                             ('/estimates/pendulum/series', self.pendulum_series)):
+            self.create_subscription(DiagnosticStatus, topic,
+                                     lambda m, s=store: self._append(s, m), LATCHED)
+        self.create_subscription(DiagnosticStatus, '/sim/pendulum/run', self._on_swing_run,
+                                 LATCHED)
+        self.create_subscription(String, '/pendulum/item', self._on_item, LATCHED)
         self.estimates: dict[int, dict[str, str]] = {}
         self.create_subscription(DiagnosticStatus, '/estimates/gravitational/run',
                                  self._on_estimate, LATCHED)
@@ -74,6 +85,19 @@ class LabOperator(Node):
     def _on_run(self, msg: DiagnosticStatus) -> None:
         values = {kv.key: kv.value for kv in msg.values}
         self.runs[int(values['run_id'])] = values
+        self._notify()
+
+    def _append(self, store: list[dict[str, str]], msg: DiagnosticStatus) -> None:
+        store.append({kv.key: kv.value for kv in msg.values})
+        self._notify()
+
+    def _on_swing_run(self, msg: DiagnosticStatus) -> None:
+        values = {kv.key: kv.value for kv in msg.values}
+        self.pendulum_runs[int(values['run_id'])] = values
+        self._notify()
+
+    def _on_item(self, msg: String) -> None:
+        self.item = msg.data
         self._notify()
 
     def _on_estimate(self, msg: DiagnosticStatus) -> None:

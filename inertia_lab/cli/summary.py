@@ -87,11 +87,14 @@ def live_vs_offline(live: list[dict[str, str]], offline: dict[str, Any]) -> tupl
 
 
 def _print_estimates(result: CampaignResult, out: TextIO) -> None:
-    from inertia_lab.cli.analyze import analyze_bag
-    from inertia_lab.report.tables import format_gravitational, truth_from_rig_runs
-    analysis = analyze_bag(result.bag, result.params_file)
-    grav = analysis['gravitational']
-    out.write('\n' + format_gravitational(grav, truth_from_rig_runs(result.runs)) + '\n')
-    compared, worst = live_vs_offline(result.estimates, grav)
+    """Every analyzer's tables from the bag (truth and error % from the bag's /sim/ topics),
+    and the check that the live gravitational estimates equal the offline ones."""
+    from inertia_lab.cli.analyze import run_analyzers, truth_from_bag
+    analysis, analyzers = run_analyzers(result.bag, result.params_file, None)
+    truth = truth_from_bag(result.bag)
+    for analyzer in analyzers:
+        out.write('\n' + analyzer.format_text(analysis[analyzer.name],
+                                               truth.get(analyzer.name)) + '\n')
+    compared, worst = live_vs_offline(result.estimates, analysis['gravitational'])
     out.write(f'\nlive gravitational_estimator vs offline `inertia-lab analyze` of the bag: '
               f'{compared} runs, largest relative difference {worst:.1e}\n')

@@ -34,11 +34,12 @@ class LabClockNode(Node):
         start = float(p['start_time_s'])
         self._lab_ns = time.time_ns() if start < 0 else round(start * 1e9)
         self._running = not bool(p['start_paused'])
-        # Until the first start there is no lab time at all: nothing is published, so no node
-        # produces a sample before the recorder is connected.
-        self._started = self._running
+        # While held nothing is published: a node started meanwhile has no lab time yet and
+        # produces no sample before the recorder is connected to it.
         self._last_wall = time.monotonic_ns()
         self._pub = self.create_publisher(Clock, '/clock', CLOCK)
+        self._speed_spec = next(spec for spec in CLOCK_SPECS if spec.name == 'speed_factor')
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_service(Trigger, '~/start', self._on_start)
         self.create_service(Trigger, '~/pause', self._on_pause)
         self.create_timer(1.0 / float(p['publish_rate_hz']), self._tick)
@@ -48,18 +49,34 @@ class LabClockNode(Node):
         if self._running:
             self._lab_ns += round((wall - self._last_wall) * self._speed)
         self._last_wall = wall
-        if self._started:
+        if self._running:
             self._pub.publish(Clock(clock=ns_to_stamp(self._lab_ns)))
+
+    def _on_set_parameters(self, params):  # type: ignore[no-untyped-def]
+        from rcl_interfaces.msg import SetParametersResult
+
+        from inertia_lab.errors import ConfigError
+        for param in params:
+            if param.name != 'speed_factor':
+                return SetParametersResult(
+                    successful=False, reason=f"'{param.name}' can only be set at start")
+            try:
+                speed = float(self._speed_spec.check(param.value))
+            except ConfigError as err:
+                return SetParametersResult(successful=False, reason=str(err))
+            self._tick()  # lab time so far at the old speed
+            self._speed = speed
+        return SetParametersResult(successful=True)
 
     def _on_start(self, _req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
         self._tick()
-        self._running = self._started = True
+        self._running = True
         self._tick()
         res.success, res.message = True, f'lab time running at {self._speed:g}x'
         return res
 
     def _on_pause(self, _req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
-        self._tick()
+        self._tick()  # the last tick: every node sees the held time
         self._running = False
         res.success, res.message = True, 'lab time held'
         return res

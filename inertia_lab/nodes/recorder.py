@@ -55,7 +55,7 @@ from inertia_lab.errors import BagError  # noqa: E402
 from inertia_lab.ros import qos as lab_qos  # noqa: E402
 from inertia_lab.topics import TOPICS  # noqa: E402
 
-__all__ = ['DISCOVERY_PERIOD_S', 'MATCHED_SERVICE', 'NODE_NAME', 'STATUS_TOPIC', 'Recorder', 'default_output',
+__all__ = ['COUNTS_SERVICE', 'DISCOVERY_PERIOD_S', 'MATCHED_SERVICE', 'NODE_NAME', 'STATUS_TOPIC', 'Recorder', 'default_output',
            'main', 'parse_args', 'qos_to_bag', 'recorder_subscribed']
 
 NODE_NAME = 'recorder'
@@ -63,6 +63,8 @@ NODE_NAME = 'recorder'
 STATUS_TOPIC = '/recorder/status'
 #: Trigger service answering a JSON map topic → matched publisher count.
 MATCHED_SERVICE = '~/matched_publishers'
+#: Trigger service answering a JSON map topic → messages received so far.
+COUNTS_SERVICE = '~/received_counts'
 #: Period of the topic discovery (s).
 DISCOVERY_PERIOD_S = 0.5
 #: Depth of the subscriptions to discovered (non-lab) topics (messages).
@@ -239,10 +241,18 @@ class Recorder:
                                              STATUS_TOPIC, lab_qos.LATCHED)
         from std_srvs.srv import Trigger
         node.create_service(Trigger, MATCHED_SERVICE, self._on_matched)
+        node.create_service(Trigger, COUNTS_SERVICE, self._on_counts)
 
     def matched_publishers(self) -> dict[str, int]:
         """Topic → publishers its subscription has matched at the DDS level."""
         return {name: r.subscription.get_publisher_count() for name, r in self.records.items()}
+
+    def _on_counts(self, _request: Any, response: Any) -> Any:
+        # A launcher holds lab time and waits until these stop growing before it stops any
+        # publisher, so that nothing still in flight is lost with it.
+        response.success = True
+        response.message = json.dumps({name: r.received for name, r in self.records.items()})
+        return response
 
     def _on_matched(self, _request: Any, response: Any) -> Any:
         # A launcher starts lab time only once every publisher it started is matched here:

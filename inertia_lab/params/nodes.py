@@ -12,6 +12,7 @@ from typing import Any
 from inertia_lab.instruments.gear_select import GearSelectorConfig
 from inertia_lab.instruments.hydraulics import PressureCurve, PressureModel
 from inertia_lab.instruments.rs38 import EncoderConfig
+from inertia_lab.params.delta import DELTA_SPECS
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, PENDULUM_SIM_SPECS
 from inertia_lab.params.spec import GEARS, ParamSpec
@@ -128,6 +129,17 @@ CAMPAIGN_SPECS: tuple[ParamSpec, ...] = (
               **NON_NEGATIVE),
     ParamSpec('run_timeout_s', 600.0, 'A run not stopped after this lab time fails', 's',
               **POSITIVE),
+    ParamSpec('pendulum_items', ['platform', 'tensioning_wheel', 'road_wheel', 'support_roller',
+                                 'flywheel', 'torque_converter_turbine', 'gearbox_input_gear'],
+              "Items swung on the three-wire pendulum, in order ('platform' = empty; the "
+              'others name parts of the catalog); empty = no pendulum campaign'),
+    ParamSpec('pendulum_samples', 10, 'Samples (of n oscillations each) per item (Eq. 34)', '',
+              low=1, high=1000),
+    ParamSpec('pendulum_speed_factor', 60.0,
+              'Lab time per wall time during the pendulum campaign', '', low=0.0,
+              low_open=True, high=10_000.0),
+    ParamSpec('pendulum_rest_s', 2.5, 'Rest between two swings (lab time)', 's',
+              **NON_NEGATIVE),
 )
 
 NODE_SPECS: dict[str, tuple[ParamSpec, ...]] = {
@@ -138,6 +150,7 @@ NODE_SPECS: dict[str, tuple[ParamSpec, ...]] = {
     'gravitational_estimator': GRAVITATIONAL_SPECS,
     'gx1_imu': PENDULUM_SIM_SPECS,
     'pendulum_estimator': PENDULUM_ESTIMATOR_SPECS,
+    'delta_estimator': DELTA_SPECS,
 }
 
 

@@ -10,7 +10,7 @@ import yaml
 
 from inertia_lab.errors import ConfigError
 
-__all__ = ['flatten', 'load_node_parameters', 'safe_load']
+__all__ = ['dump_parameters', 'flatten', 'load_node_parameters', 'safe_load']
 
 
 class _RosYamlLoader(yaml.SafeLoader):
@@ -77,3 +77,18 @@ def load_node_parameters(path: str | Path, node: str) -> dict[str, Any]:
                 f"parameter file {path}: section '{key}' needs a 'ros__parameters:' map")
         params.update(flatten(section['ros__parameters']))
     return params
+
+
+class _QuotingDumper(yaml.SafeDumper):
+    """Quotes every string: rcl's parameter parser reads a bare ``N`` in a list as a bool."""
+
+
+_QuotingDumper.add_representer(
+    str, lambda dumper, value: dumper.represent_scalar('tag:yaml.org,2002:str', value,
+                                                       style='"'))
+
+
+def dump_parameters(doc: dict[str, Any]) -> str:
+    """YAML text of a parameter-file document that both rcl and :func:`safe_load` read back
+    to the same values."""
+    return yaml.dump(doc, Dumper=_QuotingDumper, sort_keys=False, allow_unicode=True)

@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-__all__ = ['error_pct', 'format_gravitational', 'format_table3', 'format_table4',
+__all__ = ['format_table6', 'error_pct', 'format_gravitational', 'format_table3', 'format_table4',
            'format_table5', 'truth_from_rig_runs']
 
 
@@ -114,3 +114,49 @@ def format_gravitational(result: Mapping[str, Any],
                                          or 'none'))
     return '\n\n'.join([counts, format_table4(result), format_table5(result, truth),
                         format_table3(result, truth)])
+
+
+def format_table6(result: Mapping[str, Any], truth: Mapping[str, float] | None = None) -> str:
+    """Table 6 analogue: per item the sample periods (Eq. 33), their mean (Eq. 34), the
+    inertia by Eq. 35/36 (small angle) and amplitude-corrected, truth and error %.
+
+    ``truth`` maps an item ('platform' or a part name) to its true inertia (kg·m²): the
+    platform's own, or the part's alone.
+    """
+    rows = result.get('table') or []
+    if not rows:
+        return 'Table 6 analogue: three-wire pendulum\n  (no complete series in the bag)'
+    truth = truth or {}
+    lines = ['Table 6 analogue: three-wire pendulum (I of the platform, or of the part alone)',
+             f'{"item":<22}{"n":>3} {"T mean s":>9} {"T std µs":>9} {"phi0 °":>7} '
+             f'{"I Eq.35/36":>11} {"I corrected":>12} {"truth":>9} {"err 35/36 %":>12} '
+             f'{"err corr. %":>12}']
+    for row in rows:
+        item = row.get('item', '')
+        if item == 'platform':
+            small, corrected = row.get('inertia_small_angle_kg_m2'), \
+                row.get('inertia_corrected_kg_m2')
+        else:
+            small, corrected = row.get('part_inertia_small_angle_kg_m2'), \
+                row.get('part_inertia_corrected_kg_m2')
+        small_f = float(small) if small not in (None, '') else None
+        corr_f = float(corrected) if corrected not in (None, '') else None
+        std = row.get('period_std_s')
+        lines.append(
+            f'{item:<22}{row.get("samples", ""):>3} '
+            f'{_f(_num(row.get("mean_period_s")), ".5f", 9)} '
+            f'{_f(None if std in (None, "") else 1e6 * float(std), ".0f", 9)} '
+            f'{_f(_num(row.get("mean_amplitude_deg")), ".1f", 7)} '
+            f'{_f(small_f, ".4f", 11)} {_f(corr_f, ".4f", 12)} '
+            f'{_f(truth.get(item), ".4f", 9)} '
+            f'{_f(error_pct(small_f, truth.get(item)), "+.2f", 12)} '
+            f'{_f(error_pct(corr_f, truth.get(item)), "+.3f", 12)}')
+        periods = row.get('periods_s')
+        if periods:
+            shown = ' '.join(f'{float(x):.5f}' for x in str(periods).split(','))
+            lines.append(f'{"":<22}    periods s: {shown}')
+    return '\n'.join(lines)
+
+
+def _num(value: Any) -> float | None:
+    return None if value in (None, '') else float(value)

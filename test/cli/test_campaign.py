@@ -25,7 +25,8 @@ def campaign(tmp_path_factory: pytest.TempPathFactory) -> CampaignResult:
     out = tmp_path_factory.mktemp('campaign') / 'bag'
     args = argparse.Namespace(params_file=ROOT / 'config' / 'lab.yaml', output=out,
                               speed=SPEED, real_time=False, gears=['IV', 'N'], drops=1,
-                              classical_drops=1, quiet=True)
+                              classical_drops=1, pendulum_items=['platform', 'road_wheel'],
+                              pendulum_samples=2, quiet=True)
     return run_campaign(args)
 
 
@@ -116,6 +117,24 @@ def test_every_message_decodes_with_rosbags_and_with_mcap_ros2(
             for _schema, _channel, _message, _decoded in reader.iter_decoded_messages():
                 n_mcap += 1
     assert n_rosbags == n_mcap == read_info(campaign.bag).message_count > 0
+
+
+def test_the_pendulum_series_of_each_item_lands_within_its_accuracy(
+        campaign: CampaignResult) -> None:
+    from inertia_lab.cli.analyze import analyze_bag, truth_from_bag
+    rows = {row['item']: row for row in analyze_bag(campaign.bag)['pendulum']['table']}
+    truth = truth_from_bag(campaign.bag)['pendulum']
+    assert set(rows) == {'platform', 'road_wheel'}
+    assert float(rows['platform']['inertia_corrected_kg_m2']) == pytest.approx(
+        truth['platform'], rel=3e-3)
+    assert float(rows['road_wheel']['part_inertia_corrected_kg_m2']) == pytest.approx(
+        truth['road_wheel'], rel=3e-3)
+
+
+def test_the_bag_carries_the_parameters_the_lab_ran_with(campaign: CampaignResult) -> None:
+    from inertia_lab.params import load_node_parameters
+    stored = load_node_parameters(campaign.bag / 'lab_params.yaml', 'pendulum_estimator')
+    assert stored['samples_per_series'] == 2
 
 
 def test_lab_time_covers_every_run(campaign: CampaignResult) -> None:
