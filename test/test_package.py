@@ -1,0 +1,49 @@
+"""inertia_lab stays a valid ROS 2 ament_python package: package.xml (format 3) and a real
+colcon build that installs every node, the package marker, package.xml and the config."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+NODES = ['gear_select', 'rs38_encoder', 'lab_clock', 'recorder', 'gravitational_estimator',
+         'gx1_imu', 'pendulum_estimator']
+
+
+def test_package_xml_is_format_3_ament_python_with_its_dependencies() -> None:
+    root = ET.parse(ROOT / 'package.xml').getroot()
+    assert root.tag == 'package' and root.get('format') == '3'
+    assert root.findtext('name') == 'inertia_lab'
+    assert root.find('export/build_type').text == 'ament_python'
+    run = {e.text for e in root.findall('exec_depend')}
+    assert {'rclpy', 'std_msgs', 'std_srvs', 'sensor_msgs', 'diagnostic_msgs',
+            'rosgraph_msgs'} <= run
+    assert {e.text for e in root.findall('test_depend')} >= {'python3-pytest'}
+
+
+def test_colcon_build_installs_nodes_marker_and_config(tmp_path: Path) -> None:
+    colcon = shutil.which('colcon') or str(Path(sys.executable).parent / 'colcon')
+    if not Path(colcon).exists():
+        pytest.skip('colcon is not installed (requirements-test.txt installs it)')
+    src = tmp_path / 'src' / 'inertia_lab'
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(
+        '.git', '.venv', 'bags', 'build', 'install', 'log', '*.egg-info', '__pycache__'))
+    env = dict(os.environ, AMENT_PREFIX_PATH=sys.prefix,
+               PATH=f'{Path(sys.executable).parent}{os.pathsep}{os.environ["PATH"]}')
+    proc = subprocess.run([colcon, 'build', '--base-paths', 'src'], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    install = tmp_path / 'install' / 'inertia_lab'
+    for node in [*NODES, 'inertia-lab']:
+        assert (install / 'lib' / 'inertia_lab' / node).is_file(), node
+    share = install / 'share'
+    assert (share / 'ament_index' / 'resource_index' / 'packages' / 'inertia_lab').is_file()
+    assert (share / 'inertia_lab' / 'package.xml').is_file()
+    assert (share / 'inertia_lab' / 'config' / 'lab.yaml').is_file()
