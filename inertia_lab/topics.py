@@ -110,6 +110,23 @@ TOPICS: tuple[Topic, ...] = (
     Topic('/estimates/pendulum/reduced', 'diagnostic_msgs/msg/DiagnosticStatus', 'latched',
           'pendulum_estimator',
           'Parts reduced to the drive sprocket: I_pr (Eq. 26) and I_EP (Eq. 27).'),
+    # -- coefficient of inertia masses (issue: delta_estimator) --------------------------------
+    Topic('/estimates/delta/gears', 'diagnostic_msgs/msg/DiagnosticArray', 'latched',
+          'delta_estimator',
+          'δ per gear I-IV in hydromechanical operation (Eq. 37, first line) at the operating '
+          'point, with n_t, K_h, dn_p/dn_t, v, the inputs and their sources; a gear that '
+          'cannot be computed carries a reason and no δ.'),
+    Topic('/estimates/delta/locked', 'diagnostic_msgs/msg/DiagnosticStatus', 'latched',
+          'delta_estimator',
+          'δ_IVm, converter locked in gear IV (Eq. 9 = Eq. 37, second line), with (I_t)_IVm; '
+          'or a reason and no δ.'),
+    *(Topic(f'/estimates/delta/curve/{axis}/{gear}', 'std_msgs/msg/Float64MultiArray',
+            'latched', 'delta_estimator',
+            f'δ({label}) in gear {gear} ({eq}): 2×N, dims xy/sample; row 0 = {row0}, '
+            'row 1 = δ.')
+      for axis, label, eq, row0 in (('n_t', 'n_t', 'Eq. 12', 'n_t (rpm)'),
+                                    ('v', 'v', 'Eq. 13/14', 'v (m/s)'))
+      for gear in ('I', 'II', 'III', 'IV')),
 )
 
 SERVICES: tuple[Service, ...] = (

@@ -62,7 +62,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--speed', type=float, default=None,
                         help='lab seconds per wall second (default: lab_clock.speed_factor)')
     parser.add_argument('--real-time', action='store_true',
-                        help='run on wall time, without /clock (use_sim_time false)')
+                        help='lab time runs at 1x (the same as --speed 1)')
+    parser.add_argument('--wall-clock', action='store_true',
+                        help='no /clock: every node on the system clock (use_sim_time false); '
+                             'samples published before the recorder connects are not kept')
     parser.add_argument('--gears', nargs='+', default=None, help='override campaign.gears')
     parser.add_argument('--drops', type=int, default=None,
                         help='override campaign.drops_per_gear')
@@ -98,8 +101,9 @@ def run_campaign(args: argparse.Namespace) -> CampaignResult:
             given[name] = getattr(args, option)
     plan = resolve(CAMPAIGN_SPECS, given, node='campaign')
     clock = load_node_parameters(params_file, 'lab_clock')
-    speed = 1.0 if args.real_time else float(
-        args.speed if args.speed is not None else clock.get('speed_factor', 20.0))
+    wall_clock = bool(getattr(args, 'wall_clock', False))
+    speed = 1.0 if args.real_time or wall_clock else float(
+        args.speed if args.speed is not None else clock.get('speed_factor', 30.0))
     if not speed > 0:
         raise ConfigError(f"--speed must be > 0, got {speed!r}")
     stamp = dt.datetime.now().strftime('%Y%m%d_%H%M%S')
@@ -109,7 +113,7 @@ def run_campaign(args: argparse.Namespace) -> CampaignResult:
     bag.parent.mkdir(parents=True, exist_ok=True)
     env = ros_environment(dict(os.environ))
     say = (lambda *_: None) if args.quiet else (lambda text: print(text, flush=True))
-    return _run(plan, params_file, bag, speed, not args.real_time, env, say)
+    return _run(plan, params_file, bag, speed, not wall_clock, env, say)
 
 
 def _run(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim_time: bool,
