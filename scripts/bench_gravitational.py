@@ -11,7 +11,16 @@
    :func:`inertia_lab.cli.analyze.analyze_bag` timed (samples/s, bag read + decode + session);
    also the session alone.
 
+3. With ``--live``: the highest encoder rate the live node keeps up with without loss.
+   Per rate R (``--live-rates``), ``lab_clock`` (speed 1.0, held until the estimator's
+   subscription is visible), ``rs38_encoder`` (``sample_rate_hz:=R``) and
+   ``gravitational_estimator`` run as processes for ``--live-seconds`` wall seconds (the rig at
+   rest); then lab time is held, the encoder stopped (SIGINT: it prints its published counts),
+   lab time run again and, once the estimator's ``/diagnostics`` counter ``messages`` no
+   longer grows, published vs received is tabulated. ROS_DOMAIN_ID=95, localhost discovery.
+
 Usage: python scripts/bench_gravitational.py [--drops 3] [--rate 100] [--repeat 3]
+       [--live [--live-rates 500,1000,2000,4000] [--live-seconds 10]]
 """
 
 from __future__ import annotations
@@ -124,11 +133,89 @@ def write_bag(path: Path, msgs: list[tuple[str, object]]) -> int:
     return n
 
 
+LIVE_ENV = {'ROS_DOMAIN_ID': '95', 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+            'AMENT_PREFIX_PATH': '/tmp/venv'}
+
+
+def live_rate(rate_hz: float, seconds: float, log_dir: Path) -> tuple[int, int]:
+    """(published, received) JointState samples at encoder rate ``rate_hz``, live."""
+    import os
+    import threading
+
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from inertia_lab.cli.launch import ProcessGroup
+    from inertia_lab.cli.operator import operator_session
+    from inertia_lab.cli.summary import published_counts
+    from inertia_lab.ros.qos import STATUS
+
+    os.environ.update(LIVE_ENV)             # this process (rclpy) and its children
+    params = ['--ros-args', '--params-file', str(PARAMS)]
+    group = ProcessGroup(log_dir, os.environ)
+    received: list[int] = []
+    lock = threading.Lock()
+
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        for st in msg.status:
+            if st.name == 'gravitational_estimator':
+                values = {kv.key: kv.value for kv in st.values}
+                with lock:
+                    received.append(int(values['messages']))
+
+    def last() -> int | None:
+        with lock:
+            return received[-1] if received else None
+
+    try:
+        group.start('lab_clock', 'inertia_lab.nodes.lab_clock',
+                    [*params, '-p', 'speed_factor:=1.0', '-p', 'start_paused:=true'])
+        group.start('rs38_encoder', 'inertia_lab.nodes.rs38_encoder',
+                    [*params, '-p', 'use_sim_time:=true', '-p', f'sample_rate_hz:={rate_hz!r}'])
+        group.start('gravitational_estimator', 'inertia_lab.nodes.gravitational_estimator',
+                    [*params, '-p', 'use_sim_time:=true'])
+        with operator_session(use_sim_time=True, wall_timeout_s=60.0) as op:
+            op.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, STATUS)
+            op.wait_for('the estimator subscribed to the encoder', lambda: not op.unmatched(
+                'gravitational_estimator', {'/drive_wheel/joint_states': 'rs38_encoder'}))
+            time.sleep(1.0)                   # graph visible; let the endpoints match
+            ok, why = op.call_trigger('/lab_clock/start')
+            if not ok:
+                raise RuntimeError(f'lab_clock did not start: {why}')
+            time.sleep(seconds)
+            # hold lab time (the encoder stops sampling), let the last samples be delivered,
+            # stop the encoder (it prints its counts), run lab time again (diagnostics timer)
+            op.call_trigger('/lab_clock/pause')
+            time.sleep(2.0)
+            group.stop('rs38_encoder')
+            op.call_trigger('/lab_clock/start')
+            # drained: the counter (1 s diagnostics) has not grown for 3 s
+            deadline = time.monotonic() + 60.0
+            stable_since, value = time.monotonic(), last()
+            while time.monotonic() < deadline and time.monotonic() - stable_since < 3.0:
+                time.sleep(0.2)
+                if last() != value:
+                    stable_since, value = time.monotonic(), last()
+            failed = [p.name for p in group.failed()]
+            if failed:
+                raise RuntimeError(f'node(s) died: {failed}')
+    finally:
+        group.stop_all(['rs38_encoder', 'gravitational_estimator', 'lab_clock'])
+    published = published_counts(log_dir).get('/drive_wheel/joint_states', 0)
+    return published, value or 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--drops', type=int, default=3, help='drops per gear and mass')
     ap.add_argument('--rate', type=float, default=100.0, help='encoder rate, Hz')
     ap.add_argument('--repeat', type=int, default=3, help='timing repetitions (best is kept)')
+    ap.add_argument('--live', action='store_true',
+                    help='also measure the highest encoder rate the live node keeps up with '
+                         '(starts ROS nodes; about (live-seconds + 10 s) per rate)')
+    ap.add_argument('--live-rates', default='500,1000,2000,4000',
+                    help='encoder rates to try with --live, Hz, comma-separated')
+    ap.add_argument('--live-seconds', type=float, default=10.0,
+                    help='wall seconds of sampling per rate with --live')
     args = ap.parse_args()
     rig = resolve(RIG_SPECS, load_node_parameters(PARAMS, 'rs38_encoder'), node='rs38_encoder',
                   ignore=('use_sim_time',))
@@ -178,6 +265,22 @@ def main() -> int:
         print(f'Offline analyze (bag read + decode + session): {n} samples in {best:.3f} s = '
               f'{n / best:,.0f} samples/s (target >= 100,000); results equal to the direct '
               f'feed: {same}')
+    if args.live:
+        print(f'\nLive: rig at rest, lab_clock 1.0x, {args.live_seconds:g} s per rate '
+              '(published by rs38_encoder, received = gravitational_estimator /diagnostics '
+              "'messages')")
+        print(f'{"rate Hz":>8} {"published":>10} {"received":>10} {"lost":>8} {"lost %":>7}')
+        best_ok = None
+        with tempfile.TemporaryDirectory() as tmp:
+            for rate in (float(r) for r in args.live_rates.split(',')):
+                pub, rec = live_rate(rate, args.live_seconds, Path(tmp) / f'r{rate:g}')
+                lost = pub - rec
+                print(f'{rate:8g} {pub:10d} {rec:10d} {lost:8d} '
+                      f'{100.0 * lost / pub if pub else math.nan:7.2f}', flush=True)
+                if pub and lost == 0:
+                    best_ok = rate
+        print('highest rate without loss: '
+              + (f'{best_ok:g} Hz' if best_ok is not None else 'none of those tried'))
     return 0
 
 

@@ -15,6 +15,7 @@ recorder ran with ``use_sim_time``). Decoding uses the rosbags typestore of ROS 
 from __future__ import annotations
 
 import heapq
+import operator
 import struct
 from collections import Counter
 from collections.abc import Iterable, Iterator
@@ -227,22 +228,136 @@ def _reason(exc: BaseException) -> str:
 
 
 def _iter_file(file: Path, topics: set[str] | None, stack: ExitStack,
-               types: dict[str, str], decompress: bool) -> Iterator[BagMessage]:
+               types: dict[str, str], decompress: bool,
+               seen: Counter[str]) -> Iterator[BagMessage]:
+    """The messages of one file in log-time order; each is counted in ``seen`` (per topic)
+    no later than it is yielded."""
     try:
-        reader = make_reader(_open(stack, file))
+        stream = _open(stack, file)
+        reader = make_reader(stream)
+        plan = _chunk_plan(reader, stream, topics, types)
     except _CORRUPT as exc:
         raise BagError(f'{file}: not a readable MCAP file ({_reason(exc)})') from None
     unzstd = zstandard.ZstdDecompressor() if decompress else None
     try:
+        if plan is not None:
+            yield from _iter_chunks(stream, *plan, unzstd, seen)
+            return
         schema: Schema | None
         for schema, channel, message in reader.iter_messages(
                 topics=sorted(topics) if topics is not None else None, log_time_order=True):
             msgtype = schema.name if schema is not None and schema.name \
                 else types.get(channel.topic, '')
             data = message.data if unzstd is None else unzstd.decompress(message.data)
+            seen[channel.topic] += 1
             yield BagMessage(channel.topic, msgtype, message.log_time, data)
     except _CORRUPT as exc:
         raise BagError(f'{file}: truncated or corrupt MCAP file ({_reason(exc)})') from None
+
+
+# -- fast path: the chunks of an indexed MCAP file, parsed here ------------------------------
+# The mcap library's log-time-ordered read pushes every message through a Python-level heap
+# (≈140 k msg/s). Its order is that of a stable sort by (log time, chunk offset, position in
+# the chunk). When the indexed chunks, in file order, have non-overlapping log-time ranges (as
+# every recorder writing in receive order produces), that order is the file order with each
+# chunk stably sorted by log time -- which is what :func:`_iter_chunks` yields, parsing the
+# chunk records with :mod:`struct` (several times faster). Anything else (no summary or chunk
+# index, overlapping chunks, a compression other than zstd, a non-seekable stream) goes
+# through the library, unchanged.
+_topic_of = operator.itemgetter(0)
+_OP_MESSAGE = 0x05
+_RECORD = struct.Struct('<BQ')                 # opcode, length
+_MESSAGE = struct.Struct('<BQHIQ')             # + channel id, sequence, log time (publish time)
+_MESSAGE_HEAD = 1 + 8 + 2 + 4 + 8 + 8          # record header + fixed message fields
+_CHUNK_HEAD = struct.Struct('<QQQIi')          # start, end, uncompressed size, crc, len(compr.)
+
+
+def _chunk_plan(reader: Any, stream: IO[bytes], topics: set[str] | None,
+                types: dict[str, str]
+                ) -> tuple[list[Any], dict[int, tuple[str, str]], set[int]] | None:
+    """``(chunk indexes in file order, {channel id: (topic, msgtype)} of wanted channels,
+    every channel id)`` if this file can take the fast path, else ``None``."""
+    if not stream.seekable() or not hasattr(reader, 'get_summary'):
+        return None
+    summary = reader.get_summary()
+    if summary is None or not summary.chunk_indexes:
+        return None
+    channels: dict[int, tuple[str, str]] = {}
+    for cid, channel in summary.channels.items():
+        if topics is not None and channel.topic not in topics:
+            continue
+        schema = summary.schemas.get(channel.schema_id) if channel.schema_id else None
+        msgtype = schema.name if schema is not None and schema.name \
+            else types.get(channel.topic, '')
+        channels[cid] = (channel.topic, msgtype)
+    chunks = []
+    for index in summary.chunk_indexes:
+        if index.compression not in ('', 'zstd'):
+            return None
+        if topics is not None and index.message_index_offsets and not any(
+                summary.channels[c].topic in topics for c in index.message_index_offsets):
+            continue                          # as the library: no wanted channel indexed here
+        chunks.append(index)
+    chunks.sort(key=lambda c: c.chunk_start_offset)
+    for a, b in zip(chunks, chunks[1:]):
+        if a.message_end_time > b.message_start_time:
+            return None                       # overlapping chunks: the library merges them
+    return chunks, channels, set(summary.channels)
+
+
+def _iter_chunks(stream: IO[bytes], chunks: list[Any], channels: dict[int, tuple[str, str]],
+                 known: set[int], unzstd: zstandard.ZstdDecompressor | None,
+                 seen: Counter[str]) -> Iterator[BagMessage]:
+    record, message, head = _RECORD.unpack_from, _MESSAGE.unpack_from, _MESSAGE_HEAD
+    new = tuple.__new__
+    for index in chunks:
+        stream.seek(index.chunk_start_offset + 1 + 8)
+        start, end, size, _crc, n = _CHUNK_HEAD.unpack(_read_exact(stream, _CHUNK_HEAD.size))
+        compression = _read_exact(stream, n).decode() if n else ''
+        (length,) = struct.unpack('<Q', _read_exact(stream, 8))
+        data = _read_exact(stream, length)
+        if compression == 'zstd':
+            data = zstandard.decompress(data, size)
+        elif compression:
+            raise McapError(f'unsupported chunk compression {compression!r}')
+        out: list[BagMessage] = []
+        ordered = True
+        last = -1
+        o, total = 0, len(data)
+        while o < total:
+            if o + head <= total:
+                op, rlen, cid, _seq, log_time = message(data, o)
+            else:
+                op, rlen = record(data, o)
+            stop = o + 9 + rlen
+            if stop > total:
+                raise McapError('chunk record extends past the end of its chunk')
+            if op == _OP_MESSAGE:
+                if rlen < head - 9:
+                    raise McapError('message record too short')
+                meta = channels.get(cid)
+                if meta is not None:
+                    if log_time < last:
+                        ordered = False
+                    last = log_time
+                    raw = data[o + head:stop]
+                    if unzstd is not None:
+                        raw = unzstd.decompress(raw)
+                    out.append(new(BagMessage, (*meta, log_time, raw)))
+                elif cid not in known:
+                    raise KeyError(f'message on channel {cid}, which the summary lacks')
+            o = stop
+        if not ordered:
+            out.sort(key=lambda m: m.log_time_ns)   # stable: ties keep their chunk order
+        seen.update(map(_topic_of, out))      # the chunk's messages, counted at once
+        yield from out
+
+
+def _read_exact(stream: IO[bytes], n: int) -> bytes:
+    b = stream.read(n)
+    if len(b) != n:
+        raise EOFError('unexpected end of MCAP file')
+    return b
 
 
 def read_messages(path: str | Path, *, topics: Iterable[str] | None = None,
@@ -264,13 +379,12 @@ def _read(info: BagInfo, wanted: set[str] | None, check: bool) -> Iterator[BagMe
     types = {name: t.type for name, t in info.topics.items()}
     seen: Counter[str] = Counter()
     with ExitStack() as stack:
-        iters = [_iter_file(f, wanted, stack, types, info.compression_mode == 'message')
+        iters = [_iter_file(f, wanted, stack, types, info.compression_mode == 'message', seen)
                  for f in info.files]
-        merged = iters[0] if len(iters) == 1 else heapq.merge(
+        # counted by the file readers: the check below runs only after every message was
+        # yielded (an abandoned iteration checks nothing)
+        yield from iters[0] if len(iters) == 1 else heapq.merge(
             *iters, key=lambda m: m.log_time_ns)
-        for msg in merged:
-            seen[msg.topic] += 1
-            yield msg
     if not check:
         return
     expected = {name: t.count for name, t in info.topics.items()

@@ -9,7 +9,9 @@ live ``gravitational_estimator`` node feeds, so both give the same results.
 Extension point: :data:`ANALYZERS` lists analyzer factories ``(params_file) -> Analyzer``; an
 analyzer names its ``topics``, takes each :class:`~inertia_lab.bag.reader.BagMessage` in
 ``feed`` and returns a JSON-able dict from ``finish``; ``format_text(result, truth)`` renders it.
-Its result lands in ``analyze_bag(...)[analyzer.name]``.
+Its result lands in ``analyze_bag(...)[analyzer.name]``. An analyzer may also have
+``handlers``, a mapping topic → callable(message): those are called instead of ``feed``
+(a shortcut for the hot topics; ``feed`` must still accept every topic).
 """
 
 from __future__ import annotations
@@ -24,7 +26,11 @@ from typing import Any, Protocol
 
 from inertia_lab.bag.reader import BagMessage, decode, read_messages
 from inertia_lab.errors import BagError, ConfigError
-from inertia_lab.estimation.gravitational_session import GravitationalSession, drop_config_from
+from inertia_lab.estimation.gravitational_session import (
+    GravitationalSession,
+    drop_config_from,
+    joint_fit_config_from,
+)
 from inertia_lab.params import load_node_parameters, resolve
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 
@@ -66,15 +72,15 @@ def decode_joint_state(raw: bytes | memoryview) -> tuple[int, int, list[str], tu
     :func:`inertia_lab.bag.reader.decode` (which raises BagError if it cannot read it).
 
     The messages of one topic share a layout (frame_id, names, array lengths): the last one
-    decoded is kept as ``(end, bytes[12:end], Struct, ...)``; a message whose bytes 12..end
-    are the same has the same offsets, so one precompiled unpack reads it (several times
+    decoded is kept as ``(bytes[12:end], Struct, ...)``; a message whose bytes 12..end are
+    the same has the same offsets, so one precompiled unpack reads it (several times
     faster than parsing the layout again, with the same values)."""
     b = raw if type(raw) is bytes else bytes(raw)
     layout = _JS_LAYOUT
     if layout is not None:
-        end, prefix, st, k, names, k_vel = layout
+        prefix, st, k, names, k_vel = layout
         try:
-            if b[1] == 1 and b[12:end] == prefix:
+            if b[1] == 1 and b.startswith(prefix, 12):
                 v = st.unpack_from(b, 4)
                 if v[k + 2] == k_vel:
                     return v[0], v[1], list(names), v[2:k + 2], v[k + 3:]
@@ -83,7 +89,7 @@ def decode_joint_state(raw: bytes | memoryview) -> tuple[int, int, list[str], tu
     return _decode_joint_state_parse(b, raw)
 
 
-_JS_LAYOUT: tuple[int, bytes, struct.Struct, int, tuple[str, ...], int] | None = None
+_JS_LAYOUT: tuple[bytes, struct.Struct, int, tuple[str, ...], int] | None = None
 
 
 def _decode_joint_state_parse(b: bytes, raw: bytes | memoryview
@@ -124,7 +130,7 @@ def _decode_joint_state_parse(b: bytes, raw: bytes | memoryview
         end = c0 + 4                          # bytes 12..end fix every offset up to the data
         fmt = (f'<iI{c0 + 4 - 12}x' + f'{d0 - c0 - 4}x{k0}d' + f'{c1 - d0 - 8 * k0}x'
                + f'I{d1 - c1 - 4}x{k1}d')
-        _JS_LAYOUT = (end, b[12:end], struct.Struct(fmt), k0, tuple(names), k1)
+        _JS_LAYOUT = (b[12:end], struct.Struct(fmt), k0, tuple(names), k1)
         return sec, nanosec, names, arrays[0], arrays[1]
     except (ValueError, IndexError, struct.error, UnicodeDecodeError):
         msg = decode('sensor_msgs/msg/JointState', raw)
@@ -155,7 +161,7 @@ class GravitationalAnalyzer:
         given = load_node_parameters(path, 'gravitational_estimator')
         p = resolve(GRAVITATIONAL_SPECS, given, node='gravitational_estimator',
                     ignore=('use_sim_time',))
-        self.session = GravitationalSession(drop_config_from(p))
+        self.session = GravitationalSession(drop_config_from(p), joint_fit=joint_fit_config_from(p))
         self.params_file = path
         sample = self.session.on_sample
         self._dispatch: dict[str, Callable[[BagMessage], None]] = {
@@ -164,6 +170,8 @@ class GravitationalAnalyzer:
                 decode(m.msgtype, m.data).data),
             '/rig/drop_mass': self._on_mass,
         }
+        #: Per-topic handlers, called by analyze instead of :meth:`feed` (one call less).
+        self.handlers = self._dispatch
 
     def _on_mass(self, m: BagMessage) -> None:
         try:
@@ -291,19 +299,76 @@ def run_analyzers(path: str | Path, params_file: str | Path | None,
     if params_file is None:
         params_file = bag_params_file(path)
     active = [make(params_file) for make in (analyzers if analyzers is not None else ANALYZERS)]
-    route: dict[str, list[Analyzer]] = {}
+    route: dict[str, list[Callable[[BagMessage], None]]] = {}
     for a in active:
+        handlers: Mapping[str, Callable[[BagMessage], None]] = getattr(a, 'handlers', None) or {}
         for t in a.topics:
-            route.setdefault(t, []).append(a)
+            route.setdefault(t, []).append(handlers.get(t, a.feed))
     count = 0
     for msg in read_messages(path, topics=list(route)):
         count += 1
-        for a in route[msg.topic]:
-            a.feed(msg)
+        for feed in route[msg.topic]:
+            feed(msg)
     out: dict[str, Any] = {'bag': str(path), 'messages': count}
     for a in active:
         out[a.name] = a.finish()
+    if 'gravitational' in out and 'pendulum' in out:
+        delta = DeltaStage(params_file)
+        out[delta.name] = delta.compute(out['gravitational'], out['pendulum'])
+        active.append(delta)  # type: ignore[arg-type]
     return out, active
+
+
+class DeltaStage:
+    """δ per gear, δ_IVm and the δ(n_t), δ(v) curves (Eq. 9-14, 37) from the offline
+    gravitational and pendulum results, through the same function the live
+    ``delta_estimator`` applies to the live ones (``delta_from_results``)."""
+
+    name = 'delta'
+    topics: tuple[str, ...] = ()
+
+    def __init__(self, params_file: str | Path | None) -> None:
+        from inertia_lab.params.delta import DELTA_SPECS, delta_config_from
+        given = load_node_parameters(_params_file(params_file), 'delta_estimator')
+        self.config = None
+        self.error = ''
+        try:
+            p = resolve(DELTA_SPECS, given, node='delta_estimator', ignore=('use_sim_time',))
+            self.config = delta_config_from(p)
+        except ConfigError as err:
+            # No (valid) vehicle description: the inertias stand, δ is reported as not computed.
+            self.error = f'no δ: the vehicle configuration is invalid or missing ({err})'
+
+    def compute(self, grav: Mapping[str, Any], pendulum: Mapping[str, Any]) -> dict[str, Any]:
+        """The δ result dict (see ``DeltaResults.to_dict``) plus the inputs used."""
+        from inertia_lab.estimation.delta_session import delta_from_results
+        if self.config is None:
+            return {'error': self.error, 'gears': {}, 'locked': {}, 'curves': {}}
+        means = {g: v['mean_kg_m2'] for g, v in grav.get('gears', {}).items()
+                 if v.get('mean_kg_m2')}
+        reduced = pendulum.get('reduced') or {}
+
+        def number(key: str) -> float | None:
+            value = reduced.get(key)
+            return float(value) if value not in (None, '') else None
+
+        results = delta_from_results(means, number('I_pr_kg_m2'), number('I_EP_kg_m2'),
+                                     self.config)
+        return {'inputs': {'I_TR_kg_m2': means, 'I_pr_kg_m2': number('I_pr_kg_m2'),
+                           'I_EP_kg_m2': number('I_EP_kg_m2')}, **results.to_dict()}
+
+    def feed(self, msg: BagMessage) -> None:  # pragma: no cover - reads no topic
+        """Nothing: δ is computed from the other results."""
+
+    def finish(self) -> dict[str, Any]:  # pragma: no cover - see compute
+        """Nothing to finish."""
+        return {}
+
+    def format_text(self, result: Mapping[str, Any],
+                    truth: Mapping[str, float] | None = None) -> str:
+        """δ per gear and locked."""
+        from inertia_lab.report.tables import format_delta
+        return format_delta(result, truth)
 
 
 # -- CLI -------------------------------------------------------------------------------------

@@ -166,6 +166,7 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
                          '-p', 'start_paused:=true', '-p', f'speed_factor:={speed!r}'])
         group.start('gravitational_estimator', 'inertia_lab.nodes.gravitational_estimator',
                     ros)
+        group.start('delta_estimator', 'inertia_lab.nodes.delta_estimator', ros)
         drops = [plan['drop_mass_kg']] * plan['drops_per_gear'] \
             + [plan['classical_mass_kg']] * plan['classical_drops_per_gear']
         if plan['gears'] and drops:
@@ -192,13 +193,14 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
             say(f'three-wire pendulum; lab time runs at {pendulum_speed:g}x' if sim_time
                 else 'three-wire pendulum (real time)')
             _pendulum(plan, pendulum_speed if sim_time else 1.0, say, group, operator)
+        _report_delta(plan, say, operator)
         result.lab_s = operator.now_s() - lab0 if lab0 is not None else 0.0
         _check(group)
     finally:
         result.wall_s = time.monotonic() - wall0
         _hold_lab_time(operator, group, sim_time)
         group.stop_all(['rs38_encoder', 'gear_select', 'gx1_imu', 'gravitational_estimator',
-                        'pendulum_estimator', 'lab_clock'])
+                        'pendulum_estimator', 'delta_estimator', 'lab_clock'])
         group.stop('recorder', timeout_s=30.0)
 
 
@@ -265,6 +267,23 @@ def _pendulum(plan: dict[str, Any], speed: float, say: Any, group: Any,
                 except InertiaLabError:
                     pass
         say(_series_line(operator.pendulum_series[-1], operator.pendulum_runs))
+
+
+def _report_delta(plan: dict[str, Any], say: Any, operator: Any) -> None:
+    """Wait (briefly) for delta_estimator's latched δ per gear and print it."""
+    driving = [g for g in plan['gears'] if g != 'N']
+    if not driving:
+        return
+    try:
+        operator.wait_for('δ per gear', lambda: all(
+            operator.delta_gears.get(g, {}).get('delta') for g in driving), wall_timeout_s=10.0)
+    except InertiaLabError:
+        pass
+    say('coefficient of inertia masses (delta_estimator, Eq. 37):')
+    for gear in driving:
+        values = operator.delta_gears.get(gear, {})
+        say(f'    gear {gear:>3}: delta = {float(values["delta"]):.4f}' if values.get('delta')
+            else f'    gear {gear:>3}: no delta: {values.get("reason", "nothing published")}')
 
 
 def _swing(operator: Any, rest_s: float) -> None:

@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
@@ -64,6 +64,9 @@ class LabOperator(Node):
         self.create_subscription(DiagnosticStatus, '/sim/pendulum/run', self._on_swing_run,
                                  LATCHED)
         self.create_subscription(String, '/pendulum/item', self._on_item, LATCHED)
+        self.delta_gears: dict[str, dict[str, str]] = {}
+        self.create_subscription(DiagnosticArray, '/estimates/delta/gears', self._on_delta,
+                                 LATCHED)
         self.estimates: dict[int, dict[str, str]] = {}
         self.create_subscription(DiagnosticStatus, '/estimates/gravitational/run',
                                  self._on_estimate, LATCHED)
@@ -94,6 +97,11 @@ class LabOperator(Node):
     def _on_swing_run(self, msg: DiagnosticStatus) -> None:
         values = {kv.key: kv.value for kv in msg.values}
         self.pendulum_runs[int(values['run_id'])] = values
+        self._notify()
+
+    def _on_delta(self, msg: DiagnosticArray) -> None:
+        self.delta_gears = {str(v.get('gear')): v for v in
+                            ({kv.key: kv.value for kv in st.values} for st in msg.status)}
         self._notify()
 
     def _on_item(self, msg: String) -> None:

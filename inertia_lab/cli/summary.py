@@ -92,9 +92,32 @@ def _print_estimates(result: CampaignResult, out: TextIO) -> None:
     from inertia_lab.cli.analyze import run_analyzers, truth_from_bag
     analysis, analyzers = run_analyzers(result.bag, result.params_file, None)
     truth = truth_from_bag(result.bag)
+    truth['delta'] = true_delta(analyzers, truth)
     for analyzer in analyzers:
         out.write('\n' + analyzer.format_text(analysis[analyzer.name],
                                                truth.get(analyzer.name)) + '\n')
     compared, worst = live_vs_offline(result.estimates, analysis['gravitational'])
     out.write(f'\nlive gravitational_estimator vs offline `inertia-lab analyze` of the bag: '
               f'{compared} runs, largest relative difference {worst:.1e}\n')
+
+
+def true_delta(analyzers: list[Any], truth: dict[str, dict[str, float]]) -> dict[str, float]:
+    """δ per gear (and 'IVm') computed from the simulated TRUE inertias — the rig's per gear,
+    the catalog's parts reduced by Eq. 26/27 — by the same function the estimates go through;
+    the reference the measured δ is compared with. {} when it cannot be computed."""
+    from inertia_lab.estimation.parts import load_parts_catalog
+    stage = next((a for a in analyzers if getattr(a, 'name', '') == 'delta'), None)
+    if stage is None or getattr(stage, 'config', None) is None:
+        return {}
+    try:
+        catalog = load_parts_catalog()
+        reduced = {'I_pr_kg_m2': catalog.running_gear_inertia(),
+                   'I_EP_kg_m2': catalog.engine_side_inertia()}
+    except Exception:  # noqa: BLE001 - no reference, the table shows none
+        return {}
+    grav = {'gears': {g: {'mean_kg_m2': v} for g, v in truth.get('gravitational', {}).items()}}
+    result = stage.compute(grav, {'reduced': reduced})
+    out = {g: float(v['delta']) for g, v in result['gears'].items() if v.get('delta')}
+    if result['locked'].get('delta'):
+        out['IVm'] = float(result['locked']['delta'])
+    return out

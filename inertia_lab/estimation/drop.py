@@ -244,6 +244,10 @@ class DropResult:
 
 Event = Union[PhaseChange, FitUpdate, DropResult]
 
+_WAITING, _REST, _FALLING = Phase.WAITING, Phase.REST, Phase.FALLING
+_RUNDOWN, _TAIL, _STOPPED = Phase.RUNDOWN, Phase.TAIL, Phase.STOPPED
+_isfinite = math.isfinite
+
 
 def _opt(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
@@ -290,6 +294,25 @@ class DropEstimator:
         self._buf: deque[list] = deque()
         self._buf_ns = int(_NS * (2.0 * self.config.landing_window_s + self.config.stop_time_s
                                   + self.config.tail_window_s + 3.0 * self.config.guard_s + 0.5))
+        # Per-sample constants of the (frozen) config, each the very expression the phase
+        # tests use (same floats, same comparisons), computed once instead of per sample.
+        c = self.config
+        self._q = c.resolution_rad
+        self._rest_ns_f = c.rest_time_s * _NS
+        self._stop_ns_f = c.stop_time_s * _NS
+        self._guard_ns_f = c.guard_s * _NS
+        self._max_fall_ns_f = c.max_fall_s * _NS
+        self._max_rundown_ns_f = c.max_rundown_s * _NS
+        self._update_ns = int(c.update_period_s * _NS)
+        self._win_s = c.landing_window_s
+        self._win_reset_s = 4.0 * c.landing_window_s
+        self._win_full_s = 0.9 * c.landing_window_s
+        self._min_travel_rad = c.landing_min_travel_counts * c.resolution_rad
+        self._sigma_q = c.resolution_rad / math.sqrt(12.0)
+        self._neg_landing_k = -c.landing_k
+        self._tail_w_ns = int(c.tail_window_s * _NS)
+        self._tail_wait_ns_f = self._tail_w_ns + 2 * c.guard_s * _NS
+        self._lag: deque[list] = deque()      # recent entries in RUNDOWN (tail criterion)
         self._phase = Phase.WAITING
         self._new_run()
 
@@ -324,33 +347,34 @@ class DropEstimator:
         stamp_ns = int(stamp_ns)
         if self._screen.screen(stamp_ns, position_rad, velocity_rad_s) is not None:
             return []
-        cfg = self.config
-        count = round(position_rad / cfg.resolution_rad)
+        count = round(position_rad / self._q)
         entry = [stamp_ns, float(position_rad), float(velocity_rad_s), 0]
         buf = self._buf
         buf.append(entry)
-        while buf[0][0] < stamp_ns - self._buf_ns:
+        lo_ns = stamp_ns - self._buf_ns
+        while buf[0][0] < lo_ns:
             buf.popleft()
         quiet_ns = self._quiet.update(stamp_ns, count)
         out: list[Event] = []
         ph = self._phase
-        if ph is Phase.WAITING:
-            if quiet_ns >= cfg.rest_time_s * _NS:
+        if ph is _FALLING:
+            self._n_samples += 1
+            self._falling(out, entry)
+        elif ph is _WAITING:
+            if quiet_ns >= self._rest_ns_f:
                 self._rest_count = count
                 self._change(out, stamp_ns, stamp_ns, Phase.REST)
-        elif ph is Phase.REST or ph is Phase.STOPPED:
-            if abs(count - self._rest_count) >= cfg.release_counts:
+        elif ph is _REST or ph is _STOPPED:
+            if abs(count - self._rest_count) >= self.config.release_counts:
                 self._release(out, stamp_ns, count)
         else:
             self._n_samples += 1
-            if ph is Phase.FALLING:
-                self._falling(out, entry)
-            else:
-                self._running_down(out, entry, quiet_ns)
-        if self._phase in (Phase.FALLING, Phase.RUNDOWN) and stamp_ns >= self._next_update_ns:
-            self._next_update_ns = stamp_ns + int(cfg.update_period_s * _NS)
-            fits = self._fall if self._phase is Phase.FALLING else self._rd
-            out.append(FitUpdate(stamp_ns, self.run_index, self._phase, fits.vel.n,
+            self._running_down(out, entry, quiet_ns)
+        ph = self._phase
+        if (ph is _FALLING or ph is _RUNDOWN) and stamp_ns >= self._next_update_ns:
+            self._next_update_ns = stamp_ns + self._update_ns
+            fits = self._fall if ph is _FALLING else self._rd
+            out.append(FitUpdate(stamp_ns, self.run_index, ph, fits.vel.n,
                                  _opt(fits.vel.slope), _opt(fits.pos.acceleration),
                                  _opt(fits.vel.c_cor), _opt(fits.vel.r2),
                                  _opt(fits.vel.se_pct)))
@@ -400,32 +424,33 @@ class DropEstimator:
         self._change(out, stamp_ns, stamp_ns, Phase.FALLING)
 
     def _falling(self, out: list[Event], e: list) -> None:
-        cfg = self.config
         stamp = e[0]
-        if stamp - self._release_det_ns > cfg.max_fall_s * _NS:
+        if stamp - self._release_det_ns > self._max_fall_ns_f:
             self._result(out, stamp, 'no landing within max_fall_s')
             return
-        if stamp < self._release_det_ns + cfg.guard_s * _NS:
+        if stamp < self._release_det_ns + self._guard_ns_f:
             return
-        t, p, v = self._t(stamp), self._dir * e[1], self._dir * e[2]
-        self._fall.add(t, p, v)
+        d = self._dir
+        t, p, v = (stamp - self._origin_ns) * 1e-9, d * e[1], d * e[2]
+        fall = self._fall
+        fall.vel.add(t, v)
+        fall.pos.add(t, p)
         e[3] = 1
         win, q = self._win, self._win_q
-        if win.n and t - win.mean_t > 4.0 * cfg.landing_window_s:
+        if win.n and t - win.mean_t > self._win_reset_s:
             win.clear()                       # fresh time origin: keeps the window well scaled
             for tq, pq in q:
                 win.add(tq, pq)
         win.add(t, p)
         q.append((t, p))
-        while q[0][0] < t - cfg.landing_window_s:
+        lo = t - self._win_s
+        while q[0][0] < lo:
             win.remove(*q.popleft())
-        if (q[-1][0] - q[0][0] < 0.9 * cfg.landing_window_s
-                or q[-1][1] - q[0][1] < cfg.landing_min_travel_counts * cfg.resolution_rad):
+        first = q[0]
+        if t - first[0] < self._win_full_s or p - first[1] < self._min_travel_rad:
             return
-        acc = win.acceleration
-        floor = win.acceleration_se_for(cfg.resolution_rad / math.sqrt(12.0))
-        se = max(win.acceleration_se, floor)
-        if math.isfinite(acc) and math.isfinite(se) and acc < -cfg.landing_k * se:
+        acc, se = win.acceleration_and_se(self._sigma_q)
+        if _isfinite(acc) and _isfinite(se) and acc < self._neg_landing_k * se:
             self._land(out, stamp)
 
     def _land(self, out: list[Event], stamp_ns: int) -> None:
@@ -457,13 +482,15 @@ class DropEstimator:
         if math.isfinite(eps1) and eps1 > 0.0:
             back = math.sqrt(2.0 * (cfg.release_counts - 0.5) * cfg.resolution_rad / eps1)
         self._release_ns = self._release_det_ns - int(back * _NS)
+        self._lag = deque(self._buf)          # the tail criterion's look-back, from here on
         self._change(out, stamp_ns, land_ns, Phase.RUNDOWN)
 
     def _running_down(self, out: list[Event], e: list, quiet_ns: int) -> None:
         cfg = self.config
         stamp = e[0]
-        assert self._landing_ns is not None
-        if quiet_ns >= cfg.stop_time_s * _NS:
+        landing_ns = self._landing_ns
+        assert landing_ns is not None
+        if quiet_ns >= self._stop_ns_f:
             stop_ns = self._quiet.since_ns
             if self._phase is Phase.RUNDOWN:
                 self._trim_rundown(stop_ns - int(cfg.guard_s * _NS))
@@ -472,26 +499,33 @@ class DropEstimator:
             self._rest_count = round(e[1] / cfg.resolution_rad)
             self._result(out, stamp, '', stop_ns=stop_ns)
             return
-        if stamp - self._landing_ns > cfg.max_rundown_s * _NS:
+        if stamp - landing_ns > self._max_rundown_ns_f:
             self._result(out, stamp, 'no stop within max_rundown_s')
             return
-        if self._phase is not Phase.RUNDOWN:
+        if self._phase is not _RUNDOWN:
             return
-        if stamp >= self._landing_ns + cfg.guard_s * _NS:
-            self._rd.add(self._t(stamp), self._dir * e[1], self._dir * e[2])
+        # ``lag[0]``: the last sample at or before stamp - tail_window (stamps increase, so
+        # this look-back only moves forward: O(1) amortised, bounded, no scan of the buffer)
+        w_ns = self._tail_w_ns
+        lim = stamp - w_ns
+        lag = self._lag
+        lag.append(e)
+        while len(lag) > 1 and lag[1][0] <= lim:
+            lag.popleft()
+        d = self._dir
+        if stamp >= landing_ns + self._guard_ns_f:
+            t = (stamp - self._origin_ns) * 1e-9
+            rd = self._rd
+            rd.vel.add(t, d * e[2])
+            rd.pos.add(t, d * e[1])
             e[3] = 2
         # tail criterion: smoothed speed below tail_fraction * landing speed
-        w_ns = int(cfg.tail_window_s * _NS)
-        if self._omega_l is None or stamp - self._landing_ns < w_ns + 2 * cfg.guard_s * _NS:
+        if self._omega_l is None or stamp - landing_ns < self._tail_wait_ns_f:
             return
-        old = None
-        for b in reversed(self._buf):
-            if b[0] <= stamp - w_ns:
-                old = b
-                break
-        if old is None:
-            return
-        omega = self._dir * (e[1] - old[1]) / ((stamp - old[0]) * 1e-9)
+        old = lag[0]
+        if old[0] > lim or old[0] < stamp - self._buf_ns:
+            return                            # none such in the ring buffer
+        omega = d * (e[1] - old[1]) / ((stamp - old[0]) * 1e-9)
         if omega < cfg.tail_fraction * self._omega_l:
             at_ns = (stamp + old[0]) // 2
             self._trim_rundown(at_ns)

@@ -20,6 +20,8 @@ import math
 __all__ = ['RecursiveLineFit', 'RecursiveQuadraticFit']
 
 _NAN = math.nan
+_sqrt = math.sqrt
+_REREFERENCE_AT = frozenset((8, 64, 512, 4096, 32768))
 
 
 class RecursiveLineFit:
@@ -44,37 +46,44 @@ class RecursiveLineFit:
 
     def add(self, t: float, y: float) -> None:
         """Add the sample ``(t, y)``."""
-        if self.n == 0:
+        # Hot path (once per sample): locals instead of repeated attribute access; the
+        # arithmetic is the same, operation for operation.
+        n = self.n
+        if n == 0:
             self.clear()
             self._t0 = t
         u = t - self._t0
-        self.n += 1
-        n = self.n
-        du = u - self._mu
-        dy = y - self._my
+        n += 1
+        self.n = n
+        mu = self._mu
+        my = self._my
+        du = u - mu
+        dy = y - my
         f = (n - 1) / n
         self._suu += du * du * f
         self._suy += du * dy * f
         self._syy += dy * dy * f
-        self._mu += du / n
-        self._my += dy / n
+        self._mu = mu + du / n
+        self._my = my + dy / n
         self._sabs += abs(y)
 
     def remove(self, t: float, y: float) -> None:
         """Remove a sample added before (exact downdate); the caller guarantees it was added."""
-        if self.n <= 1:
+        n = self.n
+        if n <= 1:
             self.clear()
             return
         u = t - self._t0
-        n = self.n
-        du = u - self._mu
-        dy = y - self._my
+        mu = self._mu
+        my = self._my
+        du = u - mu
+        dy = y - my
         f = n / (n - 1)
         self._suu -= du * du * f
         self._suy -= du * dy * f
         self._syy -= dy * dy * f
-        self._mu -= du / (n - 1)
-        self._my -= dy / (n - 1)
+        self._mu = mu - du / (n - 1)
+        self._my = my - dy / (n - 1)
         self._sabs -= abs(y)
         self.n = n - 1
 
@@ -178,40 +187,70 @@ class RecursiveQuadraticFit:
         self._sabs = 0.0
         self._r0 = self._r1 = self._r2 = 0.0
 
-    def _update(self, t: float, y: float, sign: float) -> None:
+    # add/remove are the hot path (several calls per sample): a centered Welford step, with
+    # locals instead of repeated attribute access -- the same arithmetic, operation for
+    # operation (no re-association: results are bit-identical).
+    def add(self, t: float, y: float) -> None:
+        """Add the sample ``(t, y)``."""
+        n = self.n
+        if n == 0:
+            self.clear()
+            self._t0 = t
+        n += 1
+        self.n = n
         u = t - self._t0
         v = u * u
-        self._sabs += abs(y) * sign
+        self._sabs += abs(y)
         y -= self._r0 + self._r1 * u + self._r2 * v
-        n = self.n
-        if sign > 0.0:
-            f = (n - 1) / n
-            k = 1.0 / n
-        else:
-            f = -(n + 1) / n
-            k = -1.0 / n
-        d1 = u - self._m1
-        d2 = v - self._m2
-        dy = y - self._my
+        f = (n - 1) / n
+        k = 1.0 / n
+        m1 = self._m1
+        m2 = self._m2
+        my = self._my
+        d1 = u - m1
+        d2 = v - m2
+        dy = y - my
         self._s11 += d1 * d1 * f
         self._s12 += d1 * d2 * f
         self._s22 += d2 * d2 * f
         self._s1y += d1 * dy * f
         self._s2y += d2 * dy * f
         self._syy += dy * dy * f
-        self._m1 += d1 * k
-        self._m2 += d2 * k
-        self._my += dy * k
-
-    def add(self, t: float, y: float) -> None:
-        """Add the sample ``(t, y)``."""
-        if self.n == 0:
-            self.clear()
-            self._t0 = t
-        self.n += 1
-        self._update(t, y, 1.0)
-        if self.n in (8, 64, 512, 4096, 32768):
+        self._m1 = m1 + d1 * k
+        self._m2 = m2 + d2 * k
+        self._my = my + dy * k
+        if n in _REREFERENCE_AT:
             self._rereference()
+
+    def remove(self, t: float, y: float) -> None:
+        """Remove a sample added before (exact downdate); the caller guarantees it was added."""
+        n = self.n
+        if n <= 1:
+            self.clear()
+            return
+        n -= 1
+        self.n = n
+        u = t - self._t0
+        v = u * u
+        self._sabs += abs(y) * -1.0
+        y -= self._r0 + self._r1 * u + self._r2 * v
+        f = -(n + 1) / n
+        k = -1.0 / n
+        m1 = self._m1
+        m2 = self._m2
+        my = self._my
+        d1 = u - m1
+        d2 = v - m2
+        dy = y - my
+        self._s11 += d1 * d1 * f
+        self._s12 += d1 * d2 * f
+        self._s22 += d2 * d2 * f
+        self._s1y += d1 * dy * f
+        self._s2y += d2 * dy * f
+        self._syy += dy * dy * f
+        self._m1 = m1 + d1 * k
+        self._m2 = m2 + d2 * k
+        self._my = my + dy * k
 
     def _rereference(self) -> None:
         """Move the current fit into the reference (exact algebra, done rarely)."""
@@ -227,14 +266,6 @@ class RecursiveQuadraticFit:
         self._r0 += d0
         self._r1 += d1
         self._r2 += d2
-
-    def remove(self, t: float, y: float) -> None:
-        """Remove a sample added before (exact downdate); the caller guarantees it was added."""
-        if self.n <= 1:
-            self.clear()
-            return
-        self.n -= 1
-        self._update(t, y, -1.0)
 
     def _coef_w(self) -> tuple[float, float]:
         """(b1, b2) of the fit to ``y - ref(u)``; NaN if singular."""
@@ -338,6 +369,34 @@ class RecursiveQuadraticFit:
         """Standard error of :attr:`acceleration` if the residuals were white with standard
         deviation ``sigma`` ([y]) -- e.g. the quantisation floor ``q / sqrt(12)``."""
         return 2.0 * sigma * math.sqrt(self._inv_diag()[1])
+
+    def acceleration_and_se(self, sigma: float) -> tuple[float, float]:
+        """``(acceleration, max(acceleration_se, acceleration_se_for(sigma)))`` in one pass
+        (the landing detector's test, once per falling sample); the same values, bit for bit,
+        as the separate properties."""
+        n = self.n
+        s11 = self._s11
+        s12 = self._s12
+        s22 = self._s22
+        det = s11 * s22 - s12 * s12
+        if n < 3 or not det > 0.0:
+            return _NAN, _NAN
+        s1y = self._s1y
+        s2y = self._s2y
+        b1 = (s22 * s1y - s12 * s2y) / det
+        b2 = (s11 * s2y - s12 * s1y) / det
+        acc = 2.0 * (b2 + self._r2)
+        if n < 4:
+            return acc, _NAN
+        root = _sqrt(s11 / det)
+        if b1 != b1:                          # NaN
+            rse = _NAN
+        else:
+            ss = self._syy - b1 * s1y - b2 * s2y
+            rse = _sqrt((0.0 if 0.0 > ss else ss) / (n - 3))   # max(ss, 0.0)
+        se = 2.0 * rse * root
+        floor = 2.0 * sigma * root
+        return acc, (floor if floor > se else se)   # max(se, floor), NaN-wise too
 
     def velocity_se_at(self, t: float) -> float:
         """Standard error of :meth:`velocity_at` at time ``t`` (s), [y]/s."""

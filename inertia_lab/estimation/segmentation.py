@@ -9,11 +9,14 @@ numpy is used only by :func:`locate_kink`, once per run.
 from __future__ import annotations
 
 import math
+from bisect import bisect_left, insort
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+_isfinite = math.isfinite
 
 __all__ = ['REJECT_REASONS', 'QuietTracker', 'RejectCounts', 'SampleScreen', 'locate_kink']
 
@@ -58,6 +61,7 @@ class SampleScreen:
         self._counts = dict.fromkeys(REJECT_REASONS, 0)
         self._last_ns: int | None = None
         self._intervals: deque[int] = deque(maxlen=31)
+        self._sorted: list[int] = []          # the same intervals, sorted (for the median)
         self._median_ns = 0
         self.accepted = 0
 
@@ -74,7 +78,7 @@ class SampleScreen:
     def screen(self, stamp_ns: int, position: float, velocity: float) -> str | None:
         """Return ``None`` for a good sample, else the reject reason (and count it)."""
         reason = None
-        if not (math.isfinite(position) and math.isfinite(velocity)):
+        if not (_isfinite(position) and _isfinite(velocity)):
             reason = 'non_finite'
         elif self._last_ns is not None:
             dt = stamp_ns - self._last_ns
@@ -86,9 +90,23 @@ class SampleScreen:
                 reason = 'gap'
                 self._last_ns = stamp_ns
             else:
-                self._intervals.append(dt)
-                if len(self._intervals) >= 5:
-                    self._median_ns = sorted(self._intervals)[len(self._intervals) // 2]
+                # running median of the last 31 intervals, kept sorted incrementally (the
+                # usual case, a regular rate, replaces an interval by an equal one: no work)
+                intervals = self._intervals
+                ordered = self._sorted
+                if len(intervals) == 31:
+                    old = intervals[0]
+                    intervals.append(dt)
+                    if old != dt:
+                        del ordered[bisect_left(ordered, old)]
+                        insort(ordered, dt)
+                        self._median_ns = ordered[15]
+                else:
+                    intervals.append(dt)
+                    insort(ordered, dt)
+                    n = len(ordered)
+                    if n >= 5:
+                        self._median_ns = ordered[n // 2]
         if reason is not None:
             self._counts[reason] += 1
             return reason
@@ -118,17 +136,22 @@ class QuietTracker:
 
     def update(self, stamp_ns: int, count: int) -> int:
         """Feed a count; return the quiet duration, ns."""
-        if self._lo is None:
+        lo = self._lo
+        if lo is None:
             self._lo = self._hi = count
             self.since_ns = stamp_ns
             return 0
-        lo = min(self._lo, count)
-        hi = max(self._hi, count)
+        hi = self._hi
+        if count < lo:
+            lo = count
+        elif count > hi:
+            hi = count
         if hi - lo > self._band:
             self._lo = self._hi = count
             self.since_ns = stamp_ns
             return 0
-        self._lo, self._hi = lo, hi
+        self._lo = lo
+        self._hi = hi
         return stamp_ns - self.since_ns
 
 
@@ -153,6 +176,11 @@ def locate_kink(t_s: Sequence[float], theta: Sequence[float],
     y = np.asarray(theta, dtype=float)
     y = y - y[0]
     base = np.column_stack([np.ones(n), u, u * u])
+    if _LSTSQ is not None:
+        try:
+            return _locate_kink_batched(u, y, base, scale, n, min_side)
+        except (FloatingPointError, ValueError, TypeError, np.linalg.LinAlgError):
+            pass                              # the one-by-one loop below (raises as it did)
     best, best_j, best_w = math.inf, -1, math.nan
     for j in range(min_side, n - min_side):
         k = np.clip(u - u[j], 0.0, None)
@@ -163,4 +191,43 @@ def locate_kink(t_s: Sequence[float], theta: Sequence[float],
         if sse < best:
             best, best_j = sse, j
             best_w = float(coef[1] + 2.0 * coef[2] * u[j]) / scale
+    return best_j, best_w
+
+
+# numpy's lstsq is a gufunc over stacks of matrices: the candidates of locate_kink are solved
+# _KINK_BATCH at a time by the very LAPACK call np.linalg.lstsq makes for each (same inputs,
+# same rcond, same routine: the same coefficients), without its per-call Python overhead.
+try:
+    from numpy.linalg import _umath_linalg
+    _LSTSQ = _umath_linalg.lstsq
+except (ImportError, AttributeError):    # pragma: no cover - other numpy layouts
+    _LSTSQ = None
+_KINK_BATCH = 64
+
+
+def _locate_kink_batched(u: np.ndarray, y: np.ndarray, base: np.ndarray, scale: float,
+                         n: int, min_side: int) -> tuple[int, float]:
+    rcond = np.finfo(np.float64).eps * max(n, 4)     # np.linalg.lstsq's default rcond
+    yb = y[:, np.newaxis]
+    best, best_j, best_w = math.inf, -1, math.nan
+    end = n - min_side
+    for j0 in range(min_side, end, _KINK_BATCH):
+        j1 = min(j0 + _KINK_BATCH, end)
+        m = j1 - j0
+        xs = np.empty((m, n, 4))
+        xs[:, :, :3] = base
+        k = np.clip(u[np.newaxis, :] - u[j0:j1, np.newaxis], 0.0, None)
+        xs[:, :, 3] = k * k
+        with np.errstate(invalid='raise', over='ignore', divide='ignore', under='ignore'):
+            sol = _LSTSQ(xs, np.broadcast_to(yb, (m, n, 1)), rcond, signature='ddd->ddid')[0]
+        coefs = np.array(sol[:, :, 0], dtype=np.float64, order='C')
+        for i in range(m):
+            x = xs[i]
+            coef = coefs[i]
+            r = y - x @ coef
+            sse = float(r @ r)
+            if sse < best:
+                j = j0 + i
+                best, best_j = sse, j
+                best_w = float(coef[1] + 2.0 * coef[2] * u[j]) / scale
     return best_j, best_w

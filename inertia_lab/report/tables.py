@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-__all__ = ['format_table6', 'error_pct', 'format_gravitational', 'format_table3', 'format_table4',
+__all__ = ['format_delta', 'format_table6', 'error_pct', 'format_gravitational', 'format_table3', 'format_table4',
            'format_table5', 'truth_from_rig_runs']
 
 
@@ -160,3 +160,25 @@ def format_table6(result: Mapping[str, Any], truth: Mapping[str, float] | None =
 
 def _num(value: Any) -> float | None:
     return None if value in (None, '') else float(value)
+
+
+def format_delta(result: Mapping[str, Any], truth: Mapping[str, float] | None = None) -> str:
+    """δ per gear (hydromechanical, Eq. 37 first line, at the operating point) and δ_IVm
+    (converter locked, Eq. 37 second line); ``truth`` maps a gear (or 'IVm') to a reference δ.
+    """
+    truth = truth or {}
+    if result.get('error'):
+        return f'Coefficient of inertia masses δ (Eq. 37)\n  {result["error"]}'
+    lines = ['Coefficient of inertia masses δ (Eq. 37)',
+             f'{"gear":<5}{"delta":>8} {"n_t rpm":>8} {"K_h":>6} {"dnp/dnt":>8} '
+             f'{"I_TR kg·m²":>11} {"reference":>10} {"diff %":>7}  note']
+    rows = [(g, v) for g, v in (result.get('gears') or {}).items()]
+    rows.append(('IVm', result.get('locked') or {}))
+    for gear, v in rows:
+        delta = _num(v.get('delta'))
+        lines.append(
+            f'{gear:<5}{_f(delta, ".4f", 8)} {_f(_num(v.get("n_t_rpm")), ".0f", 8)} '
+            f'{_f(_num(v.get("K_h")), ".3f", 6)} {_f(_num(v.get("dnp_dnt")), ".3f", 8)} '
+            f'{_f(_num(v.get("I_TR_kg_m2")), ".1f", 11)} {_f(truth.get(gear), ".4f", 10)} '
+            f'{_f(error_pct(delta, truth.get(gear)), "+.2f", 7)}  {v.get("reason", "")}')
+    return '\n'.join(lines)

@@ -8,7 +8,7 @@ __all__ = ['CLOCK', 'LATCHED', 'LATEST_ONLY', 'PROFILES', 'SENSOR_STREAM', 'STAT
 
 #: Instrument streams (encoder, IMU, pressure): reliable so that recording is lossless, with a
 #: deep queue for the bursts of a faster-than-real-time session.
-SENSOR_STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
+SENSOR_STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50000,
                            reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.VOLATILE)
 
