@@ -72,6 +72,11 @@ gravitational_estimator:
     min_fit_samples: 20
     update_period_s: 0.5
     diagnostics_period_s: 1.0
+    # Whole-run joint fit (tail included), published beside Eq. 22 on .../joint_fit
+    joint_fit_position_noise_rad: 0.0   # extra position noise beyond the count q²/12
+    joint_fit_min_phase_samples: 20
+    joint_fit_max_rel_se: 0.01          # u(I)/I above: not identified -> paper fallback
+    joint_fit_max_corr: 0.9995          # |corr(M_c, c)| above: cannot separate -> fallback
 
 campaign:
   ros__parameters:

@@ -83,6 +83,15 @@ TOPICS: tuple[Topic, ...] = (
     Topic('/estimates/gravitational/classical', 'diagnostic_msgs/msg/DiagnosticArray',
           'latched', 'gravitational_estimator',
           'Table 3 analogue: per gear, mean fall times of m1 and m2 and I by Eq. 19.'),
+    Topic('/estimates/gravitational/joint_fit', 'diagnostic_msgs/msg/DiagnosticStatus',
+          'latched', 'gravitational_estimator',
+          'Latest run, whole-run joint fit (tail included): I, M_c, c, landing time, standard '
+          'uncertainties and 95 % intervals, beside the paper’s Eq. 22; or valid=false, the '
+          'reason and the paper’s value as labelled fallback.'),
+    Topic('/estimates/gravitational/joint_fit_gears', 'diagnostic_msgs/msg/DiagnosticArray',
+          'latched', 'gravitational_estimator',
+          'Per gear with two or more drop masses: joint fit across its runs (shared I, M_c, '
+          'c), same keys as joint_fit.'),
     # -- three-wire pendulum (issue: pendulum) -------------------------------------------------
     Topic('/pendulum/imu/data', 'sensor_msgs/msg/Imu', 'sensor', 'gx1_imu',
           '3DM-GX1 on the platform (REP-145): orientation from yaw, angular velocity '

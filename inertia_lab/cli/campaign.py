@@ -217,6 +217,10 @@ def _gravitational(plan: dict[str, Any], drops: list[float], speed: float, say: 
             ok, why = operator.set_double('rs38_encoder', 'drop_mass_kg', mass)
             if not ok:
                 raise InertiaLabError(f'cannot load {mass:g} kg: {why}')
+            # the estimator must know the gear and the weight before the weight falls
+            operator.wait_for('gravitational_estimator to see the gear and the weight',
+                              lambda g=gear, m=mass: _estimator_ready(operator, g, m),
+                              wall_timeout_s=30.0)
             run = operator.release(plan['run_timeout_s'], speed)
             result.runs.append(run)
             estimate = operator.wait_estimate(len(result.runs))
@@ -235,6 +239,11 @@ def _pendulum(plan: dict[str, Any], speed: float, say: Any, group: Any,
         if not ok:
             raise InertiaLabError(f'cannot mount {item!r} on the pendulum: {why}')
         operator.wait_for(f'{item} mounted', lambda i=item: operator.item == i)
+        # the estimator must be receiving the IMU and know what is mounted before a swing
+        operator.wait_for(f'pendulum_estimator to see {item}', lambda i=item: (
+            operator.diagnostic('pendulum_estimator', 'item') == i
+            and operator.diagnostic('pendulum_estimator', 'imu_messages') not in ('', '0')),
+            wall_timeout_s=30.0)
         operator.sleep_lab(plan['pendulum_rest_s'])
         series_before = len(operator.pendulum_series)
         swings = 0
@@ -314,6 +323,16 @@ def _series_line(series: dict[str, str], runs: dict[int, dict[str, str]]) -> str
     elif series.get('part_inertia_status'):
         line += f', {series["part_inertia_status"]}'
     return line
+
+
+def _estimator_ready(operator: Any, gear: str, mass: float) -> bool:
+    name = 'gravitational_estimator'
+    try:
+        known = float(operator.diagnostic(name, 'mass_kg') or 'nan')
+    except ValueError:
+        return False
+    return operator.diagnostic(name, 'gear') == gear and known == mass and \
+        operator.diagnostic(name, 'messages') not in ('', '0')
 
 
 def _progress_line(done: int, total: int, run: dict[str, str],

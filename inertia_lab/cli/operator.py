@@ -24,7 +24,7 @@ from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger
 
 from inertia_lab.errors import InertiaLabError
-from inertia_lab.ros.qos import LATCHED
+from inertia_lab.ros.qos import LATCHED, STATUS
 
 __all__ = ['LabOperator', 'OperatorError', 'operator_session']
 
@@ -64,6 +64,8 @@ class LabOperator(Node):
         self.create_subscription(DiagnosticStatus, '/sim/pendulum/run', self._on_swing_run,
                                  LATCHED)
         self.create_subscription(String, '/pendulum/item', self._on_item, LATCHED)
+        self.diagnostics: dict[str, dict[str, str]] = {}
+        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, STATUS)
         self.delta_gears: dict[str, dict[str, str]] = {}
         self.create_subscription(DiagnosticArray, '/estimates/delta/gears', self._on_delta,
                                  LATCHED)
@@ -98,6 +100,15 @@ class LabOperator(Node):
         values = {kv.key: kv.value for kv in msg.values}
         self.pendulum_runs[int(values['run_id'])] = values
         self._notify()
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for st in msg.status:
+            self.diagnostics[st.name] = {kv.key: kv.value for kv in st.values}
+        self._notify()
+
+    def diagnostic(self, name: str, key: str) -> str:
+        """The latest value of ``key`` in the ``/diagnostics`` status ``name`` ('' if none)."""
+        return self.diagnostics.get(name, {}).get(key, '')
 
     def _on_delta(self, msg: DiagnosticArray) -> None:
         self.delta_gears = {str(v.get('gear')): v for v in

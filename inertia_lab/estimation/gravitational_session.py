@@ -37,8 +37,16 @@ from inertia_lab.estimation.drop import (
     PhaseFit,
 )
 from inertia_lab.estimation.segmentation import REJECT_REASONS
+# -- joint fit (issue: gravitational joint fit) ---------------------------------------------
+from inertia_lab.estimation.joint_fit import (
+    JointFitConfig,
+    JointFitResult,
+    RunData,
+    fit_runs,
+    prepare_run,
+)
 
-__all__ = ['JOINT', 'PHASE_FIT_KEYS', 'RUN_KEYS', 'SESSION_REJECT_REASONS',
+__all__ = ['JOINT', 'JOINT_FIT_KEYS', 'PHASE_FIT_KEYS', 'joint_fit_config_from', 'joint_fit_values', 'RUN_KEYS', 'SESSION_REJECT_REASONS',
            'GravitationalSession', 'classical_values', 'diagnostic_values', 'drop_config_from',
            'fit_dict', 'fit_values', 'gear_values', 'result_dict', 'run_values']
 
@@ -68,10 +76,29 @@ def drop_config_from(params: Mapping[str, Any]) -> DropConfig:
                       **kw)
 
 
+def joint_fit_config_from(params: Mapping[str, Any]) -> JointFitConfig:
+    """:class:`JointFitConfig` from resolved ``gravitational_estimator`` parameters (rig
+    constants as :func:`drop_config_from`, ``joint_fit_*`` settings; defaults if absent)."""
+    d = JointFitConfig()
+    return JointFitConfig(
+        r_m=float(params['drum_radius_m']), g=float(params['gravity_m_s2']),
+        resolution_rad=2.0 * math.pi / (4.0 * int(params['pulses_per_rev'])),
+        position_noise_rad=float(params.get('joint_fit_position_noise_rad',
+                                            d.position_noise_rad)),
+        min_phase_samples=int(params.get('joint_fit_min_phase_samples', d.min_phase_samples)),
+        max_rel_se=float(params.get('joint_fit_max_rel_se', d.max_rel_se)),
+        max_corr=float(params.get('joint_fit_max_corr', d.max_corr)))
+
+
 def _invalidate(r: DropResult, reason: str) -> DropResult:
     return replace(r, valid=False, reason=reason, eps1_rad_s2=None, eps2_rad_s2=None,
                    i_echiv_kg_m2=None, i_echiv_velocity_kg_m2=None,
                    i_echiv_position_kg_m2=None, friction_torque_n_m=None)
+
+
+def _jf_failed(r: DropResult, reason: str) -> JointFitResult:
+    return JointFitResult(False, reason, 1, 0, (r.mass_kg,), (r.run_index,),
+                          fallback='paper_eq22')
 
 
 def fit_dict(fit: PhaseFit | None) -> dict[str, Any] | None:
@@ -95,10 +122,14 @@ class GravitationalSession:
         joint: Joint name to read from the JointState messages.
     """
 
-    def __init__(self, config: DropConfig | None = None, joint: str = JOINT) -> None:
+    def __init__(self, config: DropConfig | None = None, joint: str = JOINT,
+                 joint_fit: JointFitConfig | None = None) -> None:
         self.config = config if config is not None else DropConfig()
         self.joint = joint
+        self._init_joint_fit(joint_fit)
         self.estimator = DropEstimator(self.config)
+        self._feed = self.estimator.feed          # per-sample path: bound once
+        self._q = self.config.resolution_rad
         self.results: list[DropResult] = []
         self.gear: str = ''
         self.run_gear: str = ''          # gear of the current/last drop (label at release)
@@ -137,8 +168,9 @@ class GravitationalSession:
                   position: Sequence[float], velocity: Sequence[float]) -> list[Event]:
         """The fields of one JointState (stamp ``sec``/``nanosec``; arrays in rad, rad/s)."""
         self.messages += 1
+        joint = self.joint
         try:
-            i = names.index(self.joint) if names[0] != self.joint else 0
+            i = 0 if names[0] == joint else names.index(joint)
         except (ValueError, IndexError):
             self._rejects['missing_joint'] += 1
             return []
@@ -151,9 +183,16 @@ class GravitationalSession:
         p = float(position[i])
         v = float(velocity[i])
         stamp_ns = sec * _NS + nanosec
-        events = self.estimator.feed(stamp_ns, p, v)
+        events = self._feed(stamp_ns, p, v)
         if p == p and p - p == 0.0:              # finite (cheaper than math.isfinite here)
-            self.last_count = round(p / self.config.resolution_rad)
+            self.last_count = round(p / self._q)
+            # joint fit: keep the run's (stamp, position) samples (issue: joint fit)
+            if self._jf_on and stamp_ns > self._jf_last_ns:
+                self._jf_stamps.append(stamp_ns)
+                self._jf_pos.append(p)
+                self._jf_last_ns = stamp_ns
+                if not self._jf_active and len(self._jf_stamps) >= self._jf_trim_at:
+                    self._jf_trim()
         self.last_stamp_ns = stamp_ns
         if events:
             self._collect(events)
@@ -173,11 +212,97 @@ class GravitationalSession:
                 if e.phase is Phase.FALLING:
                     self._mass_at_release = self.mass_kg is not None
                     self.run_gear = self.gear
+                    self._jf_start(e.stamp_ns)
             elif isinstance(e, DropResult):
                 if not self._mass_at_release and e.valid:
                     e = events[k] = _invalidate(e, 'no drop mass known at release '
                                                    '(nothing received on /rig/drop_mass)')
                 self.results.append(e)
+                self._jf_finish(e)
+
+    # -- joint fit (issue: gravitational joint fit) ---------------------------------------------
+    # Memory: between drops at most ``_JF_IDLE`` samples are kept (the rest before a release);
+    # during a drop every accepted sample until its DropResult (bounded by max_fall_s +
+    # max_rundown_s: 90 000 samples at 100 Hz, ~1.4 MB as Python ints/floats); after the run
+    # only its fitted window is kept, as numpy arrays (16 bytes per sample), for the per-gear
+    # joint fit across masses.
+    _JF_IDLE = 4096
+
+    def _init_joint_fit(self, cfg: JointFitConfig | None) -> None:
+        c = self.config
+        self.joint_fit_config = cfg if cfg is not None else JointFitConfig(
+            r_m=c.r_m, g=c.g, resolution_rad=c.resolution_rad)
+        self._jf_on = True
+        self._jf_active = False
+        self._jf_stamps: list[int] = []
+        self._jf_pos: list[float] = []
+        self._jf_last_ns = -1
+        self._jf_trim_at = 2 * self._JF_IDLE
+        self._jf_rest_count: int | None = None
+        #: One :class:`JointFitResult` per run (same order as :attr:`results`).
+        self.joint_fits: list[JointFitResult] = []
+        #: Per gear: the joint fit across all that gear's runs (when they had >= 2 masses).
+        self.gear_joint_fits: dict[str, JointFitResult] = {}
+        self._jf_runs: dict[str, list[RunData]] = {}
+
+    def _jf_trim(self) -> None:
+        del self._jf_stamps[:-self._JF_IDLE]
+        del self._jf_pos[:-self._JF_IDLE]
+
+    def _jf_start(self, detect_ns: int) -> None:
+        self._jf_active = True
+        rc = getattr(self.estimator, '_rest_count', None)   # rest count the release left
+        self._jf_rest_count = int(rc) if isinstance(rc, int) else None
+
+    def _jf_finish(self, r: DropResult) -> None:
+        stamps, pos = self._jf_stamps, self._jf_pos
+        self._jf_active = False
+        self._jf_stamps, self._jf_pos = stamps[-self._JF_IDLE:], pos[-self._JF_IDLE:]
+        cfg = self.joint_fit_config
+        if r.stop_ns is None or r.release_ns is None:
+            why = r.reason or 'run did not stop'
+            self.joint_fits.append(_jf_failed(r, f'no complete run to fit ({why})'))
+            return
+        if not self._mass_at_release:
+            self.joint_fits.append(_jf_failed(r, 'no drop mass known at release'))
+            return
+        lo = r.release_ns - int(2.0 * _NS)
+        k0 = next((k for k, s in enumerate(stamps) if s >= lo), 0)
+        k1 = next((k for k in range(len(stamps) - 1, -1, -1) if stamps[k] <= r.stop_ns),
+                  len(stamps) - 1) + 1
+        guess = None
+        if r.valid and r.i_echiv_kg_m2 is not None and r.landing_ns is not None \
+                and r.friction_torque_n_m is not None:
+            guess = (r.i_echiv_kg_m2, r.friction_torque_n_m, 0.0, r.release_ns, r.landing_ns)
+        run = prepare_run(stamps[k0:k1], pos[k0:k1], cfg.resolution_rad, r.mass_kg,
+                          r.run_index, self._jf_rest_count, guess)
+        if isinstance(run, str):
+            self.joint_fits.append(_jf_failed(r, run))
+            return
+        res = fit_runs([run], cfg)
+        self.joint_fits.append(res)
+        if not res.valid:
+            return
+        runs = self._jf_runs.setdefault(r.gear, [])
+        # the gear fit starts from this run's estimate (t0, tL per run from each run's fit)
+        runs.append(RunData(run.t_s, run.pos_rad, run.mass_kg, run.origin_ns, run.run_index,
+                            (res.params[0], res.params[1], res.params[2], res.params[3],
+                             res.params[4])))
+        if len({x.mass_kg for x in runs}) >= 2:
+            self.gear_joint_fits[r.gear] = fit_runs(runs, cfg)
+
+    def joint_fit_dict(self) -> dict[str, Any]:
+        """JSON-able joint-fit results: ``{'runs': [summary + gear, paper I_echiv...],
+        'gears': {gear: summary}}`` (summary: :meth:`JointFitResult.summary`)."""
+        runs = []
+        for r, j in zip(self.results, self.joint_fits):
+            d = {'run_index': r.run_index, 'gear': r.gear, 'mass_kg': r.mass_kg,
+                 'method': 'joint_fit' if j.valid else 'paper_eq22_fallback',
+                 'paper_i_echiv_kg_m2': r.i_echiv_kg_m2}
+            d.update(j.summary())
+            runs.append(d)
+        return {'runs': runs,
+                'gears': {g: j.summary() for g, j in self.gear_joint_fits.items()}}
 
     # -- outputs ------------------------------------------------------------------------------
     @property
@@ -229,7 +354,7 @@ class GravitationalSession:
         return {'method': 'gravitational', 'config': asdict(self.config),
                 'messages': self.messages, 'accepted': self.accepted,
                 'rejected': self.rejected(), 'runs': runs, 'gears': gears,
-                'classical': classical}
+                'classical': classical, 'joint_fit': self.joint_fit_dict()}
 
 
 
@@ -317,3 +442,53 @@ def diagnostic_values(s: GravitationalSession) -> dict[str, str]:
     out.update({'rejected_' + k: _v(v) for k, v in rejected.items()})
     out['last_stamp_ns'] = _v(s.last_stamp_ns)
     return out
+
+
+# -- joint fit key/value layouts (issue: gravitational joint fit) ------------------------------
+#: Keys of ``/estimates/gravitational/joint_fit`` (one run) and of each status of
+#: ``/estimates/gravitational/joint_fit_gears`` (one gear, runs jointly).
+JOINT_FIT_KEYS: tuple[str, ...] = (
+    'run_index', 'gear', 'mass_kg', 'valid', 'reason', 'method', 'i_kg_m2', 'u_i_kg_m2',
+    'i_ci95_low_kg_m2', 'i_ci95_high_kg_m2', 'crb_u_i_kg_m2', 'coulomb_nm', 'u_coulomb_nm',
+    'coulomb_ci95_low_nm', 'coulomb_ci95_high_nm', 'viscous_nm_s', 'u_viscous_nm_s',
+    'viscous_ci95_low_nm_s', 'viscous_ci95_high_nm_s', 'landing_ns', 'u_landing_s',
+    'release_ns', 'corr_mc_c', 'reduced_chi2', 'rms_residual_rad', 'n_samples', 'nfev',
+    'paper_i_echiv_kg_m2', 'fallback_i_kg_m2')
+
+
+def joint_fit_values(j: JointFitResult, gear: str, paper_i: float | None,
+                     run_index: int | None = None) -> dict[str, str]:
+    """Keys :data:`JOINT_FIT_KEYS` of a joint fit. ``method`` is 'joint_fit' or, when the fit
+    is not valid, 'paper_eq22_fallback' with ``fallback_i_kg_m2`` the paper's Eq. 22 value
+    (``reason`` says why) and every joint-fit quantity ''. The paper's value is always beside
+    (``paper_i_echiv_kg_m2``). Per gear: run_index lists the runs ('3,4,7'), mass_kg the
+    masses, landing_ns/release_ns/u_landing_s the first run's."""
+    ok = j.valid
+    se, ci = j.se, j.ci95
+
+    def g(x: Any) -> str:
+        return _v(x) if ok else ''
+
+    idx = run_index if run_index is not None else ','.join(str(i) for i in j.run_indices)
+    mass = (_v(j.masses_kg[0]) if len(j.masses_kg) == 1
+            else ','.join(repr(m) for m in j.masses_kg))
+    return {
+        'run_index': str(idx), 'gear': gear, 'mass_kg': mass, 'valid': _v(ok),
+        'reason': j.reason, 'method': 'joint_fit' if ok else 'paper_eq22_fallback',
+        'i_kg_m2': g(j.inertia_kg_m2), 'u_i_kg_m2': g(se.get('I')),
+        'i_ci95_low_kg_m2': g(ci['I'][0] if ok else None),
+        'i_ci95_high_kg_m2': g(ci['I'][1] if ok else None),
+        'crb_u_i_kg_m2': g(j.crb_se.get('I')),
+        'coulomb_nm': g(j.coulomb_nm), 'u_coulomb_nm': g(se.get('M_c')),
+        'coulomb_ci95_low_nm': g(ci['M_c'][0] if ok else None),
+        'coulomb_ci95_high_nm': g(ci['M_c'][1] if ok else None),
+        'viscous_nm_s': g(j.viscous_nm_s), 'u_viscous_nm_s': g(se.get('c')),
+        'viscous_ci95_low_nm_s': g(ci['c'][0] if ok else None),
+        'viscous_ci95_high_nm_s': g(ci['c'][1] if ok else None),
+        'landing_ns': g(j.landing_ns[0] if j.landing_ns else None),
+        'u_landing_s': g(se.get('tL_0')),
+        'release_ns': g(j.release_ns[0] if j.release_ns else None),
+        'corr_mc_c': g(j.corr_mc_c), 'reduced_chi2': g(j.reduced_chi2),
+        'rms_residual_rad': g(j.rms_residual_rad), 'n_samples': _v(j.n_samples),
+        'nfev': _v(j.nfev), 'paper_i_echiv_kg_m2': _v(paper_i),
+        'fallback_i_kg_m2': '' if ok else _v(paper_i)}

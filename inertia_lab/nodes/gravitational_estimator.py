@@ -14,6 +14,11 @@ Publishes:
   or ``valid=false`` with the reason;
 * ``/estimates/gravitational/gears`` (Table 5 analogue) and ``/estimates/gravitational/classical``
   (Table 3 analogue, Eq. 19), DiagnosticArray, latched, republished after each run;
+* ``/estimates/gravitational/joint_fit`` (DiagnosticStatus, latched) at every run: the
+  whole-run non-linear fit (I, M_c, c, landing time, standard uncertainties, 95 % intervals;
+  or ``valid=false``, the reason and the paper's Eq. 22 value as the labelled fallback), and
+  ``/estimates/gravitational/joint_fit_gears`` (DiagnosticArray, latched): per gear with two
+  or more masses, the joint fit across its runs (keys: ``joint_fit_values``);
 * ``/diagnostics`` once per ``diagnostics_period_s`` (lab time): state and sample/reject counts.
 
 Key names: :mod:`inertia_lab.estimation.gravitational_session` (``fit_values``, ``run_values``,
@@ -36,6 +41,8 @@ from inertia_lab.estimation.gravitational_session import (
     drop_config_from,
     fit_values,
     gear_values,
+    joint_fit_config_from,
+    joint_fit_values,
     run_values,
 )
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
@@ -56,7 +63,8 @@ class GravitationalEstimatorNode(Node):
     def __init__(self) -> None:
         super().__init__('gravitational_estimator')
         p = declare_and_resolve(self, GRAVITATIONAL_SPECS)
-        self.session = GravitationalSession(drop_config_from(p))   # ConfigError: exit 2
+        self.session = GravitationalSession(drop_config_from(p),   # ConfigError: exit 2
+                                            joint_fit=joint_fit_config_from(p))
         self._method = self.session.config.method
         self._fit_pub = self.create_publisher(DiagnosticStatus, '/estimates/gravitational/fit',
                                               STATUS)
@@ -69,6 +77,11 @@ class GravitationalEstimatorNode(Node):
         self._classical_pub = self.create_publisher(DiagnosticArray,
                                                     '/estimates/gravitational/classical',
                                                     LATCHED)
+        # joint fit (issue: gravitational joint fit), beside the paper's result
+        self._joint_pub = self.create_publisher(DiagnosticStatus,
+                                                '/estimates/gravitational/joint_fit', LATCHED)
+        self._joint_gears_pub = self.create_publisher(
+            DiagnosticArray, '/estimates/gravitational/joint_fit_gears', LATCHED)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
         self.create_subscription(JointState, '/drive_wheel/joint_states', self._on_joint,
                                  SENSOR_STREAM)
@@ -127,6 +140,31 @@ class GravitationalEstimatorNode(Node):
                    f'gear {c.gear}: I = {c.i_echiv_kg_m2:.1f} kg·m² (Eq. 19)',
                    classical_values(c))
             for c in summary.classical)))
+        self._publish_joint_fit(r, stamp)
+
+    def _publish_joint_fit(self, r: DropResult, stamp: object) -> None:
+        s = self.session
+        if len(s.joint_fits) != len(s.results):
+            return
+        j = s.joint_fits[-1]
+        if j.valid:
+            text = (f'run {r.run_index} gear {r.gear}: I = {j.inertia_kg_m2:.2f} ± '
+                    f'{1.96 * j.se["I"]:.2f} kg·m² (95 %, joint fit)')
+        else:
+            text = f'run {r.run_index} gear {r.gear}: joint fit not valid ({j.reason}); ' \
+                   'paper Eq. 22 fallback'
+        self._joint_pub.publish(status('gravitational_joint_fit', HARDWARE_ID,
+                                       'ok' if j.valid else 'warn', text,
+                                       joint_fit_values(j, r.gear, r.i_echiv_kg_m2,
+                                                        r.run_index)))
+        paper = {g.gear: g.mean_kg_m2 for g in s.summary().computer_assisted}
+        self._joint_gears_pub.publish(diagnostic_array(stamp, *(
+            status(f'gravitational_joint_fit_gear_{g}', HARDWARE_ID,
+                   'ok' if jg.valid else 'warn',
+                   f'gear {g}: joint fit over runs {list(jg.run_indices)}'
+                   + ('' if jg.valid else f' not valid ({jg.reason})'),
+                   joint_fit_values(jg, g, paper.get(g)))
+            for g, jg in s.gear_joint_fits.items())))
 
     def _diagnostics(self) -> None:
         s = self.session

@@ -57,4 +57,14 @@ GRAVITATIONAL_SPECS: tuple[ParamSpec, ...] = (
               'time)', 's', **_POS),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics updates (lab time)', 's',
               **_POS),
+    # -- joint fit (issue: gravitational joint fit) -----------------------------------------
+    ParamSpec('joint_fit_position_noise_rad', 0.0, 'Extra white position noise of the '
+              'encoder, added to the quantisation q²/12 in the joint fit', 'rad', low=0.0),
+    ParamSpec('joint_fit_min_phase_samples', 20, 'Samples each phase needs in the joint fit',
+              '', low=3, high=10_000_000),
+    ParamSpec('joint_fit_max_rel_se', 0.01, 'Largest relative standard uncertainty of I the '
+              'joint fit reports (above: not identified, paper fallback)', '', **_POS),
+    ParamSpec('joint_fit_max_corr', 0.9995, 'Largest |corr(M_c, c)| the joint fit accepts '
+              '(above: no speed range to separate them, paper fallback)', '', low=0.0,
+              low_open=True, high=1.0),
 )

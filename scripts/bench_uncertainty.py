@@ -1,0 +1,147 @@
+#!/usr/bin/env python3
+"""Monte Carlo benchmark of the new estimators against the paper's methods (seeded).
+
+1. Gravitational (``--runs`` drops per gear, default 200): each drop is the pure simulator
+   (:class:`~inertia_lab.physics.rig.DropTrajectory`, default speed-dependent friction of
+   config/lab.yaml) sampled by :class:`~inertia_lab.instruments.rs38.RS38Encoder` at 100 Hz
+   with a random count phase and a random sampling phase, fed to a
+   :class:`GravitationalSession` (the live node's and analyze's code path). Per gear: bias and
+   standard deviation of I by the paper's Eq. 22 (position fit, tail dropped) and by the joint
+   fit, the joint fit's Cramér–Rao bound of the quantisation (q²/12), the ratio std/CRB and
+   the coverage of its 95 % interval.
+2. Pendulum (``--swings`` per part, default 200): the exact-geometry damped simulator with the
+   GX1 gyro model, φ0 = 25°, one sample of 20 oscillations per swing; per part: bias/std of
+   I by the paper's Eq. 35 and by the exact damped fit (:mod:`inertia_lab.estimation.pendulum_fit`),
+   the period std against its bound, coverage.
+3. Uncertainty budget (:mod:`inertia_lab.estimation.uncertainty`): analytic vs Monte Carlo
+   standard uncertainty of I_echiv, each part's I, I_pr, I_EP and δ.
+
+Usage: python scripts/bench_uncertainty.py [--runs 200] [--swings 200] [--seed 1]
+       [--only gravitational|pendulum|budget]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from inertia_lab.estimation.gravitational_session import GravitationalSession
+from inertia_lab.instruments.rs38 import EncoderConfig, RS38Encoder
+from inertia_lab.params import load_node_parameters, resolve
+from inertia_lab.params.nodes import RIG_SPECS, drop_from, gear_loads_from
+from inertia_lab.params.spec import GEARS
+from inertia_lab.physics.rig import DropTrajectory
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / 'scripts'))
+PARAMS = ROOT / 'config' / 'lab.yaml'
+NS = 1_000_000_000
+T0_NS = 1_700_000_000 * NS
+Z95 = 1.959963984540054
+
+
+def _rig():  # type: ignore[no-untyped-def]
+    return resolve(RIG_SPECS, load_node_parameters(PARAMS, 'rs38_encoder'), node='rs38_encoder',
+                   ignore=('use_sim_time',))
+
+
+def gravitational(runs: int, seed: int) -> bool:
+    from bench_gravitational import session_config
+
+    rig = _rig()
+    loads = gear_loads_from(rig)
+    cfg = session_config()
+    q = cfg.resolution_rad
+    rate = float(rig['sample_rate_hz'])
+    print(f'== gravitational: {runs} drops of 600 kg per gear, 100 Hz, q = 2π/4096, seed '
+          f'{seed} ==')
+    print(f'{"gear":>4} {"I true":>8} | {"paper bias %":>12} {"std %":>7} | '
+          f'{"joint bias %":>12} {"std %":>7} {"CRB %":>7} {"std/CRB":>7} {"cover95":>7} '
+          f'{"u(I) %":>7} {"fails":>5}')
+    ok_all = True
+    for gi, gear in enumerate(GEARS):
+        rng = np.random.default_rng([seed, gi])
+        load = loads[gear]
+        tr = DropTrajectory(drop_from(rig, 600.0), load)
+        truth = load.inertia_kg_m2
+        session = GravitationalSession(cfg)
+        session.on_gear(gear)
+        session.on_drop_mass(600.0)
+        enc = RS38Encoder(EncoderConfig(rig['pulses_per_rev'], rate, 0.0), rng)
+        period = enc.config.period_ns
+        names = ['drive_sprocket']
+        k = T0_NS // period
+        for _ in range(runs):
+            n_rest = int(1.5 * rate)
+            n = n_rest + int(math.ceil((tr.stop_time_s + 1.5) * rate))
+            ks = np.arange(k, k + n, dtype=np.int64)
+            stamps = ks * period
+            t_rel = (ks - k - n_rest) * period * 1e-9 - rng.uniform(0, 1 / rate)
+            theta, _, _ = tr.state(t_rel)
+            phi = rng.uniform(0, q)
+            counts = enc.counts(theta + phi + session.last_count * q
+                                if session.last_count is not None else theta + phi)
+            on = session.on_sample
+            for s, c in zip(stamps.tolist(), counts.tolist()):
+                on(s // NS, s % NS, names, (c * q,), (0.0,))
+            k += n
+        session.finish()
+        paper = np.array([r.i_echiv_kg_m2 if r.valid else np.nan for r in session.results])
+        jf = session.joint_fits
+        est = np.array([j.inertia_kg_m2 if j.valid else np.nan for j in jf])
+        se = np.array([j.se['I'] if j.valid else np.nan for j in jf])
+        crb = np.array([j.crb_se['I'] if j.valid else np.nan for j in jf])
+        good = np.isfinite(est)
+        e = est[good]
+        cover = float(np.mean(np.abs(e - truth) <= Z95 * se[good]))
+        bias = (np.mean(e) - truth) / truth * 100
+        std = np.std(e, ddof=1) / truth * 100
+        crb_pct = float(np.mean(crb[good])) / truth * 100
+        pb = (np.nanmean(paper) - truth) / truth * 100
+        ps = np.nanstd(paper, ddof=1) / truth * 100
+        ratio = std / crb_pct
+        print(f'{gear:>4} {truth:8.1f} | {pb:12.4f} {ps:7.4f} | {bias:12.5f} {std:7.4f} '
+              f'{crb_pct:7.4f} {ratio:7.3f} {cover:7.3f} '
+              f'{float(np.mean(se[good])) / truth * 100:7.4f} {int(np.sum(~good)):5d}')
+        ok = abs(bias) <= 0.05 and ratio <= 1.5 and 0.93 <= cover <= 0.97
+        ok_all &= ok
+    print('criteria (|bias| <= 0.05 %, std <= 1.5 CRB, coverage 93-97 %):',
+          'met' if ok_all else 'NOT met')
+    return ok_all
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--runs', type=int, default=200)
+    ap.add_argument('--swings', type=int, default=200)
+    ap.add_argument('--seed', type=int, default=1)
+    ap.add_argument('--only', choices=('gravitational', 'pendulum', 'budget'))
+    a = ap.parse_args(argv)
+    t = time.time()
+    if a.only in (None, 'gravitational'):
+        gravitational(a.runs, a.seed)
+    if a.only in (None, 'pendulum'):
+        try:
+            from bench_uncertainty_pendulum import pendulum  # type: ignore[import-not-found]
+        except ImportError:
+            pendulum = None
+        if pendulum is not None:
+            pendulum(a.swings, a.seed)
+    if a.only in (None, 'budget'):
+        try:
+            from inertia_lab.estimation.uncertainty import benchmark_budget
+        except ImportError:
+            benchmark_budget = None
+        if benchmark_budget is not None:
+            benchmark_budget(a.seed)
+    print(f'({time.time() - t:.0f} s)')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
