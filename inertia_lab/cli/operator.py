@@ -157,35 +157,31 @@ class LabOperator(Node):
         result = future.result()
         return bool(result.success), str(result.message)
 
-    def set_double(self, node: str, name: str, value: float) -> tuple[bool, str]:
-        """Set a double parameter of another node (like ``ros2 param set``)."""
+    def set_parameter(self, node: str, name: str, value: float | str) -> tuple[bool, str]:
+        """Set a double or string parameter of another node (like ``ros2 param set``);
+        return (successful, reason)."""
         service = f'/{node}/set_parameters'
         client = self._service_clients.get(service)
         if client is None:
             client = self._service_clients[service] = self.create_client(SetParameters, service)
         self.wait_for(f'service {service}', client.service_is_ready)
-        request = SetParameters.Request(parameters=[ParameterMsg(
-            name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
-                                            double_value=float(value)))])
-        future = client.call_async(request)
+        if isinstance(value, str):
+            param = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+        else:
+            param = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
+        future = client.call_async(
+            SetParameters.Request(parameters=[ParameterMsg(name=name, value=param)]))
         self.wait_for(f'answer of {service}', future.done)
         result = future.result().results[0]
         return bool(result.successful), str(result.reason)
 
+    def set_double(self, node: str, name: str, value: float) -> tuple[bool, str]:
+        """Set a double parameter of another node."""
+        return self.set_parameter(node, name, float(value))
+
     def set_string(self, node: str, name: str, value: str) -> tuple[bool, str]:
         """Set a string parameter of another node (e.g. gx1_imu's ``part``)."""
-        service = f'/{node}/set_parameters'
-        client = self._service_clients.get(service)
-        if client is None:
-            client = self._service_clients[service] = self.create_client(SetParameters, service)
-        self.wait_for(f'service {service}', client.service_is_ready)
-        request = SetParameters.Request(parameters=[ParameterMsg(
-            name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING,
-                                            string_value=str(value)))])
-        future = client.call_async(request)
-        self.wait_for(f'answer of {service}', future.done)
-        result = future.result().results[0]
-        return bool(result.successful), str(result.reason)
+        return self.set_parameter(node, name, str(value))
 
     def engage(self, gear: str) -> None:
         """Engage ``gear`` and wait until the unit reports it engaged."""

@@ -21,6 +21,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from inertia_lab.ros.logging import log_outcome
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG
 from inertia_lab.instruments.gear_select import GearSelector
+from inertia_lab.instruments.sampling import SampleGrid
 from inertia_lab.params.nodes import GEAR_SELECT_SPECS, gear_selector_from
 from inertia_lab.params.spec import GEARS
 from inertia_lab.ros.diagnostics import diagnostic_array, status
@@ -43,7 +44,7 @@ class GearSelectNode(Node):
         self._period_ns = round(1e9 / float(p['publish_rate_hz']))
         self._turning_threshold = float(p['turning_threshold_rad_s'])
         self._sprocket_speed = 0.0
-        self._next_ns: int | None = None
+        self._grid = SampleGrid(self._period_ns)
         self._published = 0
         self._last: tuple[str, bool] | None = None
         self._gear_pub = self.create_publisher(String, '/transmission/gear', LATCHED)
@@ -96,18 +97,15 @@ class GearSelectNode(Node):
             self._last = key
 
     def _tick(self) -> None:
-        now_ns = self.get_clock().now().nanoseconds
-        if self._next_ns is None:
-            self._next_ns = (now_ns // self._period_ns) * self._period_ns
-        while self._next_ns <= now_ns:
-            state = self._selector.update(self._next_ns * 1e-9)
+        for k in self._grid.due(self.get_clock().now().nanoseconds).tolist():
+            stamp_ns = k * self._period_ns
+            state = self._selector.update(stamp_ns * 1e-9)
             msg = FluidPressure(fluid_pressure=self._atm_pa + state.pressure_pa, variance=0.0)
-            msg.header.stamp = ns_to_stamp(self._next_ns)
+            msg.header.stamp = ns_to_stamp(stamp_ns)
             msg.header.frame_id = 'gear_select'
             self._pressure_pub.publish(msg)
             self._published += 1
             self._publish_state(state)
-            self._next_ns += self._period_ns
 
     def close(self) -> None:
         """Log the per-topic publication counts (read by the campaign's loss check)."""

@@ -29,6 +29,7 @@ from std_srvs.srv import Trigger
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.parts import PartsCatalog
+from inertia_lab.instruments.sampling import SampleGrid
 from inertia_lab.instruments.gx1 import Gx1Model
 from inertia_lab.params.pendulum import (PENDULUM_SIM_SPECS, PLATFORM_ITEM, catalog_from,
                                          gx1_from, resolve_catalog_path, trifilar_from)
@@ -73,7 +74,7 @@ class Gx1ImuNode(Node):
         self._gx1_cfg = gx1_from(self._params)
         self._gx1 = Gx1Model(self._gx1_cfg, np.random.default_rng(int(self._params['seed'])))
         self._period_ns = max(1, round(1e9 / self._gx1_cfg.rate_hz))
-        self._next_k: int | None = None
+        self._grid = SampleGrid(self._period_ns)
         self._run: TrifilarRun | None = None
         self._run_config: TrifilarConfig | None = None
         self._release_ns = 0
@@ -177,16 +178,10 @@ class Gx1ImuNode(Node):
     # -- simulation --------------------------------------------------------------------------
     def _flush(self) -> None:
         """Publish every sample due up to now (a faster-than-real-time clock jumps)."""
-        now_ns = self.get_clock().now().nanoseconds
-        if now_ns <= 0:
+        ks = self._grid.due(self.get_clock().now().nanoseconds)
+        if ks.size == 0:
             return
-        last_k = now_ns // self._period_ns
-        if self._next_k is None:
-            self._next_k = last_k
-        if last_k < self._next_k:
-            return
-        stamps = np.arange(self._next_k, last_k + 1, dtype=np.int64) * self._period_ns
-        self._next_k = last_k + 1
+        stamps = ks * self._period_ns
         n = stamps.size
         if self._run is None:
             phi, rate, accel_up = np.zeros(n), np.zeros(n), np.zeros(n)

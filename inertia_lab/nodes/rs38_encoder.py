@@ -24,6 +24,7 @@ from inertia_lab.ros.logging import log_outcome
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG
 from inertia_lab.errors import ConfigError
 from inertia_lab.instruments.rs38 import RS38Encoder
+from inertia_lab.instruments.sampling import SampleGrid
 from inertia_lab.params.nodes import RIG_SPECS, drop_from, encoder_from, gear_loads_from
 from inertia_lab.physics.rig import DropTrajectory, RigPhase
 from inertia_lab.ros.diagnostics import diagnostic_array, status
@@ -56,7 +57,7 @@ class RS38EncoderNode(Node):
         self._phase = RigPhase.IDLE
         self._run_id = 0
         self._run_gear = ''
-        self._next_k: int | None = None
+        self._grid = SampleGrid(self._period_ns)
         self._published = {'/drive_wheel/joint_states': 0, '/sim/rig/joint_states': 0}
         self._run_samples = 0
         self._truth_every = int(self._params['truth_decimation'])
@@ -148,16 +149,9 @@ class RS38EncoderNode(Node):
 
     def _flush(self) -> None:
         """Publish every sample due up to now (a faster-than-real-time clock jumps)."""
-        now_ns = self.get_clock().now().nanoseconds
-        if now_ns <= 0:
+        ks = self._grid.due(self.get_clock().now().nanoseconds)
+        if ks.size == 0:
             return
-        last_k = now_ns // self._period_ns
-        if self._next_k is None:
-            self._next_k = last_k
-        if last_k < self._next_k:
-            return
-        ks = np.arange(self._next_k, last_k + 1, dtype=np.int64)
-        self._next_k = last_k + 1
         stamps = self._encoder.sampling_instants_ns(ks * self._period_ns)
         angle, speed = self._true_state(stamps)
         samples = self._encoder.sample(stamps, angle)
