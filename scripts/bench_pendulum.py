@@ -11,7 +11,6 @@ Usage: python scripts/bench_pendulum.py [--runs 50] [--catalog config/parts_cata
 from __future__ import annotations
 
 import argparse
-import math
 
 import numpy as np
 
