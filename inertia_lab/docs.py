@@ -8,6 +8,7 @@ from inertia_lab.topics import SERVICES, TOPICS
 
 __all__ = ['render_tables']
 
+
 def _cell(text: str) -> str:
     return text.replace('|', '\\|')
 

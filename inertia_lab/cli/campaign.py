@@ -142,6 +142,7 @@ def _effective_params(params_file: Path, plan: dict[str, Any], speed: float,
     overrides applied (the plan, the speed, the samples per pendulum series). The campaign
     stores it in the bag, so that ``analyze`` and ``report`` use what the live nodes used."""
     doc = safe_load(params_file.read_text(encoding='utf-8')) or {}
+
     def section(node: str) -> dict[str, Any]:
         return doc.setdefault(node, {}).setdefault('ros__parameters', {})
     section('campaign').update(plan)

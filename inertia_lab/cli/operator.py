@@ -213,8 +213,8 @@ class LabOperator(Node):
 
     def unsubscribed(self, node: str, topics: list[str]) -> list[str]:
         """Topics among ``topics`` on which ``node`` has no visible subscription yet."""
-        return [name for name in topics
-                if not any(i.node_name == node for i in self.get_subscriptions_info_by_topic(name))]
+        return [name for name in topics if not any(
+            i.node_name == node for i in self.get_subscriptions_info_by_topic(name))]
 
     def unmatched(self, recorder: str, topics: dict[str, str]) -> list[str]:
         """Topics (name → publishing node) whose publisher or ``recorder`` subscription is not

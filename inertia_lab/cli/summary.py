@@ -16,7 +16,6 @@ __all__ = ['PUBLISHED_TAG', 'live_vs_offline', 'print_campaign_summary', 'publis
            'recorded_in_runs']
 
 
-
 def published_counts(log_dir: Path) -> dict[str, int]:
     """Per-topic counts the simulators logged at exit (``PUBLISHED {json}`` lines)."""
     counts: dict[str, int] = {}
@@ -94,8 +93,8 @@ def _print_estimates(result: CampaignResult, out: TextIO) -> None:
     truth = truth_from_bag(result.bag)
     truth['delta'] = true_delta(analyzers, truth)
     for analyzer in analyzers:
-        out.write('\n' + analyzer.format_text(analysis[analyzer.name],
-                                               truth.get(analyzer.name)) + '\n')
+        text = analyzer.format_text(analysis[analyzer.name], truth.get(analyzer.name))
+        out.write('\n' + text + '\n')
     compared, worst = live_vs_offline(result.estimates, analysis['gravitational'])
     out.write(f'\nlive gravitational_estimator vs offline `inertia-lab analyze` of the bag: '
               f'{compared} runs, largest relative difference {worst:.1e}\n')

@@ -46,7 +46,8 @@ from inertia_lab.estimation.joint_fit import (
     prepare_run,
 )
 
-__all__ = ['JOINT', 'JOINT_FIT_KEYS', 'PHASE_FIT_KEYS', 'joint_fit_config_from', 'joint_fit_values', 'RUN_KEYS', 'SESSION_REJECT_REASONS',
+__all__ = ['JOINT', 'JOINT_FIT_KEYS', 'PHASE_FIT_KEYS', 'RUN_KEYS', 'SESSION_REJECT_REASONS',
+           'joint_fit_config_from', 'joint_fit_values',
            'GravitationalSession', 'classical_values', 'diagnostic_values', 'drop_config_from',
            'fit_dict', 'fit_values', 'gear_values', 'result_dict', 'run_values']
 
@@ -355,7 +356,6 @@ class GravitationalSession:
                 'messages': self.messages, 'accepted': self.accepted,
                 'rejected': self.rejected(), 'runs': runs, 'gears': gears,
                 'classical': classical, 'joint_fit': self.joint_fit_dict()}
-
 
 
 # -- key/value layouts of the estimator's DiagnosticStatus messages (pure, no rclpy) ----------

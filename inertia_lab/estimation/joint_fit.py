@@ -252,8 +252,8 @@ def _quad_fit(t: F64, p: F64) -> tuple[float, float, float]:
     return float(2 * c2), float(c1), float(c0)
 
 
-def initial_guess(run: RunData, r_m: float, g: float) -> tuple[float, float, float, float,
-                                                                  float] | str:
+def initial_guess(run: RunData, r_m: float,
+                  g: float) -> tuple[float, float, float, float, float] | str:
     """Rough (I, M_c, c = 0, t0, tL) from the data alone: quadratic fits of both phases
     split at the peak speed (Eq. 22 on them); or a reason string."""
     t, p = run.t_s, run.pos_rad

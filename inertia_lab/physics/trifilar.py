@@ -79,8 +79,8 @@ class TrifilarGeometry:
     @property
     def vertical_height_m(self) -> float:
         """z0 = sqrt(L^2 - (R - r)^2): the vertical height of the wires at rest (m)."""
-        return math.sqrt(self.wire_length_m ** 2 - (self.platform_radius_m
-                                                     - self.disk_radius_m) ** 2)
+        offset = self.platform_radius_m - self.disk_radius_m
+        return math.sqrt(self.wire_length_m ** 2 - offset ** 2)
 
     @property
     def rR(self) -> float:

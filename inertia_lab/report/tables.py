@@ -13,8 +13,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-__all__ = ['format_delta', 'format_table6', 'error_pct', 'format_gravitational', 'format_table3', 'format_table4',
-           'format_table5', 'truth_from_rig_runs']
+__all__ = ['error_pct', 'format_delta', 'format_gravitational', 'format_table3', 'format_table4',
+           'format_table5', 'format_table6', 'truth_from_rig_runs']
 
 
 def error_pct(value: float | None, truth: float | None) -> float | None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 __all__ = ['PUBLISHED_TAG', 'diagnostic_array', 'status']
@@ -23,7 +24,7 @@ def status(name: str, hardware_id: str, level: str, message: str,
                             values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
 
 
-def diagnostic_array(stamp, *statuses: DiagnosticStatus) -> DiagnosticArray:  # type: ignore[no-untyped-def]
+def diagnostic_array(stamp: Time, *statuses: DiagnosticStatus) -> DiagnosticArray:
     """A DiagnosticArray at ``stamp`` (builtin_interfaces/Time)."""
     msg = DiagnosticArray()
     msg.header.stamp = stamp

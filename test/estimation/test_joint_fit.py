@@ -81,8 +81,8 @@ def test_clean_data_recovered_to_machine_precision(gear: str) -> None:
     assert res.inertia_kg_m2 == pytest.approx(i, rel=1e-9)
     assert res.coulomb_nm == pytest.approx(mc, rel=1e-8)
     assert res.viscous_nm_s == pytest.approx(c, abs=1e-7 * i)
-    assert (res.landing_ns[0] - run.origin_ns) * 1e-9 == pytest.approx(tr.landing_time_s,
-                                                                     abs=1e-8)
+    landing_s = (res.landing_ns[0] - run.origin_ns) * 1e-9
+    assert landing_s == pytest.approx(tr.landing_time_s, abs=1e-8)
 
 
 @pytest.mark.parametrize('gear,seed', [('I', 1), ('IV', 2), ('N', 3)])

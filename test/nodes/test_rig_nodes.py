@@ -20,8 +20,11 @@ ROS = ['--ros-args', '--params-file', str(ROOT / 'config' / 'lab.yaml'),
        '-p', 'use_sim_time:=true']
 
 
+Lab = tuple[ProcessGroup, LabOperator]
+
+
 @pytest.fixture()
-def lab(tmp_path: Path) -> Iterator[tuple[ProcessGroup, LabOperator]]:
+def lab(tmp_path: Path) -> Iterator[Lab]:
     group = ProcessGroup(tmp_path / 'logs', dict(os.environ))
     group.start('lab_clock', 'inertia_lab.nodes.lab_clock',
                 ['--ros-args', '-p', 'speed_factor:=20.0'])
@@ -39,17 +42,17 @@ def publish_gear(operator: LabOperator, gear: str) -> None:
     shift_pub = operator.create_publisher(Bool, '/transmission/shift_in_progress', LATCHED)
     gear_pub.publish(String(data=gear))
     shift_pub.publish(Bool(data=False))
-    operator.wait_for('the rig to see the gear', lambda: operator.gear == gear)
-    time.sleep(0.3)
+    operator.wait_for('the rig to see the gear',
+                      lambda: operator.diagnostic('rs38_encoder', 'gear') == gear)
 
 
-def test_release_is_refused_while_no_gear_is_engaged(lab) -> None:  # type: ignore[no-untyped-def]
+def test_release_is_refused_while_no_gear_is_engaged(lab: Lab) -> None:
     _, operator = lab
     ok, message = operator.call_trigger('/rs38_encoder/release')
     assert not ok and 'no gear engaged' in message
 
 
-def test_release_and_weight_change_are_refused_during_a_run(lab) -> None:  # type: ignore[no-untyped-def]
+def test_release_and_weight_change_are_refused_during_a_run(lab: Lab) -> None:
     _, operator = lab
     publish_gear(operator, 'I')
     ok, message = operator.call_trigger('/rs38_encoder/release')
@@ -60,7 +63,7 @@ def test_release_and_weight_change_are_refused_during_a_run(lab) -> None:  # typ
     assert not changed and 'during a run' in reason
 
 
-def test_a_weight_too_light_for_the_friction_is_refused(lab) -> None:  # type: ignore[no-untyped-def]
+def test_a_weight_too_light_for_the_friction_is_refused(lab: Lab) -> None:
     _, operator = lab
     publish_gear(operator, 'I')
     changed, reason = operator.set_double('rs38_encoder', 'drop_mass_kg', 100.0)
@@ -69,7 +72,7 @@ def test_a_weight_too_light_for_the_friction_is_refused(lab) -> None:  # type: i
     assert not ok and 'cannot move the sprocket' in message
 
 
-def test_an_invalid_weight_is_refused_naming_the_parameter(lab) -> None:  # type: ignore[no-untyped-def]
+def test_an_invalid_weight_is_refused_naming_the_parameter(lab: Lab) -> None:
     _, operator = lab
     changed, reason = operator.set_double('rs38_encoder', 'drop_mass_kg', -5.0)
     assert not changed and "'drop_mass_kg'" in reason
