@@ -7,7 +7,8 @@ from setuptools import find_packages, setup
 package_name = 'inertia_lab'
 
 NODES = ['gear_select', 'rs38_encoder', 'lab_clock', 'recorder', 'gravitational_estimator',
-         'gx1_imu', 'pendulum_estimator', 'delta_estimator']
+         'gx1_imu', 'pendulum_estimator', 'delta_estimator', 'vehicle_dynamics',
+         'indirect_delta_estimator']
 
 setup(
     name=package_name,

@@ -77,6 +77,9 @@ gravitational_estimator:
     joint_fit_min_phase_samples: 20
     joint_fit_max_rel_se: 0.01          # u(I)/I above: not identified -> paper fallback
     joint_fit_max_corr: 0.9995          # |corr(M_c, c)| above: cannot separate -> fallback
+    u_drop_mass_kg: 0.05                # GUM budget (analyze --json 'uncertainty'), illustrative
+    u_drum_radius_m: 0.0002
+    u_gravity_m_s2: 0.0005
 
 campaign:
   ros__parameters:
@@ -148,6 +151,13 @@ pendulum_estimator:
     motion_threshold_rad_s: 0.1 # |rate| above: swinging
     rest_duration_s: 1.0        # |rate| below for this long: at rest (swing over)
     diagnostics_period_s: 1.0
+    u_rate_scale: 0.0           # gyro scale-factor rel. std. uncertainty -> u(I) (0: simulated)
+    u_platform_radius_m: 0.0005 # GUM budget inputs (illustrative)
+    u_disk_radius_m: 0.0005
+    u_wire_length_m: 0.002
+    u_platform_mass_kg: 0.01
+    u_part_mass_rel: 0.001
+    u_part_radius_m: 0.001
 
 # Coefficient of inertia masses δ (Eq. 9-14, 16, 37). The paper prints none of these vehicle
 # data (NOTES.md "Not in the paper"): EVERY value below is an ILLUSTRATIVE ASSUMPTION for a
@@ -184,3 +194,61 @@ delta_estimator:
     curve_samples: 101
     fallback_i_pr_kg_m2: 0.0    # 0: use only the pendulum's I_pr (Eq. 26)
     fallback_i_ep_kg_m2: 0.0    # 0: use only the pendulum's I_EP (Eq. 27)
+    u_vehicle_mass_rel: 0.01    # GUM budget inputs (illustrative)
+    u_track_mass_rel: 0.01
+    u_sprocket_radius_m: 0.001
+
+# Starting-process simulation (Section 4, Eq. 15, Fig. 10-12). The vehicle (masses, gear train,
+# converter K_h and n_p table) is the delta_estimator section above, read through
+# vehicle_params_file; below only what the dynamics add. EVERY value is an ILLUSTRATIVE
+# ASSUMPTION, not data from the paper.
+vehicle_dynamics:
+  ros__parameters:
+    use_sim_time: true
+    vehicle_params_file: ''     # '' = this file (installed share/inertia_lab/config/lab.yaml)
+    vehicle_section: delta_estimator
+    throttle: 0.0               # pedal until /vehicle/throttle says otherwise, [0, 1]
+    engine:
+      speed_rpm: [600.0, 1000.0, 1400.0, 1800.0, 2200.0, 2500.0, 2700.0]
+      throttle: [0.0, 1.0]
+      # row-major by speed: (throttle 0, throttle 1) at each speed; governor cut at 2700 rpm
+      torque_nm: [120.0, 900.0, -60.0, 1400.0, -90.0, 1600.0, -120.0, 1550.0,
+                  -150.0, 1400.0, -180.0, 1200.0, -200.0, 0.0]
+      idle_speed_rpm: 700.0
+    converter:
+      # K = n_p / sqrt(M_e,full(n_p)) at the delta table's points: at full throttle in steady
+      # state the engine-converter operating line is the delta table's n_p(n_t)
+      capacity_speed_ratio: [0.0, 0.1829, 0.3529, 0.5056, 0.6383, 0.75, 0.8411, 0.8889, 0.9283]
+      capacity_factor: [40.316, 41.39, 43.007, 45.176, 48.221, 52.076, 56.74, 60.863, 66.072]
+    shift:
+      gears: [I, II, III, IV]
+      upshift_speeds_m_s: [2.5, 4.2, 6.8]
+      clutch_capacity_nm: 6000.0
+      supply_pressure_pa: 1.2e6
+      rise_time_constant_s: 0.25
+      decay_time_constant_s: 0.15
+      release_threshold_pa: 0.05e6
+    lockup: {speed_ratio: 0.8, capacity_nm: 6000.0}
+    resistance:
+      enabled: true
+      propulsion_coefficient: 0.03
+      propulsion_speed_coefficient_s_m: 0.001
+      rolling_coefficient: 0.02
+      grade_percent: 0.0
+      air_density_kg_m3: 1.225
+      drag_area_m2: 6.0
+      gravity_m_s2: 9.80665
+    inertias:                   # Table 5 means (I_TR), parts catalog Eq. 26/27 (I_pr, I_EP)
+      i_pr_kg_m2: 47.17
+      i_ep_kg_m2: 2.046
+      i_tr: {I_kg_m2: 7841.0, II_kg_m2: 5829.0, III_kg_m2: 3645.0, IV_kg_m2: 840.0}
+      turbine_kg_m2: 0.5
+    sample_rate_hz: 50.0
+    target_speed_m_s: 8.0
+    diagnostics_period_s: 1.0
+
+indirect_delta_estimator:
+  ros__parameters:
+    use_sim_time: true
+    min_abs_accel_m_s2: 0.05
+    shift_guard_s: 0.2

@@ -136,6 +136,51 @@ TOPICS: tuple[Topic, ...] = (
       for axis, label, eq, row0 in (('n_t', 'n_t', 'Eq. 12', 'n_t (rpm)'),
                                     ('v', 'v', 'Eq. 13/14', 'v (m/s)'))
       for gear in ('I', 'II', 'III', 'IV')),
+
+    # -- starting process (issue: vehicle_dynamics, indirect δ) ---------------------------------
+    Topic('/vehicle/throttle', 'std_msgs/msg/Float64', 'status', '(user)',
+          'Accelerator pedal position in [0, 1] (subscribed by vehicle_dynamics; outside: '
+          'refused with a warning, the last valid value holds).'),
+    Topic('/vehicle/twist', 'geometry_msgs/msg/TwistStamped', 'sensor', 'vehicle_dynamics',
+          'Vehicle speed v (m/s) in twist.linear.x; header.stamp = sample instant '
+          '(frame base_link).'),
+    Topic('/vehicle/accel', 'geometry_msgs/msg/AccelStamped', 'sensor', 'vehicle_dynamics',
+          'Vehicle acceleration dv/dt (m/s²) in accel.linear.x, same stamps.'),
+    Topic('/vehicle/drivetrain', 'sensor_msgs/msg/JointState', 'sensor', 'vehicle_dynamics',
+          "name ['pump', 'turbine', 'sprocket']: velocity (rad/s; pump = engine / i_R), "
+          'effort = pump torque M_p, turbine torque M_t, sprocket torque F_t r_rm (N·m), '
+          'position [NaN]*3 (not integrated); same stamps.'),
+    Topic('/vehicle/traction_force', 'geometry_msgs/msg/WrenchStamped', 'sensor',
+          'vehicle_dynamics',
+          'Traction force F_t of Eq. 15 (N) in wrench.force.x: engine torque x i_R η_R x K_h '
+          'x i_cd η_cd / r_rm (K_h = 1 locked), not reduced by the rotating masses.'),
+    Topic('/vehicle/resistance', 'geometry_msgs/msg/WrenchStamped', 'sensor',
+          'vehicle_dynamics',
+          'Total resistance R_prsaα (N) in wrench.force.x (R_pr + R_s + R_α + R_a); '
+          'force.y = R_pr, force.z = R_s, torque.x = R_α, torque.y = R_a (N).'),
+    Topic('/vehicle/gear', 'std_msgs/msg/String', 'latched', 'vehicle_dynamics',
+          "Engaged gear 'I'-'IV'; 'N' from the off-going clutch's release until the on-going "
+          'one sticks.'),
+    Topic('/vehicle/shift_in_progress', 'std_msgs/msg/Bool', 'latched', 'vehicle_dynamics',
+          'True from a shift command (or the lock-up fill) until the clutch sticks.'),
+    Topic('/vehicle/transmission', 'diagnostic_msgs/msg/DiagnosticArray', 'status',
+          'vehicle_dynamics',
+          "At each change: status 'transmission' with gear, shifting, locked; header.stamp = "
+          'the sample instant of the change (lines the state up with the sample stream).'),
+    Topic('/vehicle/mass', 'std_msgs/msg/Float64', 'latched', 'vehicle_dynamics',
+          'Vehicle mass M_a (kg) of the simulated vehicle (the delta_estimator config).'),
+    Topic('/vehicle/starting_performance', 'diagnostic_msgs/msg/DiagnosticStatus', 'latched',
+          'vehicle_dynamics',
+          'Start time t_d (s) and distance s_d (m) to target_speed_m_s, shift and lock-up '
+          'instants (s), all counted from the first pressed pedal; max speed and acceleration; '
+          'updated at each shift and when the target is reached.'),
+    Topic('/estimates/indirect_delta/delta', 'std_msgs/msg/Float64', 'status',
+          'indirect_delta_estimator',
+          'δ(t) by Eq. 15, (F_t − R)/(a M_a), live; not published at masked moments.'),
+    Topic('/estimates/indirect_delta/status', 'diagnostic_msgs/msg/DiagnosticStatus',
+          'latched', 'indirect_delta_estimator',
+          'Valid and masked sample counts, last δ and its stamp, and the masked spans '
+          '(start, end, reason: low_acceleration | shift | not_finite) as JSON.'),
 )
 
 SERVICES: tuple[Service, ...] = (

@@ -9,10 +9,11 @@
    standard deviation of I by the paper's Eq. 22 (position fit, tail dropped) and by the joint
    fit, the joint fit's Cramér–Rao bound of the quantisation (q²/12), the ratio std/CRB and
    the coverage of its 95 % interval.
-2. Pendulum (``--swings`` per part, default 200): the exact-geometry damped simulator with the
-   GX1 gyro model, φ0 = 25°, one sample of 20 oscillations per swing; per part: bias/std of
-   I by the paper's Eq. 35 and by the exact damped fit (:mod:`inertia_lab.estimation.pendulum_fit`),
-   the period std against its bound, coverage.
+2. Pendulum (``--swings`` per item, default 200; with ``--only pendulum`` it is ``--runs``):
+   the exact-geometry damped simulator with the GX1 gyro model, φ0 = 25°, one sample of 20
+   oscillations per seeded noise draw; per item: bias of the total I by the paper's Eq. 35
+   and bias/std/u/coverage of the exact damped fit (:mod:`inertia_lab.estimation.pendulum_fit`),
+   the period std against its Cramér-Rao bound; per part the same for I_i = I_p-i - I_p.
 3. Uncertainty budget (:mod:`inertia_lab.estimation.uncertainty`): analytic vs Monte Carlo
    standard uncertainty of I_echiv, each part's I, I_pr, I_EP and δ.
 
@@ -115,6 +116,78 @@ def gravitational(runs: int, seed: int) -> bool:
     return ok_all
 
 
+def pendulum(runs: int, seed: int) -> bool:
+    """Per item at phi0 = 25 deg: one simulated trajectory, ``runs`` seeded GX1 noise draws,
+    one sample of 20 oscillations each; total and part inertia by Eq. 35/36 and by the exact
+    damped fit (pendulum_fit), period std vs CRB, coverage of the 95 % interval."""
+    from inertia_lab.estimation.parts import DEFAULT_CATALOG, load_parts_catalog
+    from inertia_lab.estimation.pendulum_fit import fit_inertia, period_dof, period_stderr
+    from inertia_lab.estimation.period import crb_period_std, estimate_period
+    from inertia_lab.instruments.gx1 import Gx1Config, Gx1Model
+    from inertia_lab.physics.trifilar import TrifilarConfig, simulate
+
+    fs, dur = 100.0, 75.0
+    t = np.arange(0.0, dur, 1.0 / fs)
+    stamps = np.round(t * 1e9).astype(np.int64)
+    gx = Gx1Config(rate_hz=fs)
+    items = [('platform', 0.0, 0.0)] + [(p.name, p.mass_kg, p.inertia_kg_m2)
+                                        for p in load_parts_catalog(DEFAULT_CATALOG).parts]
+    print(f'== pendulum: {runs} seeded GX1 noise draws per item, phi0 = 25 deg, damped, one '
+          f'sample of 20 oscillations, seed {seed} ==')
+    print(f'{"item":>26} {"I true":>8} | {"Eq35 bias %":>11} | {"fit bias %":>10} {"std %":>7} '
+          f'{"u %":>7} {"cover95":>7} {"Tstd/CRB":>8} | {"part Eq36 %":>11} {"part fit %":>10} '
+          f'{"part std %":>10} {"p.cover":>7}')
+    ok_all = True
+    plat = None
+    for ii, (name, m, inertia) in enumerate(items):
+        cfg = TrifilarConfig(initial_twist_deg=25.0, part_mass_kg=m, part_inertia_kg_m2=inertia)
+        tr = simulate(cfg, t)
+        truth = cfg.total_inertia_kg_m2
+        est, u, small, per, amp, kk = [], [], [], [], [], []
+        for k in range(runs):
+            imu = Gx1Model(gx, np.random.default_rng([seed, ii, k])).sample(
+                tr.phi, tr.phi_dot, -tr.z_ddot)
+            s = estimate_period(stamps, imu.gyro_rad_s[:, 2])
+            if not s.valid:
+                est.append(np.nan), u.append(np.nan), small.append(np.nan), kk.append(np.nan)
+                continue
+            r = fit_inertia(s.period_s, cfg.total_mass_kg, s.rate_amplitudes_rad_s,
+                            cfg.geometry, u_period_s=period_stderr(s.crossing_stamps_ns),
+                            period_dof=period_dof(len(s.crossing_stamps_ns)))
+            est.append(r.inertia_kg_m2), u.append(r.u_kg_m2), kk.append(
+                (r.ci95_high_kg_m2 - r.inertia_kg_m2) / r.u_kg_m2)
+            small.append(r.small_angle_inertia_kg_m2)
+            per.append(s.period_s), amp.append(s.mean_rate_amplitude_rad_s)
+        e, uu, sm = np.array(est), np.array(u), np.array(small)
+        bias = (np.nanmean(e) - truth) / truth * 100
+        std = np.nanstd(e, ddof=1) / truth * 100
+        kf = np.array(kk)
+        cover = float(np.nanmean(np.abs(e - truth) <= kf * uu))
+        crb = crb_period_std(float(np.mean(per)), 20, fs, gx.gyro_sigma_rad_s,
+                             float(np.mean(amp)))
+        ratio = float(np.std(per, ddof=1)) / crb
+        line = (f'{name:>26} {truth:8.4f} | {(np.nanmean(sm) / truth - 1) * 100:11.4f} | '
+                f'{bias:10.5f} {std:7.4f} {np.nanmean(uu) / truth * 100:7.4f} {cover:7.3f} '
+                f'{ratio:8.3f} |')
+        ok = abs(bias) <= 0.05 and ratio <= 1.5 and 0.93 <= cover <= 0.97
+        if plat is None:
+            plat = (e, uu, sm, truth)
+        else:
+            pe, pu, psm, _ = plat
+            part = e - pe
+            pu2 = np.hypot(uu, pu)
+            pb = (np.nanmean(part) - inertia) / inertia * 100
+            pcov = float(np.nanmean(np.abs(part - inertia) <= kf * pu2))
+            line += (f' {(np.nanmean(sm - psm) / inertia - 1) * 100:11.4f} {pb:10.5f} '
+                     f'{np.nanstd(part, ddof=1) / inertia * 100:10.4f} {pcov:7.3f}')
+            ok &= abs(pb) <= 0.05
+        print(line)
+        ok_all &= ok
+    print('criteria (|bias| <= 0.05 %, period std <= 1.5 CRB, coverage 93-97 %):',
+          'met' if ok_all else 'NOT met')
+    return ok_all
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--runs', type=int, default=200)
@@ -126,12 +199,7 @@ def main(argv: list[str] | None = None) -> int:
     if a.only in (None, 'gravitational'):
         gravitational(a.runs, a.seed)
     if a.only in (None, 'pendulum'):
-        try:
-            from bench_uncertainty_pendulum import pendulum  # type: ignore[import-not-found]
-        except ImportError:
-            pendulum = None
-        if pendulum is not None:
-            pendulum(a.swings, a.seed)
+        pendulum(a.runs if a.only == 'pendulum' else a.swings, a.seed)
     if a.only in (None, 'budget'):
         try:
             from inertia_lab.estimation.uncertainty import benchmark_budget

@@ -158,6 +158,13 @@ class BagWriter:
             raise BagError(f'cannot write {topic} to bag {self.path}: {exc}') from None
         self.counts[topic] += 1
 
+    def set_custom_data(self, key: str, value: str) -> None:
+        """Store ``key: value`` (strings) in ``metadata.yaml`` ``custom_data`` at close."""
+        writer = self._writer
+        if writer is None:
+            raise BagError(f'bag {self.path} is not open')
+        writer.set_custom_data(str(key), str(value))
+
     @property
     def message_count(self) -> int:
         """Messages written in total."""

@@ -316,7 +316,89 @@ def run_analyzers(path: str | Path, params_file: str | Path | None,
         delta = DeltaStage(params_file)
         out[delta.name] = delta.compute(out['gravitational'], out['pendulum'])
         active.append(delta)  # type: ignore[arg-type]
+    if 'gravitational' in out or 'pendulum' in out:
+        unc = UncertaintyStage(params_file)
+        out[unc.name] = unc.compute(out.get('gravitational'), out.get('pendulum'))
+        active.append(unc)  # type: ignore[arg-type]
     return out, active
+
+
+class UncertaintyStage:
+    """GUM budgets with a seeded Monte Carlo check (:mod:`inertia_lab.estimation.uncertainty`)
+    of I_echiv, the joint-fit I, every part's I, I_pr, I_EP and δ, from the other results;
+    the input uncertainties are the ``u_*`` parameters of the estimators' sections."""
+
+    name = 'uncertainty'
+    topics: tuple[str, ...] = ()
+    seed = 20200101
+
+    def __init__(self, params_file: str | Path | None) -> None:
+        from inertia_lab.estimation.uncertainty import UncertaintySettings
+        from inertia_lab.params.pendulum import (PENDULUM_ESTIMATOR_SPECS, catalog_from,
+                                                 geometry_from)
+        path = _params_file(params_file)
+        g = resolve(GRAVITATIONAL_SPECS, load_node_parameters(path, 'gravitational_estimator'),
+                    node='gravitational_estimator', ignore=('use_sim_time',))
+        p = resolve(PENDULUM_ESTIMATOR_SPECS, load_node_parameters(path, 'pendulum_estimator'),
+                    node='pendulum_estimator', ignore=('use_sim_time',))
+        self.drum_radius_m = float(g['drum_radius_m'])
+        self.gravity_m_s2 = float(g['gravity_m_s2'])
+        self.geometry = geometry_from(p)
+        self.catalog = catalog_from(p)
+        delta = DeltaStage(params_file)
+        self.delta_config = delta.config
+        d: dict[str, float] = {}
+        if delta.config is not None:
+            from inertia_lab.params.delta import DELTA_SPECS
+            dp = resolve(DELTA_SPECS, load_node_parameters(path, 'delta_estimator'),
+                         node='delta_estimator', ignore=('use_sim_time',))
+            d = {k: float(dp[k])
+                 for k in ('u_vehicle_mass_rel', 'u_track_mass_rel', 'u_sprocket_radius_m')}
+        self.settings = UncertaintySettings(
+            u_drop_mass_kg=float(g['u_drop_mass_kg']), u_drum_radius_m=float(g['u_drum_radius_m']),
+            u_gravity_m_s2=float(g['u_gravity_m_s2']),
+            u_platform_radius_m=float(p['u_platform_radius_m']),
+            u_disk_radius_m=float(p['u_disk_radius_m']),
+            u_wire_length_m=float(p['u_wire_length_m']),
+            u_platform_mass_kg=float(p['u_platform_mass_kg']),
+            u_part_mass_rel=float(p['u_part_mass_rel']),
+            u_part_radius_m=float(p['u_part_radius_m']), u_rate_scale=float(p['u_rate_scale']),
+            **d)
+
+    def compute(self, grav: Mapping[str, Any] | None,
+                pendulum: Mapping[str, Any] | None) -> dict[str, Any]:
+        """The budgets (see :func:`~inertia_lab.estimation.uncertainty.lab_uncertainty`)."""
+        import numpy as np
+
+        from inertia_lab.estimation.uncertainty import lab_uncertainty
+        return lab_uncertainty(grav, pendulum, self.settings, drum_radius_m=self.drum_radius_m,
+                               gravity_m_s2=self.gravity_m_s2, geometry=self.geometry,
+                               catalog=self.catalog, delta_config=self.delta_config,
+                               rng=np.random.default_rng(self.seed))
+
+    def feed(self, msg: BagMessage) -> None:  # pragma: no cover - reads no topic
+        """Nothing: computed from the other results."""
+
+    def finish(self) -> dict[str, Any]:  # pragma: no cover - see compute
+        """Nothing to finish."""
+        return {}
+
+    def format_text(self, result: Mapping[str, Any],
+                    truth: Mapping[str, float] | None = None) -> str:
+        """One line per quantity: value ± u, the 95 % interval, MC u, largest terms."""
+        lines = ['Uncertainty (GUM, k = 2; Monte Carlo check)',
+                 f'{"quantity":34s} {"value":>12s} {"u":>10s} {"95 % interval":>27s} '
+                 f'{"u MC":>10s}  largest terms']
+        for group in ('I_echiv', 'joint_fit', 'parts', 'reduced', 'delta'):
+            for key, b in (result.get(group) or {}).items():
+                mc = b.get('mc_u')
+                lines.append(f'{group + " " + key:34s} {b["value"]:12.6g} {b["u"]:10.3g} '
+                             f'[{b["ci95_low"]:12.6g}, {b["ci95_high"]:12.6g}] '
+                             f'{mc if mc is not None else float("nan"):10.3g}  '
+                             + ', '.join(b.get('largest_terms', [])))
+        for e in result.get('errors', []):
+            lines.append(f'not computed: {e}')
+        return '\n'.join(lines)
 
 
 class DeltaStage:

@@ -25,6 +25,11 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser('report', help='write a markdown report with figures of a bag')
     report.add_arguments(rep)
     rep.set_defaults(func=report.main_report)
+    from inertia_lab.cli import bagtools, topictools
+    bag = sub.add_parser('bag', help='bag tools: info, play, record, recover (as ros2 bag)')
+    bagtools.add_arguments(bag)
+    top = sub.add_parser('topic', help='topic tools: list, echo, hz, bw, info (as ros2 topic)')
+    topictools.add_arguments(top)
     return parser
 
 

@@ -27,6 +27,12 @@ I_i = I_p-i - I_p (Eq. 36) once a platform series exists. Masses: the platform's
 parameters, a part's from the catalog (m_p-i = m_p + m_i). Reduction: I_pr (Eq. 26) once every
 running-gear part of the catalog is measured, I_EP (Eq. 27) once every engine-side part is.
 
+Uncertainty (addition): each series also carries the exact damped fit of
+:mod:`~inertia_lab.estimation.pendulum_fit` (``inertia_exact_kg_m2``) with u(I) and its 95 %
+interval (``inertia_corrected_u_kg_m2``, ``inertia_corrected_ci95_low/high_kg_m2``; for a part
+``part_inertia_exact_kg_m2``, ``part_inertia_corrected_u_kg_m2`` and ci95), from the period's
+u (samples' scatter vs standard error) and the amplitude's.
+
 Output layouts (DiagnosticStatus key/value text; floats as ``repr``) are listed in
 :data:`SAMPLE_KEYS`, :data:`SERIES_KEYS`, :data:`REDUCED_KEYS`.
 """
@@ -41,6 +47,8 @@ from typing import Any
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.parts import PartsCatalog
+from inertia_lab.estimation.pendulum_fit import (Z95, PendulumFitResult, combine_period,
+                                                 fit_inertia, period_stderr)
 from inertia_lab.estimation.period import PeriodConfig, PeriodLive, PeriodSample, PeriodTracker
 from inertia_lab.estimation.reduction import (ChainPart, WheelGroup, reduce_engine_side,
                                               reduce_running_gear)
@@ -71,7 +79,12 @@ SERIES_KEYS: tuple[str, ...] = (
     'item', 'series_index', 'samples', 'n_oscillations', 'mass_kg', 'periods_s',
     'mean_period_s', 'period_std_s', 'mean_amplitude_deg', 'inertia_small_angle_kg_m2',
     'inertia_corrected_kg_m2', 'part_mass_kg', 'part_inertia_status',
-    'part_inertia_small_angle_kg_m2', 'part_inertia_corrected_kg_m2', 'platform_series_index')
+    'part_inertia_small_angle_kg_m2', 'part_inertia_corrected_kg_m2', 'platform_series_index',
+    # uncertainty addition (pendulum_fit): exact damped fit, u(I), 95 % interval
+    'period_u_s', 'inertia_exact_kg_m2', 'inertia_corrected_u_kg_m2',
+    'inertia_corrected_ci95_low_kg_m2', 'inertia_corrected_ci95_high_kg_m2', 'damping_ratio',
+    'part_inertia_exact_kg_m2', 'part_inertia_corrected_u_kg_m2',
+    'part_inertia_corrected_ci95_low_kg_m2', 'part_inertia_corrected_ci95_high_kg_m2')
 #: Keys of the reduction. ``I_pr_*`` / ``I_EP_*`` numbers only when every part of the group
 #: is measured; ``*_missing`` lists the others.
 REDUCED_KEYS: tuple[str, ...] = (
@@ -95,6 +108,7 @@ class SessionConfig:
     samples_per_series: int = 10
     motion_threshold_rad_s: float = 0.1
     rest_duration_s: float = 1.0
+    u_rate_scale: float = 0.0    # relative gyro scale uncertainty (uncertainty addition)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.platform_mass_kg) and self.platform_mass_kg > 0):
@@ -114,7 +128,8 @@ class SessionConfig:
         from inertia_lab.params.pendulum import catalog_from, geometry_from, period_config_from
         return cls(geometry_from(p), catalog_from(p), float(p['platform_mass_kg']),
                    period_config_from(p), int(p['samples_per_series']),
-                   float(p['motion_threshold_rad_s']), float(p['rest_duration_s']))
+                   float(p['motion_threshold_rad_s']), float(p['rest_duration_s']),
+                   float(p.get('u_rate_scale', 0.0)))
 
     def mass_of(self, item: str) -> float:
         """Mass that swings with ``item`` on the platform: m_p or m_p-i = m_p + m_i (kg)."""
@@ -164,6 +179,7 @@ class _Sample:
     period_s: float
     rate_amplitudes: tuple[float, ...]
     stamp_ns: int
+    stderr_s: float = math.nan     # uncertainty addition: pendulum_fit.period_stderr
 
 
 @dataclass(frozen=True)
@@ -177,6 +193,7 @@ class _Series:
     inertia_corrected: float
     mean_amplitude_deg: float
     n_oscillations: int
+    fit: PendulumFitResult | None = None    # uncertainty addition: exact fit with u, CI
 
 
 class PendulumSession:
@@ -336,7 +353,8 @@ class PendulumSession:
         except ConfigError as err:
             return [self._invalid(stamp_ns, f'amplitude correction failed: {err}')]
         pending = self._pending.setdefault(item, [])
-        pending.append(_Sample(ps.period_s, ps.rate_amplitudes_rad_s, stamp_ns))
+        pending.append(_Sample(ps.period_s, ps.rate_amplitudes_rad_s, stamp_ns,
+                               period_stderr(ps.crossing_stamps_ns)))
         self.counts.samples_valid += 1
         values = self._head(True, '')
         values.update({
@@ -368,12 +386,21 @@ class PendulumSession:
             corr = corrected_inertia_from_rate(t_mean, mass, rates, cfg.geometry)
         except ConfigError as err:   # pragma: no cover - each sample's own solve succeeded
             return [self._invalid(stamp_ns, f'series correction failed: {err}')]
+        # --- uncertainty addition (pendulum_fit): exact damped inversion with u(I), 95 % CI
+        try:
+            _, u_t = combine_period(periods, [s.stderr_s for s in samples])
+            fit: PendulumFitResult | None = fit_inertia(
+                t_mean, mass, rates, cfg.geometry, u_period_s=u_t,
+                u_rate_scale=cfg.u_rate_scale, n_oscillations=cfg.period.n_oscillations)
+        except ConfigError:   # pragma: no cover - the corrected inversion above succeeded
+            fit = None
+        # --- end of the uncertainty addition
         index = self._series_count.get(item, 0) + 1
         self._series_count[item] = index
         self._series[item] = _Series(item, index, mass, periods, t_mean,
                                      small_angle_inertia(t_mean, mass, cfg.geometry),  # Eq. 35
                                      corr.inertia_kg_m2, corr.mean_amplitude_deg,
-                                     cfg.period.n_oscillations)
+                                     cfg.period.n_oscillations, fit)
         self.counts.series_complete += 1
         row = self._row(item)
         events = [PendulumEvent('series', stamp_ns, row,
@@ -397,6 +424,7 @@ class PendulumSession:
                'mean_amplitude_deg': _f(s.mean_amplitude_deg),
                'inertia_small_angle_kg_m2': _f(s.inertia_small),
                'inertia_corrected_kg_m2': _f(s.inertia_corrected)}
+        row.update(self._uncertainty_keys(item))    # uncertainty addition
         if item != PLATFORM_ITEM:
             row['part_mass_kg'] = _f(s.mass_kg - self.config.platform_mass_kg)
             part = self.part_inertias(item)
@@ -408,6 +436,29 @@ class PendulumSession:
                 row['part_inertia_corrected_kg_m2'] = _f(part[1])
                 row['platform_series_index'] = str(self._series[PLATFORM_ITEM].index)
         return row
+
+    # -- uncertainty addition (pendulum_fit) ------------------------------------------------
+    def _uncertainty_keys(self, item: str) -> dict[str, str]:
+        """u(I) and the 95 % interval of the exact damped fit (pendulum_fit) of a series, and
+        for a part I_i = I_p-i - I_p with u = sqrt(u_p-i^2 + u_p^2) (independent swings)."""
+        s = self._series[item]
+        if s.fit is None:
+            return {}
+        f = s.fit
+        out = {'period_u_s': _f(f.u_period_s), 'inertia_exact_kg_m2': _f(f.inertia_kg_m2),
+               'inertia_corrected_u_kg_m2': _f(f.u_kg_m2),
+               'inertia_corrected_ci95_low_kg_m2': _f(f.ci95_low_kg_m2),
+               'inertia_corrected_ci95_high_kg_m2': _f(f.ci95_high_kg_m2),
+               'damping_ratio': _f(f.zeta)}
+        plat = self._series.get(PLATFORM_ITEM)
+        if item != PLATFORM_ITEM and plat is not None and plat.fit is not None:
+            val = f.inertia_kg_m2 - plat.fit.inertia_kg_m2
+            u = math.hypot(f.u_kg_m2, plat.fit.u_kg_m2)
+            out.update({'part_inertia_exact_kg_m2': _f(val),
+                        'part_inertia_corrected_u_kg_m2': _f(u),
+                        'part_inertia_corrected_ci95_low_kg_m2': _f(val - Z95 * u),
+                        'part_inertia_corrected_ci95_high_kg_m2': _f(val + Z95 * u)})
+        return out
 
     # -- results -----------------------------------------------------------------------------
     def part_inertias(self, item: str) -> tuple[float, float] | None:

@@ -50,7 +50,9 @@ from rclpy.utilities import remove_ros_args  # noqa: E402
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,  # noqa: E402
                                 QosReliability, QosTime)
 
-from inertia_lab.bag.writer import BagWriter  # noqa: E402
+from inertia_lab.bag.loss import CUSTOM_DATA_KEY as LOSS_KEY  # noqa: E402
+from inertia_lab.bag.loss import LossTracker, header_checker  # noqa: E402
+from inertia_lab.bag.writer import BagWriter, default_typestore  # noqa: E402
 from inertia_lab.errors import BagError  # noqa: E402
 from inertia_lab.ros import qos as lab_qos  # noqa: E402
 from inertia_lab.topics import TOPICS  # noqa: E402
@@ -68,7 +70,7 @@ COUNTS_SERVICE = '~/received_counts'
 #: Period of the topic discovery (s).
 DISCOVERY_PERIOD_S = 0.5
 #: Depth of the subscriptions to discovered (non-lab) topics (messages).
-DISCOVERED_DEPTH = 1000
+DISCOVERED_DEPTH = 50000  # as deep as the lab's sensor streams: a burst is not dropped
 #: Topics left out of the default selection (recorded with --all or --topics).
 _INFRA_TOPICS = frozenset({'/rosout', '/parameter_events'})
 #: Longest drain of already-received messages at shutdown (s).
@@ -109,7 +111,15 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
                      help='record only these topics')
     parser.add_argument('-e', '--exclude-regex', metavar='R', default=None,
                         help='do not record topics whose name matches R (re.search)')
+    parser.add_argument('--regex', metavar='R', default=None,
+                        help='record only topics whose name matches R (re.search)')
     args = parser.parse_args(list(argv))
+    args.include = None
+    if args.regex is not None:
+        try:
+            args.include = re.compile(args.regex)
+        except re.error as exc:
+            parser.error(f'--regex {args.regex!r}: {exc}')
     if args.exclude_regex is not None:
         try:
             args.exclude = re.compile(args.exclude_regex)
@@ -208,12 +218,15 @@ class _Selection:
     lab_only_listed: tuple[str, ...] | None = None
     include_infra: bool = False
     exclude: re.Pattern[str] | None = None
+    include: re.Pattern[str] | None = None
     own: frozenset[str] = field(default_factory=lambda: frozenset({STATUS_TOPIC}))
 
     def wants(self, name: str) -> bool:
         if name in self.own:
             return False
         if self.exclude is not None and self.exclude.search(name):
+            return False
+        if self.include is not None and not self.include.search(name):
             return False
         if self.lab_only_listed is not None:
             return name in self.lab_only_listed
@@ -233,6 +246,8 @@ class Recorder:
         self.records: dict[str, _TopicRecord] = {}
         self._warned: set[str] = set()
         self.closing = False
+        #: Received vs written counts and header-stamp gaps, stored in custom_data at close.
+        self.loss = LossTracker(header_checker(default_typestore()))
         for item in TOPICS:
             if selection.wants(item.name):
                 self._subscribe(item.name, item.type, _PROFILES[item.qos])
@@ -346,8 +361,18 @@ class Recorder:
         except BagError as exc:
             record.errors += 1
             self._warn_once(f'write:{topic}', f'{exc}')
+            self.loss.on_message(topic, record.msgtype, data, False)
             return
         record.written += 1
+        self.loss.on_message(topic, record.msgtype, data, True)
+
+    def store_loss_counters(self) -> None:
+        """Put the loss counters into the bag's custom_data (call before closing it)."""
+        if self.writer.is_open:
+            for name, record in self.records.items():
+                self.loss.received.setdefault(name, record.received)
+                self.loss.written.setdefault(name, record.written)
+            self.writer.set_custom_data(LOSS_KEY, json.dumps(self.loss.summary()))
 
     @property
     def received(self) -> int:
@@ -410,7 +435,8 @@ def main(args: Sequence[str] | None = None) -> int:
     options = parse_args(own_args)
     selection = _Selection(
         lab_only_listed=tuple(options.topics) if options.topics is not None else None,
-        include_infra=bool(options.all), exclude=options.exclude)
+        include_infra=bool(options.all), exclude=options.exclude,
+        include=options.include)
     writer = BagWriter(options.output)
     try:
         writer.open()
@@ -451,6 +477,8 @@ def main(args: Sequence[str] | None = None) -> int:
             signal.signal(sig, handler)
         close_error: BagError | None = None
         try:
+            if recorder is not None:
+                recorder.store_loss_counters()
             writer.close()
         except BagError as exc:
             close_error = exc

@@ -67,4 +67,12 @@ GRAVITATIONAL_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('joint_fit_max_corr', 0.9995, 'Largest |corr(M_c, c)| the joint fit accepts '
               '(above: no speed range to separate them, paper fallback)', '', low=0.0,
               low_open=True, high=1.0),
+    # -- GUM budget inputs (issue: uncertainty; inertia_lab.estimation.uncertainty) ---------
+    ParamSpec('u_drop_mass_kg', 0.05, 'Standard uncertainty of the drop mass m (common to '
+              'every drop; illustrative: a calibrated 600 kg mass to +-0.1 kg, rectangular)',
+              'kg', low=0.0),
+    ParamSpec('u_drum_radius_m', 0.0002, 'Standard uncertainty of the drum radius r '
+              '(illustrative: rope-centre radius to +-0.2 mm)', 'm', low=0.0),
+    ParamSpec('u_gravity_m_s2', 0.0005, 'Standard uncertainty of g (local value unknown: '
+              'standard gravity within +-1 mm/s², rectangular)', 'm/s²', low=0.0),
 )

@@ -16,6 +16,7 @@ from inertia_lab.params.delta import DELTA_SPECS
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, PENDULUM_SIM_SPECS
 from inertia_lab.params.spec import GEARS, ParamSpec
+from inertia_lab.params.vehicle import INDIRECT_DELTA_SPECS, VEHICLE_SPECS
 from inertia_lab.physics.rig import STANDARD_GRAVITY, Drop, GearLoad
 
 __all__ = ['CAMPAIGN_SPECS', 'CLOCK_SPECS', 'GEAR_SELECT_SPECS', 'NODE_SPECS', 'RIG_SPECS', 'drop_from',
@@ -151,6 +152,8 @@ NODE_SPECS: dict[str, tuple[ParamSpec, ...]] = {
     'gx1_imu': PENDULUM_SIM_SPECS,
     'pendulum_estimator': PENDULUM_ESTIMATOR_SPECS,
     'delta_estimator': DELTA_SPECS,
+    'vehicle_dynamics': VEHICLE_SPECS,
+    'indirect_delta_estimator': INDIRECT_DELTA_SPECS,
 }
 
 

@@ -111,6 +111,22 @@ PENDULUM_ESTIMATOR_SPECS: tuple[ParamSpec, ...] = (
               'swing ended; detection restarts at the next release)', 's', **_POS),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics updates (lab time)', 's',
               **_POS),
+    ParamSpec('u_rate_scale', 0.0, 'Relative standard uncertainty of the gyro scale factor, '
+              'propagated to u(I) of the exact pendulum fit (0: the simulated gyro has none; '
+              'set it for a real sensor)', '', low=0.0, high=0.5),
+    # -- GUM budget inputs (issue: uncertainty; inertia_lab.estimation.uncertainty) ---------
+    ParamSpec('u_platform_radius_m', 0.0005, 'Standard uncertainty of R (illustrative)', 'm',
+              low=0.0),
+    ParamSpec('u_disk_radius_m', 0.0005, 'Standard uncertainty of r (illustrative)', 'm',
+              low=0.0),
+    ParamSpec('u_wire_length_m', 0.002, 'Standard uncertainty of L (illustrative)', 'm',
+              low=0.0),
+    ParamSpec('u_platform_mass_kg', 0.01, 'Standard uncertainty of m_p (illustrative)', 'kg',
+              low=0.0),
+    ParamSpec('u_part_mass_rel', 0.001, 'Relative standard uncertainty of a part mass m_i '
+              '(illustrative: weighed to 0.1 %)', '', low=0.0, high=0.5),
+    ParamSpec('u_part_radius_m', 0.001, 'Standard uncertainty of a part rolling radius r_i in '
+              'Eq. 26 (illustrative)', 'm', low=0.0),
 )
 
 

@@ -28,7 +28,8 @@ import numpy as np
 
 from inertia_lab.bag.reader import BagInfo, decode, read_info, read_messages
 from inertia_lab.errors import BagError, ConfigError
-from inertia_lab.report.markdown import (delta_gears_md, md_table, num, pendulum_periods_md,
+from inertia_lab.report.markdown import (delta_gears_md, md_table, methods_md, num,
+                                         pendulum_periods_md,
                                          table3_md, table4_md, table5_md, table6_md, to_float)
 from inertia_lab.report.tables import error_pct, truth_from_rig_runs
 
@@ -514,6 +515,14 @@ def build_report(bag: str | Path, out_dir: str | Path | None = None,
                       f'({reduced.get("status", "")}).', '']
         fig('pendulum_periods.png', figure_periods(pend, out / 'pendulum_periods.png'),
             'Figure 26 analogue: period of every sample (points) and the series mean (line)')
+
+    # -- paper method vs this lab's method (issue: uncertainty)
+    lines += ["## Paper method vs this lab's method", '',
+              'Paper: Eq. 22 mean per gear, Eq. 35/36 small angle per part. This lab: the '
+              'gravitational joint fit and the exact damped pendulum fit; u and the 95 % '
+              'interval from the GUM budget (`analyze --json` `uncertainty`, k = 2) where '
+              'available, else from the estimator (platform: period and amplitude only).', '',
+              methods_md(grav, pend, analysis.get('uncertainty'), rig_truth, own_truth), '']
 
     # -- delta
     lines += ['## Coefficient of inertia masses δ', '']

@@ -17,8 +17,8 @@ from typing import Any
 
 from inertia_lab.report.tables import error_pct
 
-__all__ = ['DASH', 'delta_gears_md', 'md_table', 'num', 'pendulum_periods_md', 'table3_md',
-           'table4_md', 'table5_md', 'table6_md', 'to_float']
+__all__ = ['DASH', 'delta_gears_md', 'md_table', 'methods_md', 'num', 'pendulum_periods_md',
+           'table3_md', 'table4_md', 'table5_md', 'table6_md', 'to_float']
 
 #: What an unknown value prints as.
 DASH = '–'
@@ -189,6 +189,61 @@ def table6_md(result: Mapping[str, Any], truth: Mapping[str, float] | None = Non
             cells += [num(t, '.6f'), num(error_pct(to_float(small), t), '+.3f'),
                       num(error_pct(to_float(corr), t), '+.3f')]
         body.append(cells)
+    return md_table(head, body)
+
+
+# -- paper method vs this lab's method (issue: uncertainty) ----------------------------------
+def _ci(lo: Any, hi: Any) -> str:
+    a, b = to_float(lo), to_float(hi)
+    return DASH if a is None or b is None else f'[{a:.6g}, {b:.6g}]'
+
+
+def methods_md(grav: Mapping[str, Any], pend: Mapping[str, Any],
+               unc: Mapping[str, Any] | None, rig_truth: Mapping[str, float] | None = None,
+               own_truth: Mapping[str, float] | None = None) -> str:
+    """Per gear and per part: the paper's value (Eq. 22 mean; Eq. 35/36 small angle), this
+    lab's (gravitational joint fit; exact damped pendulum fit) with its 95 % interval (the full
+    GUM budget of ``unc`` when there, else the estimator's own), the truth and both errors %."""
+    unc = unc or {}
+    rig_truth, own_truth = rig_truth or {}, own_truth or {}
+    head = ['quantity', 'paper (kg·m²)', 'this lab (kg·m²)', 'u (kg·m²)', '95 % interval',
+            'truth (kg·m²)', 'error paper (%)', 'error lab (%)']
+    body = []
+    jf = (grav.get('joint_fit') or {}).get('gears') or {}
+    for gear, g in sorted((grav.get('gears') or {}).items()):
+        j = jf.get(gear) or {}
+        b = (unc.get('joint_fit') or {}).get(gear) or {}
+        lab = j.get('i_kg_m2') if j.get('valid') else None
+        ci = _ci(b.get('ci95_low'), b.get('ci95_high')) if b else \
+            _ci(*((j.get('ci95') or {}).get('I') or (None, None)))
+        u = b.get('u') if b else (j.get('se') or {}).get('I')
+        t = rig_truth.get(gear)
+        body.append([f'I_echiv gear {gear} (Eq. 22 / joint fit)',
+                     num(g.get('mean_kg_m2'), '.6g'), num(lab, '.6g'), num(u, '.3g'), ci,
+                     num(t, '.6g'), num(error_pct(to_float(g.get('mean_kg_m2')), t), '+.3f'),
+                     num(error_pct(to_float(lab), t), '+.3f')])
+    parts = unc.get('parts') or {}
+    for r in pend.get('table') or []:
+        item = str(r.get('item', ''))
+        if item == PLATFORM:
+            small, lab = r.get('inertia_small_angle_kg_m2'), r.get('inertia_exact_kg_m2')
+            u = r.get('inertia_corrected_u_kg_m2')
+            ci = _ci(r.get('inertia_corrected_ci95_low_kg_m2'),
+                     r.get('inertia_corrected_ci95_high_kg_m2'))
+        else:
+            small, lab = r.get('part_inertia_small_angle_kg_m2'), r.get('part_inertia_exact_kg_m2')
+            b = parts.get(item) or {}
+            u = b.get('u') if b else r.get('part_inertia_corrected_u_kg_m2')
+            ci = _ci(b.get('ci95_low'), b.get('ci95_high')) if b else _ci(
+                r.get('part_inertia_corrected_ci95_low_kg_m2'),
+                r.get('part_inertia_corrected_ci95_high_kg_m2'))
+        t = own_truth.get(item)
+        body.append([f'I {item} (Eq. 35/36 / exact fit)', num(small, '.6g'), num(lab, '.6g'),
+                     num(u, '.3g'), ci, num(t, '.6g'),
+                     num(error_pct(to_float(small), t), '+.3f'),
+                     num(error_pct(to_float(lab), t), '+.3f')])
+    if not body:
+        return '_No gravitational or pendulum result._'
     return md_table(head, body)
 
 

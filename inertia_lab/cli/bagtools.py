@@ -1,0 +1,180 @@
+"""``inertia-lab bag info|play|record|recover``: the lab's ``ros2 bag`` (not on PyPI).
+
+- ``info BAG``: files, size, duration, start/end, per topic type, count, offered QoS and
+  serialization, and the recorder's loss counters (``custom_data``) when the bag has them.
+- ``play BAG``: :mod:`inertia_lab.bag.player`.
+- ``record``: the ``recorder`` node (:mod:`inertia_lab.nodes.recorder`) with ros2-like flags.
+- ``recover BAG``: :mod:`inertia_lab.bag.recover` (a bag whose recorder was killed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+from pathlib import Path
+from typing import Any
+
+from inertia_lab.errors import BagError
+
+__all__ = ['add_arguments', 'format_info', 'main_bag']
+
+_MAGIC = b'\x89MCAP0\r\n'
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The ``bag`` subcommands."""
+    from inertia_lab.cli.topictools import one_line_errors
+    one_line_errors(parser)
+    sub = parser.add_subparsers(dest='bag_command', required=True, metavar='BAG_COMMAND')
+    info = sub.add_parser('info', help='describe a bag (directory or one .mcap file)')
+    info.add_argument('bag', type=Path, help='bag directory or .mcap file')
+    info.set_defaults(func=main_info)
+
+    play = sub.add_parser('play', help='publish the messages of a bag')
+    from inertia_lab.bag import player
+    player.add_arguments(play)
+    play.set_defaults(func=player.main_play)
+
+    rec = sub.add_parser('record', help='record topics into a new bag (the recorder node)')
+    rec.add_argument('-o', '--output', type=Path, default=None,
+                     help='bag directory to create (must not exist); default '
+                          'bags/inertia_lab_YYYYmmdd_HHMMSS')
+    sel = rec.add_mutually_exclusive_group()
+    sel.add_argument('-a', '--all', action='store_true',
+                     help='every topic, /rosout and /parameter_events included')
+    sel.add_argument('--topics', nargs='+', metavar='T', default=None,
+                     help='record only these topics')
+    rec.add_argument('-e', '--regex', metavar='R', default=None,
+                     help='record only topics whose name matches R (re.search)')
+    rec.add_argument('-x', '--exclude-regex', metavar='R', default=None,
+                     help='do not record topics whose name matches R (re.search)')
+    rec.add_argument('--use-sim-time', action='store_true',
+                     help='log time from /clock (lab time)')
+    rec.set_defaults(func=main_record)
+
+    rcv = sub.add_parser('recover', help='make a bag whose recorder was killed readable')
+    rcv.add_argument('bag', type=Path, help='bag directory or .mcap file')
+    rcv.set_defaults(func=main_recover)
+    for child in (info, play, rec, rcv):
+        one_line_errors(child)
+
+
+def main_bag(args: argparse.Namespace) -> int:  # pragma: no cover - dispatch via func
+    """Dispatch (argparse sets ``func`` per subcommand)."""
+    return int(args.func(args))
+
+
+# -- info ---------------------------------------------------------------------------------------
+def _size(n: int) -> str:
+    for unit in ('B', 'KiB', 'MiB', 'GiB'):
+        if n < 1024 or unit == 'GiB':
+            return f'{n} {unit}' if unit == 'B' else f'{n:.1f} {unit}'
+        n /= 1024  # type: ignore[assignment]
+    return f'{n}'
+
+
+def _time(ns: int) -> str:
+    stamp = datetime.datetime.fromtimestamp(ns / 1e9, tz=datetime.timezone.utc)
+    return f'{stamp:%b %d %Y %H:%M:%S}.{(ns // 1_000_000) % 1000:03d} UTC ' \
+           f'({ns // 1_000_000_000}.{ns % 1_000_000_000:09d})'
+
+
+def check_files_complete(files: Any) -> None:
+    """BagError if an (uncompressed) MCAP file does not end with the MCAP magic (truncated:
+    its recorder was killed before closing it)."""
+    for file in files:
+        file = Path(file)
+        if file.suffix != '.mcap':
+            continue
+        try:
+            with file.open('rb') as stream:
+                head = stream.read(8)
+                size = file.stat().st_size
+                stream.seek(max(0, size - 8))
+                tail = stream.read(8)
+        except OSError as exc:
+            raise BagError(f'{file}: cannot read ({exc.strerror})') from None
+        if head != _MAGIC:
+            raise BagError(f'{file}: not an MCAP file')
+        if size < 16 or tail != _MAGIC:
+            raise BagError(f'{file}: truncated MCAP file (recording not closed?); try '
+                           f'`inertia-lab bag recover`')
+
+
+def load_custom_data(path: Path) -> dict[str, Any]:
+    """``custom_data`` of ``path/metadata.yaml`` ({} if none)."""
+    meta = path / 'metadata.yaml'
+    if not path.is_dir() or not meta.is_file():
+        return {}
+    from ruamel.yaml import YAML
+    from ruamel.yaml.error import YAMLError
+    try:
+        doc = YAML(typ='safe').load(meta.read_text('utf8'))
+        data = doc['rosbag2_bagfile_information'].get('custom_data') or {}
+    except (YAMLError, OSError, KeyError, TypeError, AttributeError):
+        return {}
+    return dict(data) if isinstance(data, dict) else {}
+
+
+def format_info(path: Path) -> str:
+    """The text ``bag info`` prints."""
+    from inertia_lab.bag.loss import format_loss, parse_loss
+    from inertia_lab.bag.reader import read_info
+    from inertia_lab.ros.introspect import describe_qos
+    info = read_info(path)
+    check_files_complete(info.files)
+    size = sum(f.stat().st_size for f in info.files)
+    lines = [f'Files:             {", ".join(f.name for f in info.files)}',
+             f'Bag size:          {_size(size)}',
+             'Storage id:        mcap',
+             f'Duration:          {info.duration_ns / 1e9:.9f}s',
+             f'Start:             {_time(info.start_ns)}',
+             f'End:               {_time(info.end_ns)}',
+             f'Messages:          {info.message_count}']
+    if info.compression_mode:
+        lines.append(f'Compression:       {info.compression_mode}')
+    width = max((len(t) for t in info.topics), default=5)
+    lines.append(f'Topic information: {len(info.topics)} topic(s)')
+    for topic in info.topics.values():
+        qos = '; '.join(describe_qos(q) for q in topic.offered_qos) or 'unknown'
+        lines.append(f'  Topic: {topic.name:<{width}} | Type: {topic.type} | '
+                     f'Count: {topic.count} | Serialization Format: '
+                     f'{topic.serialization_format} | Offered QoS: {qos}')
+    loss = parse_loss(load_custom_data(path))
+    if loss:
+        lines.append('Recording counters (received by the recorder / written to the bag):')
+        lines.extend('  ' + line for line in format_loss(loss))
+    return '\n'.join(lines)
+
+
+def main_info(args: argparse.Namespace) -> int:
+    """``bag info BAG``."""
+    print(format_info(args.bag))
+    return 0
+
+
+# -- record -------------------------------------------------------------------------------------
+def main_record(args: argparse.Namespace) -> int:
+    """``bag record``: run the recorder node in this process."""
+    from inertia_lab.nodes import recorder
+    argv = ['recorder']
+    if args.output is not None:
+        argv += ['-o', str(args.output)]
+    if args.all:
+        argv.append('--all')
+    if args.topics:
+        argv += ['--topics', *args.topics]
+    if args.regex is not None:
+        argv += ['--regex', args.regex]
+    if args.exclude_regex is not None:
+        argv += ['--exclude-regex', args.exclude_regex]
+    argv += ['--ros-args', '-p', f'use_sim_time:={"true" if args.use_sim_time else "false"}']
+    return int(recorder.main(argv))
+
+
+# -- recover ------------------------------------------------------------------------------------
+def main_recover(args: argparse.Namespace) -> int:
+    """``bag recover BAG``."""
+    from inertia_lab.bag.recover import recover_bag
+    print(recover_bag(args.bag))
+    return 0
