@@ -73,6 +73,7 @@ gravitational_estimator:
     update_period_s: 0.5
     diagnostics_period_s: 1.0
     # Whole-run joint fit (tail included), published beside Eq. 22 on .../joint_fit
+    joint_fit_enabled: true             # false: the paper's method only (faster offline)
     joint_fit_position_noise_rad: 0.0   # extra position noise beyond the count q²/12
     joint_fit_min_phase_samples: 20
     joint_fit_max_rel_se: 0.01          # u(I)/I above: not identified -> paper fallback

@@ -41,6 +41,7 @@ from inertia_lab.params import load_node_parameters, resolve
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 from inertia_lab.params.nodes import RIG_SPECS, drop_from, gear_loads_from
 from inertia_lab.params.spec import GEARS
+from inertia_lab.params.yamlfile import dump_parameters, safe_load
 from inertia_lab.physics.rig import DropTrajectory
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -255,16 +256,23 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         bag = Path(tmp) / 'bag'
         write_bag(bag, msgs)
-        best = math.inf
-        for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            out = analyze_bag(bag, PARAMS)
-            best = min(best, time.perf_counter() - t0)
-        same = [r['i_echiv_kg_m2'] for r in out['gravitational']['runs']] == \
-            [r['i_echiv_kg_m2'] for r in d['runs']]
-        print(f'Offline analyze (bag read + decode + session): {n} samples in {best:.3f} s = '
-              f'{n / best:,.0f} samples/s (target >= 100,000); results equal to the direct '
-              f'feed: {same}')
+        # the same parameters with the whole-run joint fit (beyond the paper) switched off
+        doc = safe_load(PARAMS.read_text())
+        doc['gravitational_estimator']['ros__parameters']['joint_fit_enabled'] = False
+        paper_only = Path(tmp) / 'paper_only.yaml'
+        paper_only.write_text(dump_parameters(doc))
+        for label, params in (('with the joint fit (default)', PARAMS),
+                              ("paper's method only (joint_fit_enabled: false)", paper_only)):
+            best = math.inf
+            for _ in range(args.repeat):
+                t0 = time.perf_counter()
+                out = analyze_bag(bag, params)
+                best = min(best, time.perf_counter() - t0)
+            same = [r['i_echiv_kg_m2'] for r in out['gravitational']['runs']] == \
+                [r['i_echiv_kg_m2'] for r in d['runs']]
+            print(f'Offline analyze, {label}: {n} samples in {best:.3f} s = '
+                  f'{n / best:,.0f} samples/s (target >= 100,000); Eq. 22 results equal to '
+                  f'the direct feed: {same}')
     if args.live:
         print(f'\nLive: rig at rest, lab_clock 1.0x, {args.live_seconds:g} s per rate '
               '(published by rs38_encoder, received = gravitational_estimator /diagnostics '

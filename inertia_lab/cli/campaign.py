@@ -423,6 +423,9 @@ def _wait_ready(operator: Any, group: Any, sim_time: bool) -> None:
 def main_campaign(args: argparse.Namespace) -> int:
     """CLI body: run and print the summary."""
     from inertia_lab.cli.summary import print_campaign_summary
+    from inertia_lab.report.builder import build_report
     result = run_campaign(args)
     print_campaign_summary(result, sys.stdout)
+    report = build_report(result.bag, params_file=result.params_file)
+    print(f'report: {report}  (again from the bag: inertia-lab report {result.bag})')
     return 0

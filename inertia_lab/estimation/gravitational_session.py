@@ -88,7 +88,8 @@ def joint_fit_config_from(params: Mapping[str, Any]) -> JointFitConfig:
                                             d.position_noise_rad)),
         min_phase_samples=int(params.get('joint_fit_min_phase_samples', d.min_phase_samples)),
         max_rel_se=float(params.get('joint_fit_max_rel_se', d.max_rel_se)),
-        max_corr=float(params.get('joint_fit_max_corr', d.max_corr)))
+        max_corr=float(params.get('joint_fit_max_corr', d.max_corr)),
+        enabled=bool(params.get('joint_fit_enabled', d.enabled)))
 
 
 def _invalidate(r: DropResult, reason: str) -> DropResult:
@@ -233,7 +234,7 @@ class GravitationalSession:
         c = self.config
         self.joint_fit_config = cfg if cfg is not None else JointFitConfig(
             r_m=c.r_m, g=c.g, resolution_rad=c.resolution_rad)
-        self._jf_on = True
+        self._jf_on = self.joint_fit_config.enabled
         self._jf_active = False
         self._jf_stamps: list[int] = []
         self._jf_pos: list[float] = []

@@ -286,7 +286,8 @@ class JointFitConfig:
     ``position_noise_rad``: extra white position noise (rad), added to q²/12;
     ``min_phase_samples``: samples each phase needs; ``max_nfev``: evaluations;
     ``max_rel_se``: largest relative standard uncertainty of I accepted;
-    ``max_corr``: largest |corr(M_c, c)| accepted (speed range to separate them).
+    ``max_corr``: largest |corr(M_c, c)| accepted (speed range to separate them);
+    ``enabled``: run the fit at all.
     """
 
     r_m: float = 0.2689
@@ -297,6 +298,8 @@ class JointFitConfig:
     max_nfev: int = 200
     max_rel_se: float = 0.01
     max_corr: float = 0.9995
+    #: False: no joint fit (only the paper's method; what ``joint_fit_enabled: false`` gives).
+    enabled: bool = True
 
     def __post_init__(self) -> None:
         for name in ('r_m', 'g', 'resolution_rad', 'max_rel_se', 'max_corr'):

@@ -58,6 +58,8 @@ GRAVITATIONAL_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics updates (lab time)', 's',
               **_POS),
     # -- joint fit (issue: gravitational joint fit) -----------------------------------------
+    ParamSpec('joint_fit_enabled', True,
+              'Fit the whole-run model (beside Eq. 22) at the end of each run'),
     ParamSpec('joint_fit_position_noise_rad', 0.0, 'Extra white position noise of the '
               'encoder, added to the quantisation q²/12 in the joint fit', 'rad', low=0.0),
     ParamSpec('joint_fit_min_phase_samples', 20, 'Samples each phase needs in the joint fit',

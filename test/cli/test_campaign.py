@@ -18,6 +18,9 @@ from inertia_lab.cli.summary import published_counts
 
 ROOT = Path(__file__).resolve().parents[2]
 SPEED = 20.0
+#: The platform and every catalog part (one sample each): enough for I_pr and I_EP, so δ.
+PENDULUM_ITEMS = ['platform', 'tensioning_wheel', 'road_wheel', 'support_roller', 'flywheel',
+                  'torque_converter_turbine', 'gearbox_input_gear']
 
 
 @pytest.fixture(scope='module')
@@ -25,8 +28,8 @@ def campaign(tmp_path_factory: pytest.TempPathFactory) -> CampaignResult:
     out = tmp_path_factory.mktemp('campaign') / 'bag'
     args = argparse.Namespace(params_file=ROOT / 'config' / 'lab.yaml', output=out,
                               speed=SPEED, real_time=False, gears=['IV', 'N'], drops=1,
-                              classical_drops=1, pendulum_items=['platform', 'road_wheel'],
-                              pendulum_samples=2, quiet=True)
+                              classical_drops=1, pendulum_items=PENDULUM_ITEMS,
+                              pendulum_samples=1, quiet=True)
     return run_campaign(args)
 
 
@@ -124,7 +127,7 @@ def test_the_pendulum_series_of_each_item_lands_within_its_accuracy(
     from inertia_lab.cli.analyze import analyze_bag, truth_from_bag
     rows = {row['item']: row for row in analyze_bag(campaign.bag)['pendulum']['table']}
     truth = truth_from_bag(campaign.bag)['pendulum']
-    assert set(rows) == {'platform', 'road_wheel'}
+    assert set(rows) == set(PENDULUM_ITEMS)
     assert float(rows['platform']['inertia_corrected_kg_m2']) == pytest.approx(
         truth['platform'], rel=3e-3)
     assert float(rows['road_wheel']['part_inertia_corrected_kg_m2']) == pytest.approx(
@@ -134,7 +137,32 @@ def test_the_pendulum_series_of_each_item_lands_within_its_accuracy(
 def test_the_bag_carries_the_parameters_the_lab_ran_with(campaign: CampaignResult) -> None:
     from inertia_lab.params import load_node_parameters
     stored = load_node_parameters(campaign.bag / 'lab_params.yaml', 'pendulum_estimator')
-    assert stored['samples_per_series'] == 2
+    assert stored['samples_per_series'] == 1
+
+
+def test_delta_published_live_equals_the_offline_delta_and_the_true_one(
+        campaign: CampaignResult) -> None:
+    from inertia_lab.cli.analyze import run_analyzers, truth_from_bag
+    from inertia_lab.cli.summary import true_delta
+    live = {}
+    for msg in read_messages(campaign.bag, topics=['/estimates/delta/gears']):
+        for status in decode(msg.msgtype, msg.data).status:
+            values = {kv.key: kv.value for kv in status.values}
+            if values.get('delta'):
+                live[values['gear']] = float(values['delta'])
+    analysis, analyzers = run_analyzers(campaign.bag, None, None)
+    offline = analysis['delta']['gears']
+    assert set(live) == {'IV'}  # N has no δ; only IV was dropped among the driving gears
+    assert live['IV'] == pytest.approx(float(offline['IV']['delta']), rel=1e-12)
+    reference = true_delta(analyzers, truth_from_bag(campaign.bag))
+    assert live['IV'] == pytest.approx(reference['IV'], rel=5e-3)
+
+
+def test_the_report_holds_the_published_estimates(campaign: CampaignResult) -> None:
+    from inertia_lab.report.builder import build_report
+    report = build_report(campaign.bag).read_text()
+    for estimate in campaign.estimates:
+        assert f'{float(estimate["i_echiv_kg_m2"]):.2f}' in report
 
 
 def test_lab_time_covers_every_run(campaign: CampaignResult) -> None:
