@@ -257,11 +257,17 @@ def _pendulum(plan: dict[str, Any], speed: float, say: Any, group: Any,
             before = len(operator.pendulum_samples)
             _swing(operator, plan['pendulum_rest_s'])
             swings += 1
-            operator.wait_for(f'swing {swings} of {item}',
-                              lambda b=before: len(operator.pendulum_samples) > b,
-                              wall_timeout_s=600.0 / speed + 30.0)
+            # A sample that ends invalid meanwhile (e.g. the previous swing's second sample,
+            # cut short by its stop) is not this swing's: wait for a valid one.
+            try:
+                operator.wait_for(f'a valid sample of swing {swings} of {item}',
+                                  lambda b=before: _valid_since(operator, b) is not None,
+                                  wall_timeout_s=600.0 / speed + 30.0)
+            except InertiaLabError:
+                pass
             operator.call_trigger('/gx1_imu/stop')
-            sample = operator.pendulum_samples[-1]
+            sample = _valid_since(operator, before) or operator.pendulum_samples[-1] \
+                if len(operator.pendulum_samples) > before else {'reason': 'no sample'}
             say(f'[pendulum {number}/{len(items)}] {item:<24} swing {swings:>2}: '
                 + (f'sample {sample.get("series_sample", "")}, '
                    f'T = {float(sample["period_s"]):.5f} s, '
@@ -294,6 +300,12 @@ def _report_delta(plan: dict[str, Any], say: Any, operator: Any) -> None:
         values = operator.delta_gears.get(gear, {})
         say(f'    gear {gear:>3}: delta = {float(values["delta"]):.4f}' if values.get('delta')
             else f'    gear {gear:>3}: no delta: {values.get("reason", "nothing published")}')
+
+
+def _valid_since(operator: Any, index: int) -> dict[str, str] | None:
+    """The first valid pendulum sample received after the first ``index`` ones, if any."""
+    return next((s for s in operator.pendulum_samples[index:] if s.get('valid') == 'True'),
+                None)
 
 
 def _swing(operator: Any, rest_s: float) -> None:

@@ -116,7 +116,8 @@ CLOCK_SPECS: tuple[ParamSpec, ...] = (
 )
 
 CAMPAIGN_SPECS: tuple[ParamSpec, ...] = (
-    ParamSpec('gears', list(GEARS), 'Gears tested, in order', choices=GEARS, min_length=1),
+    ParamSpec('gears', list(GEARS), 'Gears tested, in order (empty: no gravitational tests)',
+              choices=GEARS),
     ParamSpec('drops_per_gear', 3, 'Computer-assisted drops per gear', '', low=0, high=1000),
     ParamSpec('drop_mass_kg', 600.0, 'Mass of the computer-assisted drops', 'kg', **POSITIVE),
     ParamSpec('classical_mass_kg', 500.0,
