@@ -222,6 +222,7 @@ def _gravitational(plan: dict[str, Any], drops: list[float], speed: float, say: 
             operator.wait_for('gravitational_estimator to see the gear and the weight',
                               lambda g=gear, m=mass: _estimator_ready(operator, g, m),
                               wall_timeout_s=30.0)
+            _wait_recorded(operator, ['/transmission/gear', '/rig/drop_mass'])
             run = operator.release(plan['run_timeout_s'], speed)
             result.runs.append(run)
             estimate = operator.wait_estimate(len(result.runs))
@@ -245,6 +246,7 @@ def _pendulum(plan: dict[str, Any], speed: float, say: Any, group: Any,
             operator.diagnostic('pendulum_estimator', 'item') == i
             and operator.diagnostic('pendulum_estimator', 'imu_messages') not in ('', '0')),
             wall_timeout_s=30.0)
+        _wait_recorded(operator, ['/pendulum/item'])
         operator.sleep_lab(plan['pendulum_rest_s'])
         series_before = len(operator.pendulum_series)
         swings = 0
@@ -302,6 +304,15 @@ def _report_delta(plan: dict[str, Any], say: Any, operator: Any) -> None:
             else f'    gear {gear:>3}: no delta: {values.get("reason", "nothing published")}')
 
 
+def _wait_recorded(operator: Any, topics: list[str]) -> None:
+    """Wait until the recorder holds every state message on ``topics`` seen so far."""
+    deadline = time.monotonic() + 30.0
+    while not operator.recorded(topics):
+        if time.monotonic() > deadline:
+            raise InertiaLabError(f'the recorder did not receive {", ".join(topics)}')
+        time.sleep(0.01)
+
+
 def _valid_since(operator: Any, index: int) -> dict[str, str] | None:
     """The first valid pendulum sample received after the first ``index`` ones, if any."""
     return next((s for s in operator.pendulum_samples[index:] if s.get('valid') == 'True'),
@@ -344,8 +355,10 @@ def _estimator_ready(operator: Any, gear: str, mass: float) -> bool:
         known = float(operator.diagnostic(name, 'mass_kg') or 'nan')
     except ValueError:
         return False
+    # ready for a new drop: the previous one is closed (stopped) or the sprocket is at rest
     return operator.diagnostic(name, 'gear') == gear and known == mass and \
-        operator.diagnostic(name, 'messages') not in ('', '0')
+        operator.diagnostic(name, 'messages') not in ('', '0') and \
+        operator.diagnostic(name, 'phase') in ('rest', 'stopped')
 
 
 def _progress_line(done: int, total: int, run: dict[str, str],

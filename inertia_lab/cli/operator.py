@@ -8,6 +8,7 @@ account of it; it estimates nothing.
 
 from __future__ import annotations
 
+import json
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -20,7 +21,7 @@ from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from std_msgs.msg import Bool, String
+from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import Trigger
 
 from inertia_lab.errors import InertiaLabError
@@ -47,6 +48,8 @@ class LabOperator(Node):
         self.wall_timeout_s = wall_timeout_s
         self.gear: str | None = None
         self.shifting = True
+        #: Messages received per state topic (compared with the recorder's counts).
+        self.received: dict[str, int] = {}
         self.runs: dict[int, dict[str, str]] = {}
         self._cv = threading.Condition()
         self.create_subscription(String, '/transmission/gear', self._on_gear, LATCHED)
@@ -64,6 +67,7 @@ class LabOperator(Node):
         self.create_subscription(DiagnosticStatus, '/sim/pendulum/run', self._on_swing_run,
                                  LATCHED)
         self.create_subscription(String, '/pendulum/item', self._on_item, LATCHED)
+        self.create_subscription(Float64, '/rig/drop_mass', self._on_mass, LATCHED)
         self.diagnostics: dict[str, dict[str, str]] = {}
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, STATUS)
         self.delta_gears: dict[str, dict[str, str]] = {}
@@ -79,8 +83,16 @@ class LabOperator(Node):
         with self._cv:
             self._cv.notify_all()
 
+    def _count(self, topic: str) -> None:
+        self.received[topic] = self.received.get(topic, 0) + 1
+
     def _on_gear(self, msg: String) -> None:
         self.gear = msg.data
+        self._count('/transmission/gear')
+        self._notify()
+
+    def _on_mass(self, msg: Float64) -> None:
+        self._count('/rig/drop_mass')
         self._notify()
 
     def _on_shift(self, msg: Bool) -> None:
@@ -117,6 +129,7 @@ class LabOperator(Node):
 
     def _on_item(self, msg: String) -> None:
         self.item = msg.data
+        self._count('/pendulum/item')
         self._notify()
 
     def _on_estimate(self, msg: DiagnosticStatus) -> None:
@@ -210,6 +223,14 @@ class LabOperator(Node):
         except OperatorError:
             return {}
         return self.estimates[run_index]
+
+    def recorded(self, topics: list[str]) -> bool:
+        """True once the recorder has received every message this node received on
+        ``topics``: a state change is in the bag before what follows it (the bag is ordered by
+        receive time, so a change must reach the recorder before the next measurement)."""
+        ok, text = self.call_trigger('/recorder/received_counts')
+        counts = json.loads(text) if ok else {}
+        return all(counts.get(t, 0) >= self.received.get(t, 0) for t in topics)
 
     def unsubscribed(self, node: str, topics: list[str]) -> list[str]:
         """Topics among ``topics`` on which ``node`` has no visible subscription yet."""
