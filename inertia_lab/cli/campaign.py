@@ -211,18 +211,17 @@ def _gravitational(plan: dict[str, Any], drops: list[float], speed: float, say: 
     total = len(plan['gears']) * len(drops)
     for gear in plan['gears']:
         say(f'[gear {gear}] engaging through the hydraulic gear-select unit ...')
-        operator.engage(gear)
+        _change_recorded(operator, '/transmission/gear', lambda g=gear: operator.engage(g),
+                         lambda g=gear: operator.gear == g)
         operator.sleep_lab(plan['settle_before_release_s'])
         for mass in drops:
             _check(group)
-            ok, why = operator.set_double('rs38_encoder', 'drop_mass_kg', mass)
-            if not ok:
-                raise InertiaLabError(f'cannot load {mass:g} kg: {why}')
+            _change_recorded(operator, '/rig/drop_mass', lambda m=mass: _load(operator, m),
+                             lambda m=mass: operator.mass == m)
             # the estimator must know the gear and the weight before the weight falls
             operator.wait_for('gravitational_estimator to see the gear and the weight',
                               lambda g=gear, m=mass: _estimator_ready(operator, g, m),
                               wall_timeout_s=30.0)
-            _wait_recorded(operator, ['/transmission/gear', '/rig/drop_mass'])
             run = operator.release(plan['run_timeout_s'], speed)
             result.runs.append(run)
             estimate = operator.wait_estimate(len(result.runs))
@@ -237,16 +236,13 @@ def _pendulum(plan: dict[str, Any], speed: float, say: Any, group: Any,
     items, samples = plan['pendulum_items'], plan['pendulum_samples']
     # the platform and parts are measured until each has a full series of valid samples
     for number, item in enumerate(items, 1):
-        ok, why = operator.set_string('gx1_imu', 'part', item)
-        if not ok:
-            raise InertiaLabError(f'cannot mount {item!r} on the pendulum: {why}')
-        operator.wait_for(f'{item} mounted', lambda i=item: operator.item == i)
+        _change_recorded(operator, '/pendulum/item', lambda i=item: _mount(operator, i),
+                         lambda i=item: operator.item == i)
         # the estimator must be receiving the IMU and know what is mounted before a swing
         operator.wait_for(f'pendulum_estimator to see {item}', lambda i=item: (
             operator.diagnostic('pendulum_estimator', 'item') == i
             and operator.diagnostic('pendulum_estimator', 'imu_messages') not in ('', '0')),
             wall_timeout_s=30.0)
-        _wait_recorded(operator, ['/pendulum/item'])
         operator.sleep_lab(plan['pendulum_rest_s'])
         series_before = len(operator.pendulum_series)
         swings = 0
@@ -304,13 +300,32 @@ def _report_delta(plan: dict[str, Any], say: Any, operator: Any) -> None:
             else f'    gear {gear:>3}: no delta: {values.get("reason", "nothing published")}')
 
 
-def _wait_recorded(operator: Any, topics: list[str]) -> None:
-    """Wait until the recorder holds every state message on ``topics`` seen so far."""
+def _change_recorded(operator: Any, topic: str, change: Any, seen: Any) -> None:
+    """Make a state change with ``change()``, wait until this node sees it (``seen()``), then
+    until the recorder has received as many new messages on ``topic`` as this node did: the
+    bag is ordered by receive time, so the change must be in it before the measurement that
+    follows, and offline analysis then attributes it as the live nodes do."""
+    recorded0, received0 = operator.recorder_count(topic), operator.received.get(topic, 0)
+    change()
+    operator.wait_for(f'the change on {topic}', seen)
     deadline = time.monotonic() + 30.0
-    while not operator.recorded(topics):
+    while operator.recorder_count(topic) - recorded0 < \
+            operator.received.get(topic, 0) - received0:
         if time.monotonic() > deadline:
-            raise InertiaLabError(f'the recorder did not receive {", ".join(topics)}')
+            raise InertiaLabError(f'the recorder did not receive the change on {topic}')
         time.sleep(0.01)
+
+
+def _load(operator: Any, mass: float) -> None:
+    ok, why = operator.set_double('rs38_encoder', 'drop_mass_kg', mass)
+    if not ok:
+        raise InertiaLabError(f'cannot load {mass:g} kg: {why}')
+
+
+def _mount(operator: Any, item: str) -> None:
+    ok, why = operator.set_string('gx1_imu', 'part', item)
+    if not ok:
+        raise InertiaLabError(f'cannot mount {item!r} on the pendulum: {why}')
 
 
 def _valid_since(operator: Any, index: int) -> dict[str, str] | None:

@@ -50,6 +50,7 @@ class LabOperator(Node):
         self.shifting = True
         #: Messages received per state topic (compared with the recorder's counts).
         self.received: dict[str, int] = {}
+        self.mass: float | None = None
         self.runs: dict[int, dict[str, str]] = {}
         self._cv = threading.Condition()
         self.create_subscription(String, '/transmission/gear', self._on_gear, LATCHED)
@@ -92,6 +93,7 @@ class LabOperator(Node):
         self._notify()
 
     def _on_mass(self, msg: Float64) -> None:
+        self.mass = float(msg.data)
         self._count('/rig/drop_mass')
         self._notify()
 
@@ -224,13 +226,10 @@ class LabOperator(Node):
             return {}
         return self.estimates[run_index]
 
-    def recorded(self, topics: list[str]) -> bool:
-        """True once the recorder has received every message this node received on
-        ``topics``: a state change is in the bag before what follows it (the bag is ordered by
-        receive time, so a change must reach the recorder before the next measurement)."""
+    def recorder_count(self, topic: str) -> int:
+        """Messages the recorder has received on ``topic`` so far."""
         ok, text = self.call_trigger('/recorder/received_counts')
-        counts = json.loads(text) if ok else {}
-        return all(counts.get(t, 0) >= self.received.get(t, 0) for t in topics)
+        return int(json.loads(text).get(topic, 0)) if ok else 0
 
     def unsubscribed(self, node: str, topics: list[str]) -> list[str]:
         """Topics among ``topics`` on which ``node`` has no visible subscription yet."""

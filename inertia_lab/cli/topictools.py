@@ -374,6 +374,13 @@ def main_info(args: argparse.Namespace) -> int:
     with _session() as session:
         session.spin_for(args.spin_time)
         node = session.node
+        # discovery on a loaded machine can take longer than --spin-time: give an unseen
+        # topic up to twice as long again before calling it unknown
+        deadline = time.monotonic() + 2 * args.spin_time
+        while not node.get_publishers_info_by_topic(topic) and \
+                not node.get_subscriptions_info_by_topic(topic) and time.monotonic() < deadline:
+            session.spin_for(0.1)
+        session.spin_for(0.2)
         types = dict(node.get_topic_names_and_types()).get(topic)
         pubs = node.get_publishers_info_by_topic(topic)
         subs = node.get_subscriptions_info_by_topic(topic)

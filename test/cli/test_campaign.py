@@ -168,3 +168,15 @@ def test_the_report_holds_the_published_estimates(campaign: CampaignResult) -> N
 def test_lab_time_covers_every_run(campaign: CampaignResult) -> None:
     run_time = sum(float(r['fall_time_s']) + float(r['rundown_time_s']) for r in campaign.runs)
     assert campaign.lab_s >= run_time
+
+
+def test_offline_pendulum_series_equal_the_live_ones_recorded_in_the_bag(
+        campaign: CampaignResult) -> None:
+    from inertia_lab.cli.analyze import analyze_bag
+    live = [{kv.key: kv.value for kv in decode(m.msgtype, m.data).values}
+            for m in read_messages(campaign.bag, topics=['/estimates/pendulum/series'])]
+    offline = analyze_bag(campaign.bag)['pendulum']['series']
+    assert [s['item'] for s in live] == [s['item'] for s in offline] == PENDULUM_ITEMS
+    for a, b in zip(live, offline):
+        for key in ('mean_period_s', 'inertia_small_angle_kg_m2', 'inertia_corrected_kg_m2'):
+            assert float(a[key]) == pytest.approx(float(b[key]), rel=1e-12), key
