@@ -102,8 +102,8 @@ def recover_bag(path: str | Path) -> str:
         got, end = salvage(file)
         messages.extend(got)
         ends.append(end)
-    if all(e == 'complete' for e in ends) and (path.is_file()
-                                              or (path / 'metadata.yaml').is_file()):
+    is_bag = path.is_file() or (path / 'metadata.yaml').is_file()
+    if all(e == 'complete' for e in ends) and is_bag:
         return f'{path}: complete, nothing to recover'
     messages.sort(key=lambda m: m[3])      # stable: ties keep file order
     tmp_root = Path(tempfile.mkdtemp(prefix='.recover_', dir=bag_dir))

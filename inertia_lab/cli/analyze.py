@@ -161,7 +161,8 @@ class GravitationalAnalyzer:
         given = load_node_parameters(path, 'gravitational_estimator')
         p = resolve(GRAVITATIONAL_SPECS, given, node='gravitational_estimator',
                     ignore=('use_sim_time',))
-        self.session = GravitationalSession(drop_config_from(p), joint_fit=joint_fit_config_from(p))
+        self.session = GravitationalSession(drop_config_from(p),
+                                            joint_fit=joint_fit_config_from(p))
         self.params_file = path
         sample = self.session.on_sample
         self._dispatch: dict[str, Callable[[BagMessage], None]] = {
@@ -267,8 +268,8 @@ class PendulumAnalyzer:
 
 
 #: Analyzer factories, in output order.
-ANALYZERS: list[Callable[[str | Path | None], Analyzer]] = [GravitationalAnalyzer,
-                                                           PendulumAnalyzer]
+ANALYZERS: list[Callable[[str | Path | None], Analyzer]] = [
+    GravitationalAnalyzer, PendulumAnalyzer]
 
 
 def analyze_bag(path: str | Path, params_file: str | Path | None = None,
@@ -292,8 +293,8 @@ def bag_params_file(bag: str | Path) -> Path | None:
 
 
 def run_analyzers(path: str | Path, params_file: str | Path | None,
-         analyzers: list[Callable[[str | Path | None], Analyzer]] | None
-         ) -> tuple[dict[str, Any], list[Analyzer]]:
+                  analyzers: list[Callable[[str | Path | None], Analyzer]] | None
+                  ) -> tuple[dict[str, Any], list[Analyzer]]:
     """Run the analyzers over the bag; without ``params_file``, the one stored in the bag
     (if any) or the default config."""
     if params_file is None:

@@ -125,8 +125,8 @@ class _Session:
     def spin_for(self, seconds: float) -> None:
         deadline = time.monotonic() + seconds
         while not self.stop.is_set() and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=min(0.05, max(0.0, deadline -
-                                                               time.monotonic())))
+            left = max(0.0, deadline - time.monotonic())
+            self.executor.spin_once(timeout_sec=min(0.05, left))
 
     def spin_until(self, done: Any, duration: float | None) -> None:
         deadline = None if duration is None else time.monotonic() + duration

@@ -43,8 +43,7 @@ import rclpy  # noqa: E402
 from rclpy.duration import Duration, Infinite  # noqa: E402
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E402
-                       ReliabilityPolicy)
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
 from rclpy.utilities import remove_ros_args  # noqa: E402
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,  # noqa: E402
@@ -57,8 +56,9 @@ from inertia_lab.errors import BagError  # noqa: E402
 from inertia_lab.ros import qos as lab_qos  # noqa: E402
 from inertia_lab.topics import TOPICS  # noqa: E402
 
-__all__ = ['COUNTS_SERVICE', 'DISCOVERY_PERIOD_S', 'MATCHED_SERVICE', 'NODE_NAME', 'STATUS_TOPIC', 'Recorder', 'default_output',
-           'main', 'parse_args', 'qos_to_bag', 'recorder_subscribed']
+__all__ = ['COUNTS_SERVICE', 'DISCOVERY_PERIOD_S', 'MATCHED_SERVICE', 'NODE_NAME', 'STATUS_TOPIC',
+           'Recorder', 'default_output', 'main', 'parse_args', 'qos_to_bag',
+           'recorder_subscribed']
 
 NODE_NAME = 'recorder'
 #: Latched std_msgs/String 'recording <path>', published once subscribed to every lab topic.
@@ -167,15 +167,8 @@ def qos_to_bag(profile: QoSProfile) -> Qos:
 
 def _adapted_qos(offered: Sequence[QoSProfile], depth: int) -> QoSProfile:
     """Reliable / transient-local only if every publisher offers it (always compatible)."""
-    reliable = bool(offered) and all(
-        p.reliability == ReliabilityPolicy.RELIABLE for p in offered)
-    latched = bool(offered) and all(
-        p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=(ReliabilityPolicy.RELIABLE if reliable
-                                   else ReliabilityPolicy.BEST_EFFORT),
-                      durability=(DurabilityPolicy.TRANSIENT_LOCAL if latched
-                                  else DurabilityPolicy.VOLATILE))
+    from inertia_lab.ros.introspect import adapted_subscription_qos
+    return adapted_subscription_qos(offered, depth)
 
 
 def _compatible(requested: QoSProfile, offered: Sequence[QoSProfile]) -> bool:

@@ -19,8 +19,8 @@ from inertia_lab.params.spec import GEARS, ParamSpec
 from inertia_lab.params.vehicle import INDIRECT_DELTA_SPECS, VEHICLE_SPECS
 from inertia_lab.physics.rig import STANDARD_GRAVITY, Drop, GearLoad
 
-__all__ = ['CAMPAIGN_SPECS', 'CLOCK_SPECS', 'GEAR_SELECT_SPECS', 'NODE_SPECS', 'RIG_SPECS', 'drop_from',
-           'encoder_from', 'gear_loads_from', 'gear_selector_from']
+__all__ = ['CAMPAIGN_SPECS', 'CLOCK_SPECS', 'GEAR_SELECT_SPECS', 'NODE_SPECS', 'RIG_SPECS',
+           'drop_from', 'encoder_from', 'gear_loads_from', 'gear_selector_from']
 
 POSITIVE = {'low': 0.0, 'low_open': True}
 NON_NEGATIVE = {'low': 0.0}
