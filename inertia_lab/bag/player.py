@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from inertia_lab.cli.argtypes import non_negative_float, positive_float
 from inertia_lab.errors import BagError, InertiaLabError
 
 __all__ = ['NODE_NAME', 'PlayClock', 'add_arguments', 'main_play', 'parse_remaps']
@@ -34,35 +35,15 @@ _TOPIC = re.compile(r'~?/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*\Z')
 STREAM_DEPTH = 1000
 
 
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
-    if not value > 0 or value != value or value == float('inf'):
-        raise argparse.ArgumentTypeError(f'must be > 0: {text!r}')
-    return value
-
-
-def _non_negative(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
-    if not value >= 0 or value == float('inf'):
-        raise argparse.ArgumentTypeError(f'must be >= 0: {text!r}')
-    return value
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``bag play``."""
     parser.add_argument('bag', type=Path, help='bag directory or .mcap file')
-    parser.add_argument('-r', '--rate', type=_positive, default=1.0,
+    parser.add_argument('-r', '--rate', type=positive_float, default=1.0,
                         help='playback speed factor (default 1.0)')
     parser.add_argument('-l', '--loop', action='store_true', help='play again and again')
-    parser.add_argument('--start-offset', type=_non_negative, default=0.0, metavar='S',
+    parser.add_argument('--start-offset', type=non_negative_float, default=0.0, metavar='S',
                         help='start S seconds into the bag (latched topics re-sent)')
-    parser.add_argument('--playback-duration', type=_positive, default=None, metavar='S',
+    parser.add_argument('--playback-duration', type=positive_float, default=None, metavar='S',
                         help='play only S seconds of bag time')
     parser.add_argument('--topics', nargs='+', metavar='T', default=None,
                         help='play only these topics')
@@ -72,14 +53,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='do not play topics whose name matches R (re.search)')
     parser.add_argument('-m', '--remap', nargs='+', metavar='OLD:=NEW', default=[],
                         help='publish topic OLD as NEW')
-    parser.add_argument('--clock', type=_positive, nargs='?', const=40.0, default=None,
+    parser.add_argument('--clock', type=positive_float, nargs='?', const=40.0, default=None,
                         metavar='HZ', help='publish /clock from the bag time at HZ '
                                            '(default 40 Hz)')
     parser.add_argument('--start-paused', action='store_true',
                         help='wait for ~/resume or ~/play_next before the first message')
-    parser.add_argument('-d', '--delay', type=_non_negative, default=0.0, metavar='S',
+    parser.add_argument('-d', '--delay', type=non_negative_float, default=0.0, metavar='S',
                         help='wait S seconds (wall) before playing (discovery)')
-    parser.add_argument('--wait-for-subscribers', type=_non_negative, nargs='?', const=10.0,
+    parser.add_argument('--wait-for-subscribers', type=non_negative_float, nargs='?', const=10.0,
                         default=None, metavar='S',
                         help='wait (at most S s, default 10) until every topic played has a '
                              'subscriber')

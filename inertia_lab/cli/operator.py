@@ -26,6 +26,7 @@ from std_srvs.srv import Trigger
 
 from inertia_lab.errors import InertiaLabError
 from inertia_lab.ros.qos import LATCHED, STATUS
+from inertia_lab.ros.runner import spin_in_thread
 
 __all__ = ['LabOperator', 'OperatorError', 'operator_session']
 
@@ -260,23 +261,9 @@ def operator_session(use_sim_time: bool, wall_timeout_s: float = 60.0) -> Iterat
     operator = LabOperator(use_sim_time, wall_timeout_s)
     executor = SingleThreadedExecutor()
     executor.add_node(operator)
-    stop = threading.Event()
-
-    def spin() -> None:
-        while not stop.is_set():
-            try:
-                executor.spin_once(timeout_sec=0.05)
-            except Exception:  # shutting down
-                if stop.is_set():
-                    return
-                raise
-
-    thread = threading.Thread(target=spin, daemon=True)
-    thread.start()
     try:
-        yield operator
+        with spin_in_thread(executor):
+            yield operator
     finally:
-        stop.set()
-        thread.join(timeout=2.0)
         operator.destroy_node()
         rclpy.try_shutdown()

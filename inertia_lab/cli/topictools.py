@@ -11,7 +11,6 @@ subscription pair that cannot connect, the policy that mismatches.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import signal
 import statistics
@@ -23,6 +22,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any, NoReturn
 
+from inertia_lab.cli.argtypes import positive_float, positive_int
 from inertia_lab.errors import InertiaLabError
 
 __all__ = ['add_arguments', 'one_line_errors', 'rate_stats']
@@ -39,31 +39,11 @@ def one_line_errors(parser: argparse.ArgumentParser) -> None:
     parser.error = error  # type: ignore[method-assign]
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not an integer: {text!r}') from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f'must be > 0: {text!r}')
-    return value
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
-    if not value > 0 or math.isinf(value):
-        raise argparse.ArgumentTypeError(f'must be > 0: {text!r}')
-    return value
-
-
 def _limits(parser: argparse.ArgumentParser, count: bool = True) -> None:
     if count:
-        parser.add_argument('--count', type=_positive_int, default=None, metavar='N',
+        parser.add_argument('--count', type=positive_int, default=None, metavar='N',
                             help='stop after N messages')
-    parser.add_argument('--duration', type=_positive_float, default=None, metavar='S',
+    parser.add_argument('--duration', type=positive_float, default=None, metavar='S',
                         help='stop after S seconds (wall)')
 
 
@@ -73,7 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest='topic_command', required=True, metavar='TOPIC_COMMAND')
     lst = sub.add_parser('list', help='topics seen in the graph')
     lst.add_argument('-t', '--show-types', action='store_true', help='with their types')
-    lst.add_argument('--spin-time', type=_positive_float, default=DISCOVERY_S, metavar='S',
+    lst.add_argument('--spin-time', type=positive_float, default=DISCOVERY_S, metavar='S',
                      help=f'discovery time (default {DISCOVERY_S} s)')
     lst.set_defaults(func=main_list)
 
@@ -86,13 +66,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     echo.add_argument('--qos-reliability', choices=('reliable', 'best_effort'), default=None)
     echo.add_argument('--qos-durability', choices=('volatile', 'transient_local'),
                       default=None)
-    echo.add_argument('--qos-depth', type=_positive_int, default=10, metavar='N')
+    echo.add_argument('--qos-depth', type=positive_int, default=10, metavar='N')
     _limits(echo)
     echo.set_defaults(func=main_echo)
 
     hz = sub.add_parser('hz', help='message rate of a topic')
     hz.add_argument('topic')
-    hz.add_argument('-w', '--window', type=_positive_int, default=10000, metavar='N',
+    hz.add_argument('-w', '--window', type=positive_int, default=10000, metavar='N',
                     help='intervals over the last N messages (default 10000)')
     hz.add_argument('--use-header-stamp', action='store_true',
                     help='intervals between header stamps instead of receive times')
@@ -101,7 +81,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     bw = sub.add_parser('bw', help='bandwidth of a topic')
     bw.add_argument('topic')
-    bw.add_argument('-w', '--window', type=_positive_int, default=100, metavar='N',
+    bw.add_argument('-w', '--window', type=positive_int, default=100, metavar='N',
                     help='over the last N messages (default 100)')
     _limits(bw)
     bw.set_defaults(func=main_bw)
@@ -110,7 +90,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     info.add_argument('topic')
     info.add_argument('-v', '--verbose', action='store_true',
                       help='every endpoint with its node and QoS')
-    info.add_argument('--spin-time', type=_positive_float, default=DISCOVERY_S, metavar='S',
+    info.add_argument('--spin-time', type=positive_float, default=DISCOVERY_S, metavar='S',
                       help=f'discovery time (default {DISCOVERY_S} s)')
     info.set_defaults(func=main_info)
     for child in (lst, echo, hz, bw, info):

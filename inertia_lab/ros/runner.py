@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable
+import threading
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
 
 from inertia_lab.ros.env import apply_ros_defaults
 
-__all__ = ['make_executor', 'run_node', 'spin']
+__all__ = ['make_executor', 'run_node', 'spin', 'spin_in_thread']
 
 
 def run_node(factory: Callable[[], object], args: list[str] | None = None,
@@ -85,6 +88,30 @@ def spin(executor) -> None:  # type: ignore[no-untyped-def]
             if rclpy.ok():
                 raise
             break
+
+
+@contextmanager
+def spin_in_thread(executor: Any, period_s: float = 0.05) -> Iterator[None]:
+    """Spin ``executor`` in a background thread for the duration of the ``with`` block (a
+    caller's thread blocks on its own conditions; callbacks run in the thread)."""
+    stop = threading.Event()
+
+    def spin() -> None:
+        while not stop.is_set():
+            try:
+                executor.spin_once(timeout_sec=period_s)
+            except Exception:  # shutting down
+                if stop.is_set():
+                    return
+                raise
+
+    thread = threading.Thread(target=spin, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        thread.join(timeout=2.0)
 
 
 def make_executor() -> object:

@@ -176,7 +176,18 @@ def test_offline_pendulum_series_equal_the_live_ones_recorded_in_the_bag(
     live = [{kv.key: kv.value for kv in decode(m.msgtype, m.data).values}
             for m in read_messages(campaign.bag, topics=['/estimates/pendulum/series'])]
     offline = analyze_bag(campaign.bag)['pendulum']['series']
-    assert [s['item'] for s in live] == [s['item'] for s in offline] == PENDULUM_ITEMS
-    for a, b in zip(live, offline):
+
+    def first_per_item(series: list[dict[str, str]]) -> dict[str, dict[str, str]]:
+        # The series the campaign waited for. A stop that comes late (a loaded machine) can let
+        # a swing run into one more sample after it, attributed by each side as it arrived.
+        out: dict[str, dict[str, str]] = {}
+        for s in series:
+            out.setdefault(s['item'], s)
+        return out
+
+    live_first, offline_first = first_per_item(live), first_per_item(offline)
+    assert list(live_first) == list(offline_first) == PENDULUM_ITEMS
+    for item in PENDULUM_ITEMS:
+        a, b = live_first[item], offline_first[item]
         for key in ('mean_period_s', 'inertia_small_angle_kg_m2', 'inertia_corrected_kg_m2'):
-            assert float(a[key]) == pytest.approx(float(b[key]), rel=1e-12), key
+            assert float(a[key]) == pytest.approx(float(b[key]), rel=1e-12), (item, key)

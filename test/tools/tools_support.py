@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import threading
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
-PEER_BAGS = Path('/work/shared/peer-bags')
+from inertia_lab.ros.runner import spin_in_thread
+
+#: The real rosbag2's bags, in shared/ beside the repository (as CI lays it out).
+PEER_BAGS = Path(__file__).resolve().parents[2].parent / 'shared' / 'peer-bags'
 CLI = [sys.executable, '-m', 'inertia_lab.cli.main']
 
 
@@ -45,22 +47,9 @@ def ros_node() -> Iterator[object]:
     node = Node('tools_test', context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    stop = threading.Event()
-
-    def spin() -> None:
-        while not stop.is_set():
-            try:
-                executor.spin_once(timeout_sec=0.02)
-            except Exception:  # noqa: BLE001 - shutting down
-                if stop.is_set():
-                    return
-                raise
-    thread = threading.Thread(target=spin, daemon=True)
-    thread.start()
     try:
-        yield node
+        with spin_in_thread(executor, period_s=0.02):
+            yield node
     finally:
-        stop.set()
-        thread.join(timeout=2.0)
         node.destroy_node()
         rclpy.try_shutdown(context=context)

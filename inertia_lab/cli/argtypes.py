@@ -1,0 +1,45 @@
+"""argparse value types shared by the CLI commands (numbers parsed, never evaluated)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+__all__ = ['non_negative_float', 'positive_float', 'positive_int']
+
+
+def _float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f'must be finite: {text!r}')
+    return value
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0."""
+    value = _float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f'must be > 0: {text!r}')
+    return value
+
+
+def non_negative_float(text: str) -> float:
+    """A finite number >= 0."""
+    value = _float(text)
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f'must be >= 0: {text!r}')
+    return value
+
+
+def positive_int(text: str) -> int:
+    """An integer > 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not an integer: {text!r}') from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f'must be > 0: {text!r}')
+    return value
