@@ -40,7 +40,7 @@ from inertia_lab.errors import BagError
 if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
 
-__all__ = ['BagInfo', 'BagMessage', 'TopicInfo', 'bag_files', 'decode', 'read_info',
+__all__ = ['BagInfo', 'BagMessage', 'TopicInfo', 'bag_files', 'decode', 'natural_key', 'read_info',
            'read_messages']
 
 _CORRUPT = (McapError, struct.error, EOFError, OSError, ValueError, KeyError, IndexError,
@@ -130,13 +130,14 @@ def bag_files(path: str | Path) -> list[Path]:
         if not files:
             raise BagError(f'bag {path}: metadata.yaml lists no storage file')
         return files
-    files = sorted((*path.glob('*.mcap'), *path.glob('*.mcap.zstd')), key=_natural_key)
+    files = sorted((*path.glob('*.mcap'), *path.glob('*.mcap.zstd')), key=natural_key)
     if not files:
         raise BagError(f'{path} is not a bag (no metadata.yaml, no .mcap file)')
     return files
 
 
-def _natural_key(path: Path) -> tuple[Any, ...]:
+def natural_key(path: Path) -> tuple[Any, ...]:
+    """Sort key of file names with numbers in numeric order (``bag_2`` before ``bag_10``)."""
     import re
     return tuple(int(part) if part.isdigit() else part
                  for part in re.split(r'(\d+)', path.name))

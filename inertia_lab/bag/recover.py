@@ -4,7 +4,8 @@ A recorder killed with SIGKILL leaves an MCAP file without summary, footer and c
 and no ``metadata.yaml``. The file is read here in streaming mode (record after record, the
 schema and channel records included, as they sit in the chunks) up to the first incomplete
 record; every message of every complete chunk is written, with its log time and the offered
-QoS of its channel, into a fresh bag (one ``.mcap`` + ``metadata.yaml``, written by
+QoS of its channel, into a fresh bag (one ``.mcap`` + ``metadata.yaml``; the files of a split
+bag are merged into one, written by
 :class:`~inertia_lab.bag.writer.BagWriter`). The original files are kept, renamed to
 ``<name>.orig``; an existing ``metadata.yaml`` to ``metadata.yaml.orig``.
 """
@@ -90,7 +91,8 @@ def recover_bag(path: str | Path) -> str:
         bag_dir, files = path.parent, [path]
     else:
         bag_dir = path
-        files = sorted(path.glob('*.mcap'))
+        from inertia_lab.bag.reader import natural_key
+        files = sorted(path.glob('*.mcap'), key=natural_key)
         if not files:
             raise BagError(f'{path} is not a bag (no .mcap file to recover)')
     messages: list[tuple[str, str, str, int, bytes, Any]] = []
@@ -123,8 +125,8 @@ def recover_bag(path: str | Path) -> str:
                 {f.name: e for f, e in zip(files, ends)}))
         for file in files:
             file.rename(file.with_name(file.name + '.orig'))
-        new_file = tmp_root / name / f'{name}.mcap'
-        target = path if path.is_file() else bag_dir / f'{name}.mcap'
+        new_file, = writer.files
+        target = path if path.is_file() else bag_dir / new_file.name
         shutil.move(str(new_file), str(target))
         if path.is_dir():
             meta = path / 'metadata.yaml'

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-__all__ = ['non_negative_float', 'positive_float', 'positive_int']
+__all__ = ['non_negative_float', 'non_negative_int', 'positive_float', 'positive_int']
 
 
 def _float(text: str) -> float:
@@ -34,12 +34,24 @@ def non_negative_float(text: str) -> float:
     return value
 
 
-def positive_int(text: str) -> int:
-    """An integer > 0."""
+def _int(text: str) -> int:
     try:
-        value = int(text)
+        return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f'not an integer: {text!r}') from None
+
+
+def positive_int(text: str) -> int:
+    """An integer > 0."""
+    value = _int(text)
     if value <= 0:
         raise argparse.ArgumentTypeError(f'must be > 0: {text!r}')
+    return value
+
+
+def non_negative_int(text: str) -> int:
+    """An integer >= 0."""
+    value = _int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f'must be >= 0: {text!r}')
     return value

@@ -36,21 +36,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     play.set_defaults(func=player.main_play)
 
     rec = sub.add_parser('record', help='record topics into a new bag (the recorder node)')
-    rec.add_argument('-o', '--output', type=Path, default=None,
-                     help='bag directory to create (must not exist); default '
-                          'bags/inertia_lab_YYYYmmdd_HHMMSS')
-    sel = rec.add_mutually_exclusive_group()
-    sel.add_argument('-a', '--all', action='store_true',
-                     help='every topic, /rosout and /parameter_events included')
-    sel.add_argument('--topics', nargs='+', metavar='T', default=None,
-                     help='record only these topics')
-    rec.add_argument('-e', '--regex', metavar='R', default=None,
-                     help='record only topics whose name matches R (re.search)')
-    rec.add_argument('-x', '--exclude-regex', metavar='R', default=None,
-                     help='do not record topics whose name matches R (re.search)')
-    rec.add_argument('--use-sim-time', action='store_true',
-                     help='log time from /clock (lab time)')
-    rec.set_defaults(func=main_record)
+    from inertia_lab.nodes.recorder import add_arguments
+    add_arguments(rec)
+    rec.set_defaults(func=main_record, parser=rec)
 
     rcv = sub.add_parser('recover', help='make a bag whose recorder was killed readable')
     rcv.add_argument('bag', type=Path, help='bag directory or .mcap file')
@@ -157,19 +145,8 @@ def main_info(args: argparse.Namespace) -> int:
 def main_record(args: argparse.Namespace) -> int:
     """``bag record``: run the recorder node in this process."""
     from inertia_lab.nodes import recorder
-    argv = ['recorder']
-    if args.output is not None:
-        argv += ['-o', str(args.output)]
-    if args.all:
-        argv.append('--all')
-    if args.topics:
-        argv += ['--topics', *args.topics]
-    if args.regex is not None:
-        argv += ['--regex', args.regex]
-    if args.exclude_regex is not None:
-        argv += ['--exclude-regex', args.exclude_regex]
-    argv += ['--ros-args', '-p', f'use_sim_time:={"true" if args.use_sim_time else "false"}']
-    return int(recorder.main(argv))
+    recorder.check_arguments(args.parser, args)
+    return int(recorder.record(args, ['recorder']))
 
 
 # -- recover ------------------------------------------------------------------------------------

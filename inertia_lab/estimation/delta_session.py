@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from inertia_lab.errors import ConfigError, InertiaLabError
+from inertia_lab.estimation.text import value_text
 from inertia_lab.estimation.delta import (DRIVING_GEARS, LOCKED_GEAR, GearDelta, LockedDelta,
                                           VehicleConfig, delta_curve_speed, delta_curve_turbine,
                                           delta_gear, delta_locked)
@@ -71,12 +72,7 @@ _PENDULUM = 'pendulum'
 _GRAVITATIONAL = 'gravitational'
 
 
-def _v(x: Any) -> str:
-    if x is None:
-        return ''
-    if isinstance(x, float):
-        return repr(x)
-    return str(x)
+_v = value_text
 
 
 @dataclass(frozen=True)

@@ -37,6 +37,7 @@ from inertia_lab.estimation.drop import (
     PhaseFit,
 )
 from inertia_lab.estimation.segmentation import REJECT_REASONS
+from inertia_lab.estimation.text import value_text
 # -- joint fit (issue: gravitational joint fit) ---------------------------------------------
 from inertia_lab.estimation.joint_fit import (
     JointFitConfig,
@@ -360,16 +361,7 @@ class GravitationalSession:
 
 
 # -- key/value layouts of the estimator's DiagnosticStatus messages (pure, no rclpy) ----------
-def _v(x: Any) -> str:
-    """A value as text: floats by ``repr`` (exact round trip), ``None`` as '' (never NaN),
-    booleans as 'true'/'false'."""
-    if x is None:
-        return ''
-    if isinstance(x, bool):
-        return 'true' if x else 'false'
-    if isinstance(x, float):
-        return repr(x)
-    return str(x)
+_v = value_text
 
 
 #: Fields of a :class:`PhaseFit`, as published with a ``fall_``/``rundown_`` prefix.

@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from inertia_lab.errors import ConfigError
+from inertia_lab.estimation.text import value_text
 from inertia_lab.estimation.parts import PartsCatalog
 from inertia_lab.estimation.pendulum_fit import (Z95, PendulumFitResult, combine_period,
                                                  fit_inertia, period_stderr)
@@ -93,8 +94,7 @@ REDUCED_KEYS: tuple[str, ...] = (
     'I_EP_small_angle_kg_m2', 'status')
 
 
-def _f(x: float) -> str:
-    return repr(float(x))
+_f = value_text
 
 
 @dataclass(frozen=True)

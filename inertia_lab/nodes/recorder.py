@@ -6,7 +6,8 @@ transient-local, so that states published before the recorder started are still 
 every 0.5 s looks for further topics, subscribing with a QoS adapted to the publishers' offered
 QoS (transient-local if all publishers offer it, reliable if all offer it). The publishers'
 offered QoS profiles are stored in the bag. Log time = the node clock at receive (int ns; lab
-time with ``use_sim_time``).
+time with ``use_sim_time``; what arrives before the first ``/clock`` is logged at the first lab
+time, in arrival order, not at 0).
 
 Readiness: once subscribed to every lab topic it publishes the latched std_msgs/String
 ``/recorder/status`` = ``'recording <bag path>'`` and prints the same line on stdout.
@@ -14,7 +15,8 @@ Readiness: once subscribed to every lab topic it publishes the latched std_msgs/
 SIGINT and SIGTERM close the bag cleanly (MCAP summary + metadata.yaml) after draining the
 messages already received, and print per-topic counts (received, written).
 
-Usage: ``recorder [-o DIR] [--all | --topics T ...] [--exclude-regex R] [--ros-args ...]``
+Usage: ``recorder [-o DIR] [--all | --topics T ...] [-e R] [-x R] [-b BYTES] [-d S]
+[--compression-format zstd] [--use-sim-time] [--ros-args ...]`` (see :func:`add_arguments`).
 """
 
 from __future__ import annotations
@@ -57,7 +59,8 @@ from inertia_lab.ros import qos as lab_qos  # noqa: E402
 from inertia_lab.topics import TOPICS  # noqa: E402
 
 __all__ = ['COUNTS_SERVICE', 'DISCOVERY_PERIOD_S', 'MATCHED_SERVICE', 'NODE_NAME', 'STATUS_TOPIC',
-           'Recorder', 'default_output', 'main', 'parse_args', 'qos_to_bag',
+           'Recorder', 'add_arguments', 'check_arguments', 'default_output', 'main', 'parse_args',
+           'qos_to_bag', 'record',
            'recorder_subscribed']
 
 NODE_NAME = 'recorder'
@@ -97,9 +100,10 @@ def default_output(now: datetime.datetime | None = None) -> Path:
     return Path('bags') / now.strftime('inertia_lab_%Y%m%d_%H%M%S')
 
 
-def parse_args(argv: Sequence[str]) -> argparse.Namespace:
-    """Parse the recorder's own arguments (ROS arguments removed, no program name)."""
-    parser = _Parser(prog='recorder', description='Record lab topics into a rosbag2 MCAP bag.')
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the recorder's options to ``parser`` (the node's and ``bag record``'s)."""
+    from inertia_lab.bag.writer import COMPRESSIONS
+    from inertia_lab.cli.argtypes import non_negative_float, non_negative_int
     parser.add_argument('-o', '--output', type=Path, default=None,
                         help='bag directory to create (must not exist); default '
                              'bags/inertia_lab_YYYYmmdd_HHMMSS')
@@ -109,32 +113,57 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
                           'and every further discovered topic except those two)')
     sel.add_argument('--topics', nargs='+', metavar='T', default=None,
                      help='record only these topics')
-    parser.add_argument('-e', '--exclude-regex', metavar='R', default=None,
-                        help='do not record topics whose name matches R (re.search)')
-    parser.add_argument('--regex', metavar='R', default=None,
+    parser.add_argument('-e', '--regex', metavar='R', default=None,
                         help='record only topics whose name matches R (re.search)')
-    args = parser.parse_args(list(argv))
-    args.include = None
-    if args.regex is not None:
-        try:
-            args.include = re.compile(args.regex)
-        except re.error as exc:
-            parser.error(f'--regex {args.regex!r}: {exc}')
-    if args.exclude_regex is not None:
-        try:
-            args.exclude = re.compile(args.exclude_regex)
-        except re.error as exc:
-            parser.error(f'--exclude-regex {args.exclude_regex!r}: {exc}')
-    else:
-        args.exclude = None
+    parser.add_argument('-x', '--exclude-regex', metavar='R', default=None,
+                        help='do not record topics whose name matches R (re.search)')
+    parser.add_argument('-b', '--max-bag-size', type=non_negative_int, default=0,
+                        metavar='BYTES',
+                        help='start a new file of the bag once the current one is this big '
+                             '(bytes; 0 = no split, else at least 4096)')
+    parser.add_argument('-d', '--max-bag-duration', type=non_negative_float, default=0.0,
+                        metavar='S',
+                        help='start a new file of the bag every S seconds of log time '
+                             '(0 = no split)')
+    parser.add_argument('--compression-format', choices=COMPRESSIONS, default='none',
+                        help='compress each MCAP chunk (zstd, as rosbag2\'s MCAP storage '
+                             'presets do; the files stay .mcap)')
+    parser.add_argument('--use-sim-time', action='store_true',
+                        help='log time from /clock (lab time); same as '
+                             '--ros-args -p use_sim_time:=true')
+
+
+def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Validate the options of :func:`add_arguments` (``parser.error`` on a bad one)."""
+    from inertia_lab.bag.writer import MIN_SPLIT_SIZE
+    args.include = args.exclude = None
+    for name in ('regex', 'exclude_regex'):
+        text = getattr(args, name)
+        if text is not None:
+            try:
+                pattern = re.compile(text)
+            except re.error as exc:
+                parser.error(f'--{name.replace("_", "-")} {text!r}: {exc}')
+            setattr(args, 'include' if name == 'regex' else 'exclude', pattern)
     if args.topics is not None:
         bad = [t for t in args.topics if not t.startswith('/')]
         if bad:
             parser.error('--topics: names must be absolute (start with /): ' + ' '.join(bad))
+    if 0 < args.max_bag_size < MIN_SPLIT_SIZE:
+        parser.error(f'--max-bag-size {args.max_bag_size}: must be 0 (no split) or at least '
+                     f'{MIN_SPLIT_SIZE} bytes')
     if args.output is None:
         args.output = default_output()
     if args.output.exists():
         parser.error(f'output {args.output} exists already; not overwriting it')
+
+
+def parse_args(argv: Sequence[str]) -> argparse.Namespace:
+    """Parse the recorder's own arguments (ROS arguments removed, no program name)."""
+    parser = _Parser(prog='recorder', description='Record lab topics into a rosbag2 MCAP bag.')
+    add_arguments(parser)
+    args = parser.parse_args(list(argv))
+    check_arguments(parser, args)
     return args
 
 
@@ -239,6 +268,9 @@ class Recorder:
         self.records: dict[str, _TopicRecord] = {}
         self._warned: set[str] = set()
         self.closing = False
+        self._sim_time = bool(node.get_parameter('use_sim_time').value)
+        #: (topic, data) received on use_sim_time before the first /clock.
+        self._early: list[tuple[str, bytes]] = []
         #: Received vs written counts and header-stamp gaps, stored in custom_data at close.
         self.loss = LossTracker(header_checker(default_typestore()))
         for item in TOPICS:
@@ -343,6 +375,27 @@ class Recorder:
         record = self.records[topic]
         record.received += 1
         stamp = self.node.get_clock().now().nanoseconds
+        if stamp == 0 and self._sim_time:
+            # On use_sim_time before the first /clock the node's time is 0: a message logged
+            # at 0 would sit decades before the rest of the bag (and a player would wait that
+            # long). Such messages (latched states, mostly) wait for the first lab time.
+            self._early.append((topic, data))
+            return
+        if self._early:
+            self.flush_early(stamp)
+        self._write(record, data, stamp)
+
+    def flush_early(self, stamp: int | None = None) -> None:
+        """Write the messages received before the first /clock, logged at ``stamp`` (default:
+        the node's time now), in the order they came."""
+        early, self._early = self._early, []
+        if stamp is None:
+            stamp = self.node.get_clock().now().nanoseconds
+        for topic, data in early:
+            self._write(self.records[topic], data, stamp)
+
+    def _write(self, record: _TopicRecord, data: bytes, stamp: int) -> None:
+        topic = record.name
         if record.offered is None:
             try:
                 record.offered = self._offered(record)
@@ -425,13 +478,22 @@ def main(args: Sequence[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - rclpy's UnknownROSArgsError and kin
         print(f'ERROR: bad --ros-args: {str(exc).splitlines()[0]}', file=sys.stderr)
         return 1
-    options = parse_args(own_args)
+    return record(parse_args(own_args), argv)
+
+
+def record(options: argparse.Namespace, argv: Sequence[str]) -> int:
+    """Record with checked ``options`` (:func:`check_arguments`); ``argv`` goes to rclpy."""
+    argv = list(argv)
+    if options.use_sim_time:
+        argv += ['--ros-args', '-p', 'use_sim_time:=true']
     selection = _Selection(
         lab_only_listed=tuple(options.topics) if options.topics is not None else None,
         include_infra=bool(options.all), exclude=options.exclude,
         include=options.include)
-    writer = BagWriter(options.output)
     try:
+        writer = BagWriter(options.output, compression=options.compression_format,
+                           max_bag_size=options.max_bag_size,
+                           max_bag_duration_ns=round(options.max_bag_duration * 1e9))
         writer.open()
     except BagError as exc:
         print(f'ERROR: {exc}', file=sys.stderr)
@@ -471,6 +533,7 @@ def main(args: Sequence[str] | None = None) -> int:
         close_error: BagError | None = None
         try:
             if recorder is not None:
+                recorder.flush_early()
                 recorder.store_loss_counters()
             writer.close()
         except BagError as exc:

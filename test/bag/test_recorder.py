@@ -165,3 +165,51 @@ def test_recorder_bad_ros_args(tmp_path: Path) -> None:
                            '--bogus'], capture_output=True, timeout=30)
     assert proc.returncode == 1 and proc.stderr.startswith(b'ERROR: ')
     assert not (tmp_path / 'b').exists()
+
+
+def test_on_sim_time_what_comes_before_the_first_clock_is_logged_at_the_first_lab_time(
+        ros: tuple[Context, Node], tmp_path: Path) -> None:
+    from rosgraph_msgs.msg import Clock
+
+    from inertia_lab.ros.qos import CLOCK
+    context, node = ros
+    gear = node.create_publisher(String, GEAR_TOPIC, LATCHED)
+    clock = node.create_publisher(Clock, '/clock', CLOCK)
+    gear.publish(String(data='III'))  # latched, before the recorder exists and before /clock
+    out = tmp_path / 'bag'
+    proc = subprocess.Popen([*_recorder_cmd(), '-o', str(out), '--topics', GEAR_TOPIC,
+                             '--use-sim-time'], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env=os.environ.copy())
+    lab_ns = 5_000 * 1_000_000_000
+    try:
+        _wait_for_line(proc, b'recording ', 15.0)
+        deadline = time.monotonic() + 10.0
+        while not (recorder_subscribed(node, [GEAR_TOPIC]) and clock.get_subscription_count()):
+            assert time.monotonic() < deadline, 'recorder never subscribed'
+            time.sleep(0.05)
+        time.sleep(0.5)                          # the latched state arrives, at time 0
+        for k in range(20):
+            msg = Clock()
+            msg.clock.sec, msg.clock.nanosec = divmod(lab_ns + k * 10_000_000, 1_000_000_000)
+            clock.publish(msg)
+            time.sleep(0.01)
+        gear.publish(String(data='IV'))
+        time.sleep(0.5)
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+        node.destroy_publisher(gear)
+        node.destroy_publisher(clock)
+    assert proc.returncode == 0, stderr.decode()[-2000:]
+    got = [(store_string(m.data), m.log_time_ns) for m in read_messages(out)]
+    assert [g for g, _ in got] == ['III', 'IV']
+    assert all(lab_ns <= t <= lab_ns + 10**9 for _, t in got), got
+    assert got[0][1] <= got[1][1]
+
+
+def store_string(data: bytes) -> str:
+    store = default_typestore()
+    return store.deserialize_cdr(data, 'std_msgs/msg/String').data

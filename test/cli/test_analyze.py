@@ -23,12 +23,13 @@ ROOT = Path(__file__).resolve().parents[2]
 NS = 1_000_000_000
 
 
-def _bag(path: Path) -> Path:
+def _bag(path: Path, *, close: bool = True, **writer_options) -> Path:
     ts = default_typestore()
     JS, Header, Time = (ts.types[t] for t in (
         'sensor_msgs/msg/JointState', 'std_msgs/msg/Header', 'builtin_interfaces/msg/Time'))
     d = make_drop('IV', noise_counts=0.1, seed=2)
-    with BagWriter(path) as bag:
+    bag = BagWriter(path, **writer_options).open()
+    try:
         t0 = int(d.stamps[0])
         bag.write('/transmission/gear', 'std_msgs/msg/String', t0 - 1,
                   ts.serialize_cdr(ts.types['std_msgs/msg/String'](data='IV'),
@@ -42,6 +43,9 @@ def _bag(path: Path) -> Path:
                    effort=np.array([math.nan]))
             bag.write('/drive_wheel/joint_states', 'sensor_msgs/msg/JointState', s,
                       ts.serialize_cdr(m, 'sensor_msgs/msg/JointState'))
+    finally:
+        if close:
+            bag.close()
     return path
 
 
@@ -70,6 +74,26 @@ def test_analyze_finds_the_drop_and_prints_json_and_tables(tmp_path: Path, capsy
     assert out['gravitational']['runs'][0]['i_echiv_kg_m2'] == run['i_echiv_kg_m2']
     assert main(['analyze', str(bag), '--truth']) == 0
     assert 'Table 3 analogue' in capsys.readouterr().out
+
+
+def test_split_compressed_and_recovered_bags_analyse_as_the_plain_one(tmp_path: Path) -> None:
+    from inertia_lab.bag.recover import recover_bag
+    config = ROOT / 'config' / 'lab.yaml'
+
+    def inertia(bag: Path) -> float:
+        (run,) = analyze_bag(bag, config)['gravitational']['runs']
+        assert run['valid']
+        return run['i_echiv_kg_m2']
+
+    plain = inertia(_bag(tmp_path / 'plain'))
+    split = _bag(tmp_path / 'split', max_bag_size=8192, compression='zstd')
+    assert len(list(split.glob('*.mcap'))) >= 3
+    assert inertia(split) == plain
+    # SIGKILL after the run's last sample: the open chunk (the end of the run-down) is lost
+    # unless a split closed the file; with splits, recovery keeps all the closed files.
+    killed = _bag(tmp_path / 'killed', close=False, max_bag_size=64_000)
+    print(recover_bag(killed))
+    assert inertia(killed) == pytest.approx(plain, rel=0.02)
 
 
 def test_a_missing_bag_is_one_error_line_and_exit_1(tmp_path: Path, capsys) -> None:

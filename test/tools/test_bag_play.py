@@ -43,17 +43,54 @@ def _joint_state(i: int) -> bytes:
                 effort=np.array([0.0]))
 
 
+def _write_events(writer: BagWriter) -> None:
+    events = [(t, 0, '/state', 'std_msgs/msg/String', _cdr('std_msgs/msg/String', data=s),
+               [make_qos(transient_local=True, depth=1)]) for t, s in STATES]
+    events += [(i * 10_000_000, 1, '/data', 'sensor_msgs/msg/JointState', _joint_state(i),
+                [make_qos(depth=100)]) for i in range(N_DATA)]
+    for t, _k, topic, msgtype, data, qos in sorted(events, key=lambda e: (e[0], e[1])):
+        writer.write(topic, msgtype, T0 + t, data, qos)
+
+
 @pytest.fixture(scope='module')
 def bag(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp('play') / 'bag'
     with BagWriter(path) as writer:
-        events = [(t, 0, '/state', 'std_msgs/msg/String', _cdr('std_msgs/msg/String', data=s),
-                   [make_qos(transient_local=True, depth=1)]) for t, s in STATES]
-        events += [(i * 10_000_000, 1, '/data', 'sensor_msgs/msg/JointState', _joint_state(i),
-                    [make_qos(depth=100)]) for i in range(N_DATA)]
-        for t, _k, topic, msgtype, data, qos in sorted(events, key=lambda e: (e[0], e[1])):
-            writer.write(topic, msgtype, T0 + t, data, qos)
+        _write_events(writer)
     return path
+
+
+def _split_compressed(root: Path) -> Path:
+    with BagWriter(root / 'split', max_bag_duration_ns=100_000_000,
+                   compression='zstd') as writer:
+        _write_events(writer)
+    assert len(writer.files) >= 2
+    return writer.path
+
+
+def _recovered(root: Path) -> Path:
+    from inertia_lab.bag.recover import recover_bag
+    writer = BagWriter(root / 'killed', max_bag_size=4096).open()
+    _write_events(writer)
+    writer._finish_file()           # noqa: SLF001 - the closed files are whole ...
+    writer._start_file()            # noqa: SLF001 - ... and the last is cut (as by SIGKILL)
+    assert 'recovered' in recover_bag(writer.path)
+    return writer.path
+
+
+@pytest.mark.parametrize('make', [_split_compressed, _recovered])
+def test_split_compressed_and_recovered_bags_play_whole(ros_node, tmp_path, make):
+    path = make(tmp_path)
+    col = Collector(ros_node, {'/data': (JointState, STREAM_SUB),
+                               '/state': (String, LATCHED_SUB)})
+    try:
+        code, out, err = _play(str(path), '--rate', '4')
+        assert code == 0, err
+        assert [m.position[0] for m in col.wait('/data', N_DATA)] == \
+            [float(i) for i in range(N_DATA)]
+        assert [m.data for m in col.wait('/state', 3)] == ['s0', 's1', 's2']
+    finally:
+        col.close()
 
 
 class Collector:

@@ -94,12 +94,13 @@ def test_record_then_info_shows_received_written_and_stamp_gaps_and_recover_afte
     assert f'received {sent:>8}  written {sent:>8}' in line
     assert 'stamp gaps    1 (~3 missing' in line
 
-    # the killed recorder: no metadata, no summary -> info refuses, recover repairs
+    # the killed recorder: metadata.yaml of the open bag, no MCAP summary -> info refuses
+    # (the file does not hold what metadata.yaml says), recover repairs
     code, _, err = finish(start('bag', 'info', str(kill_dir)))
     assert code == 1 and err.startswith('ERROR:') and 'Traceback' not in err
     code, out, err = finish(start('bag', 'recover', str(kill_dir)))
     assert code == 0, err
-    assert (kill_dir / f'{kill_dir.name}.mcap.orig').is_file()
+    assert (kill_dir / f'{kill_dir.name}_0.mcap.orig').is_file()
     info = read_info(kill_dir)
     n = info.counts['/rec/big']
     assert 1000 <= n <= N_BIG                     # every complete 1 MiB chunk (≈1040 each)
@@ -109,3 +110,36 @@ def test_record_then_info_shows_received_written_and_stamp_gaps_and_recover_afte
     assert [int(d[8:14]) for d in got] == list(range(n))
     code, out, _ = finish(start('bag', 'info', str(kill_dir)))
     assert code == 0 and f'Count: {n}' in out
+
+
+def test_record_splits_by_duration_compresses_and_keeps_metadata_current(ros_node, tmp_path):
+    out_dir = tmp_path / 'split'
+    recording = start('bag', 'record', '-o', str(out_dir), '--topics', '/rec/split',
+                      '--max-bag-duration', '0.5', '--compression-format', 'zstd')
+    pub = ros_node.create_publisher(String, '/rec/split', SENSOR_STREAM)
+    try:
+        _wait_line(recording, 'recording')
+        _wait_subscribed(ros_node, '/rec/split')
+        assert (out_dir / 'metadata.yaml').is_file()          # written at open
+        time.sleep(0.3)
+        for i in range(40):
+            pub.publish(String(data=f'{i:03d}' + 'z' * 2000))
+            time.sleep(0.04)
+        assert pub.wait_for_all_acked(Duration(seconds=10))
+        time.sleep(0.3)
+        # split files are named in metadata.yaml while the recording still runs
+        assert 'split_1.mcap' in (out_dir / 'metadata.yaml').read_text()
+        os.killpg(recording.pid, signal.SIGINT)
+        code, _, err = finish(recording, 20)
+        assert code == 0, err
+    finally:
+        if recording.poll() is None:
+            os.killpg(recording.pid, signal.SIGKILL)
+            recording.communicate()
+        ros_node.destroy_publisher(pub)
+    info = read_info(out_dir)
+    assert len(info.files) >= 3 and info.counts['/rec/split'] == 40
+    assert [m.data[8:11] for m in read_messages(out_dir)] == [b'%03d' % i for i in range(40)]
+    assert sum(f.stat().st_size for f in info.files) < 40 * 2000 / 4   # zstd chunks
+    code, out, err = finish(start('bag', 'info', str(out_dir)))
+    assert code == 0 and 'split_0.mcap' in out and 'split_2.mcap' in out, err
