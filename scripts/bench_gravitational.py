@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -135,7 +137,7 @@ def write_bag(path: Path, msgs: list[tuple[str, object]]) -> int:
 
 
 LIVE_ENV = {'ROS_DOMAIN_ID': '95', 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-            'AMENT_PREFIX_PATH': '/tmp/venv'}
+            'AMENT_PREFIX_PATH': os.environ.get('AMENT_PREFIX_PATH', sys.prefix)}
 
 
 def live_rate(rate_hz: float, seconds: float, log_dir: Path) -> tuple[int, int]:

@@ -61,12 +61,32 @@ class LossTracker:
         """Count one received message (and whether it was written)."""
         self.received[topic] = self.received.get(topic, 0) + 1
         self.written[topic] = self.written.get(topic, 0) + (1 if written else 0)
+        sink = self.stamp_sink(topic, msgtype)
+        if sink is not None:
+            sink(data)
+
+    def stamp_sink(self, topic: str, msgtype: str) -> Callable[[bytes], None] | None:
+        """A function keeping the header stamp of one raw message of ``topic``, or None if
+        ``msgtype`` has no header (for a per-message hot path: look it up once per topic;
+        the counts are then set with :meth:`set_counts`)."""
         header = self._header.get(msgtype)
         if header is None:
             header = self._header[msgtype] = bool(self._has_header(msgtype))
-        if header and len(data) >= 12:
-            sec, nsec = _STAMP.unpack_from(data, 4)
-            self.stamps.setdefault(topic, array('q')).append(sec * 1_000_000_000 + nsec)
+        if not header:
+            return None
+        append = self.stamps.setdefault(topic, array('q')).append
+        unpack = _STAMP.unpack_from
+
+        def keep(data: bytes) -> None:
+            if len(data) >= 12:
+                sec, nsec = unpack(data, 4)
+                append(sec * 1_000_000_000 + nsec)
+        return keep
+
+    def set_counts(self, topic: str, received: int, written: int) -> None:
+        """Set the received / written counts of ``topic`` (instead of :meth:`on_message`)."""
+        self.received[topic] = int(received)
+        self.written[topic] = int(written)
 
     def summary(self) -> dict[str, dict[str, int]]:
         """Topic → ``received``, ``written`` and (with header stamps) ``gaps``, ``missing``,

@@ -2,8 +2,8 @@
 
 The core is free of rclpy: bytes in, bytes out. It writes a rosbag2 v9 bag directory with MCAP
 storage (profile ``ros2``, ``ros2msg`` schemas, ``cdr`` encoding, the publishers' offered QoS in
-each channel's ``offered_qos_profiles``) through the ``mcap`` library, so that ``ros2 bag``,
-rosbags, the ``mcap`` library and Foxglove can all read it.
+each channel's ``offered_qos_profiles``) through :mod:`inertia_lab.bag.mcap_file`, so that
+``ros2 bag``, rosbags, the ``mcap`` library and Foxglove can all read it.
 
 Like ``ros2 bag record`` it can split the bag into files ``<name>_0.mcap``, ``<name>_1.mcap``, …
 by size (``max_bag_size``, bytes) and by duration (``max_bag_duration_ns``), compress each MCAP
@@ -26,14 +26,13 @@ from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
-from mcap.writer import CompressionType
-from mcap.writer import Writer as McapWriter
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
                                 QosReliability, QosTime)
 from rosbags.rosbag2.metadata import dump_qos_v9
 from rosbags.typesys import Stores, get_typestore
 from ruamel.yaml import YAML
 
+from inertia_lab.bag.mcap_file import McapFile
 from inertia_lab.errors import BagError
 
 if TYPE_CHECKING:
@@ -133,7 +132,7 @@ class _File:
 
     path: Path
     stream: _DirectFile
-    mcap: McapWriter
+    mcap: McapFile
     schema_ids: dict[str, int] = field(default_factory=dict)
     channel_ids: dict[str, int] = field(default_factory=dict)
     count: int = 0
@@ -252,10 +251,8 @@ class BagWriter:
             stream = _DirectFile(path)
         except OSError as exc:
             raise BagError(f'cannot create {path}: {exc}') from None
-        mcap = McapWriter(stream, chunk_size=self._chunk_size,
-                          compression=(CompressionType.ZSTD if self.compression == 'zstd'
-                                       else CompressionType.NONE))
-        mcap.start(profile='ros2', library='inertia_lab')
+        mcap = McapFile(stream, chunk_size=self._chunk_size,
+                        compression='zstd' if self.compression == 'zstd' else '')
         self._file = _File(path, stream, mcap)
         for topic in self._topics.values():
             self._register(topic)
@@ -290,10 +287,9 @@ class BagWriter:
         assert file is not None
         schema_id = file.schema_ids.get(topic.msgtype)
         if schema_id is None:
-            schema_id = file.mcap.register_schema(topic.msgtype, 'ros2msg',
-                                                  topic.msgdef.encode())
+            schema_id = file.mcap.add_schema(topic.msgtype, 'ros2msg', topic.msgdef.encode())
             file.schema_ids[topic.msgtype] = schema_id
-        file.channel_ids[topic.name] = file.mcap.register_channel(
+        file.channel_ids[topic.name] = file.mcap.add_channel(
             topic.name, 'cdr', schema_id,
             {'offered_qos_profiles': _yaml_text(dump_qos_v9(topic.offered)).strip(),
              'topic_type_hash': topic.digest})
@@ -387,8 +383,7 @@ class BagWriter:
             file = self._file
             assert file is not None
         try:
-            file.mcap.add_message(file.channel_ids[topic], log_time_ns, bytes(data),
-                                  log_time_ns)
+            file.mcap.add_message(file.channel_ids[topic], log_time_ns, data)
         except (OSError, ValueError) as exc:
             raise BagError(f'cannot write {topic} to bag {self.path}: {exc}') from None
         if file.start_ns is None or log_time_ns < file.start_ns:

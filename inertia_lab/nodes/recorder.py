@@ -56,10 +56,12 @@ from inertia_lab.bag.loss import LossTracker, header_checker  # noqa: E402
 from inertia_lab.bag.writer import BagWriter, default_typestore  # noqa: E402
 from inertia_lab.errors import BagError  # noqa: E402
 from inertia_lab.ros import qos as lab_qos  # noqa: E402
+from inertia_lab.ros.stamps import clock_reader  # noqa: E402
 from inertia_lab.topics import TOPICS  # noqa: E402
 
 __all__ = ['COUNTS_SERVICE', 'DISCOVERY_PERIOD_S', 'MATCHED_SERVICE', 'NODE_NAME', 'STATUS_TOPIC',
-           'Recorder', 'add_arguments', 'check_arguments', 'default_output', 'main', 'parse_args',
+           'Recorder', 'add_arguments', 'check_arguments', 'default_output', 'main',
+           'make_executor', 'parse_args',
            'qos_to_bag', 'record',
            'recorder_subscribed']
 
@@ -233,6 +235,8 @@ class _TopicRecord:
     written: int = 0
     offered: list[Qos] | None = None
     errors: int = 0
+    #: Keeps the header stamp of a written message (None: the type has no header).
+    keep_stamp: Callable[[bytes], None] | None = None
 
 
 @dataclass
@@ -269,8 +273,9 @@ class Recorder:
         self._warned: set[str] = set()
         self.closing = False
         self._sim_time = bool(node.get_parameter('use_sim_time').value)
-        #: (topic, data) received on use_sim_time before the first /clock.
-        self._early: list[tuple[str, bytes]] = []
+        self._now_ns = clock_reader(node.get_clock())
+        #: (record, data) received on use_sim_time before the first /clock.
+        self._early: list[tuple[_TopicRecord, bytes]] = []
         #: Received vs written counts and header-stamp gaps, stored in custom_data at close.
         self.loss = LossTracker(header_checker(default_typestore()))
         for item in TOPICS:
@@ -322,15 +327,18 @@ class Recorder:
         except ValueError as exc:
             self._warn_once(name, f'not recording {name}: {exc}')
             return False
-        callback: Callable[[bytes], None] = (lambda data, topic=name: self._on_message(
-            topic, data))
-        sub = self.node.create_subscription(cls, name, callback, qos, raw=True)
-        old = self.records.get(name)
+        record = self.records.get(name)
+        old = record.subscription if record is not None else None
+        if record is None:
+            record = _TopicRecord(name, msgtype, qos, None,
+                                  keep_stamp=self.loss.stamp_sink(name, msgtype))
+        callback: Callable[[bytes], None] = (
+            lambda data, on=self._on_message, r=record: on(r, data))
+        record.subscription = self.node.create_subscription(cls, name, callback, qos, raw=True)
+        record.qos = qos
+        self.records[name] = record
         if old is not None:
-            self.node.destroy_subscription(old.subscription)
-            old.subscription, old.qos = sub, qos
-        else:
-            self.records[name] = _TopicRecord(name, msgtype, qos, sub)
+            self.node.destroy_subscription(old)
         return True
 
     def _warn_once(self, key: str, text: str) -> None:
@@ -371,15 +379,15 @@ class Recorder:
             return [qos_to_bag(info.qos_profile) for info in infos]
         return [qos_to_bag(record.qos)]
 
-    def _on_message(self, topic: str, data: bytes) -> None:
-        record = self.records[topic]
+    def _on_message(self, record: _TopicRecord, data: bytes) -> None:
+        # the hot path: one call per message received
         record.received += 1
-        stamp = self.node.get_clock().now().nanoseconds
+        stamp = self._now_ns()
         if stamp == 0 and self._sim_time:
             # On use_sim_time before the first /clock the node's time is 0: a message logged
             # at 0 would sit decades before the rest of the bag (and a player would wait that
             # long). Such messages (latched states, mostly) wait for the first lab time.
-            self._early.append((topic, data))
+            self._early.append((record, data))
             return
         if self._early:
             self.flush_early(stamp)
@@ -390,34 +398,35 @@ class Recorder:
         the node's time now), in the order they came."""
         early, self._early = self._early, []
         if stamp is None:
-            stamp = self.node.get_clock().now().nanoseconds
-        for topic, data in early:
-            self._write(self.records[topic], data, stamp)
+            stamp = self._now_ns()
+        for record, data in early:
+            self._write(record, data, stamp)
 
     def _write(self, record: _TopicRecord, data: bytes, stamp: int) -> None:
-        topic = record.name
         if record.offered is None:
-            try:
-                record.offered = self._offered(record)
-            except Exception as exc:  # noqa: BLE001 - never lose the message for metadata
-                self._warn_once(f'qos:{topic}', f'{topic}: offered QoS unknown ({exc})')
-                record.offered = [qos_to_bag(record.qos)]
+            record.offered = self._offered_or_own(record)
         try:
-            self.writer.write(topic, record.msgtype, stamp, data, record.offered)
+            self.writer.write(record.name, record.msgtype, stamp, data, record.offered)
         except BagError as exc:
             record.errors += 1
-            self._warn_once(f'write:{topic}', f'{exc}')
-            self.loss.on_message(topic, record.msgtype, data, False)
+            self._warn_once(f'write:{record.name}', f'{exc}')
             return
         record.written += 1
-        self.loss.on_message(topic, record.msgtype, data, True)
+        if record.keep_stamp is not None:
+            record.keep_stamp(data)
+
+    def _offered_or_own(self, record: _TopicRecord) -> list[Qos]:
+        try:
+            return self._offered(record)
+        except Exception as exc:  # noqa: BLE001 - never lose the message for metadata
+            self._warn_once(f'qos:{record.name}', f'{record.name}: offered QoS unknown ({exc})')
+            return [qos_to_bag(record.qos)]
 
     def store_loss_counters(self) -> None:
         """Put the loss counters into the bag's custom_data (call before closing it)."""
         if self.writer.is_open:
             for name, record in self.records.items():
-                self.loss.received.setdefault(name, record.received)
-                self.loss.written.setdefault(name, record.written)
+                self.loss.set_counts(name, record.received, record.written)
             self.writer.set_custom_data(LOSS_KEY, json.dumps(self.loss.summary()))
 
     @property
@@ -462,7 +471,8 @@ def recorder_subscribed(node: Node, topics: Sequence[str] | None = None,
     return True
 
 
-def _make_executor() -> Any:
+def make_executor() -> Any:
+    """rclpy's EventsExecutor where it works, else the SingleThreadedExecutor."""
     try:
         from rclpy.experimental import EventsExecutor
         return EventsExecutor()
@@ -519,7 +529,7 @@ def record(options: argparse.Namespace, argv: Sequence[str]) -> int:
     try:
         node = Node(NODE_NAME)
         recorder = Recorder(node, writer, selection)
-        executor = _make_executor()
+        executor = make_executor()
         executor.add_node(node)
         recorder.announce()
         while not stop.is_set() and rclpy.ok():
