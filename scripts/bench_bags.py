@@ -5,7 +5,8 @@
    (as the RS-38 encoder does, the lab's sensor-stream QoS: reliable, depth 50000) on
    ``/bench/js`` at each rate of ``--rates`` for ``--seconds`` s, to one subscriber process at a
    time: the lab's ``recorder`` (``--topics /bench/js``, writing a bag) and a bare subscriber
-   (``raw=True``, the same executor loop, counting only). After each step the subscriber gets
+   (``raw=True``, the same executor and loop, :func:`inertia_lab.ros.runner.spin_turn`, counting
+   only). After each step the subscriber gets
    ``--drain`` s, then SIGINT; it prints what it received. A step is lossless when every message
    published was received (and, for the recorder, written). Then a burst of ``--burst``
    messages published as fast as this process can: each subscriber's CPU time per message
@@ -57,7 +58,7 @@ def child_subscriber() -> int:
     from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import JointState
 
-    from inertia_lab.nodes.recorder import make_executor
+    from inertia_lab.ros.runner import make_executor, spin_turn
     from inertia_lab.ros.qos import SENSOR_STREAM
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())
@@ -73,7 +74,7 @@ def child_subscriber() -> int:
     executor.add_node(node)
     print('subscribed', flush=True)
     while not stop.is_set():
-        executor.spin_once(timeout_sec=0.1)
+        spin_turn(executor, 0.1)
     span = (times[-1] - times[0]) * 1e-9 if len(times) > 1 else 0.0
     print(f'received {len(times)} rate {(len(times) - 1) / span if span else 0.0:.0f}',
           flush=True)

@@ -43,7 +43,7 @@ from typing import Any, NoReturn  # noqa: E402
 
 import rclpy  # noqa: E402
 from rclpy.duration import Duration, Infinite  # noqa: E402
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
+from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
@@ -56,12 +56,13 @@ from inertia_lab.bag.loss import LossTracker, header_checker  # noqa: E402
 from inertia_lab.bag.writer import BagWriter, default_typestore  # noqa: E402
 from inertia_lab.errors import BagError  # noqa: E402
 from inertia_lab.ros import qos as lab_qos  # noqa: E402
+from inertia_lab.ros.runner import make_executor, spin_turn  # noqa: E402
 from inertia_lab.ros.stamps import clock_reader  # noqa: E402
 from inertia_lab.topics import TOPICS  # noqa: E402
 
 __all__ = ['COUNTS_SERVICE', 'DISCOVERY_PERIOD_S', 'MATCHED_SERVICE', 'NODE_NAME', 'STATUS_TOPIC',
            'Recorder', 'add_arguments', 'check_arguments', 'default_output', 'main',
-           'make_executor', 'parse_args',
+           'parse_args',
            'qos_to_bag', 'record',
            'recorder_subscribed']
 
@@ -471,15 +472,6 @@ def recorder_subscribed(node: Node, topics: Sequence[str] | None = None,
     return True
 
 
-def make_executor() -> Any:
-    """rclpy's EventsExecutor where it works, else the SingleThreadedExecutor."""
-    try:
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor()
-    except Exception:  # noqa: BLE001 - any failure: the portable executor
-        return SingleThreadedExecutor()
-
-
 def main(args: Sequence[str] | None = None) -> int:
     """Entry point of ``recorder``; returns the exit code (0, or 1 with ``ERROR:``)."""
     argv = list(sys.argv if args is None else args)
@@ -533,7 +525,7 @@ def record(options: argparse.Namespace, argv: Sequence[str]) -> int:
         executor.add_node(node)
         recorder.announce()
         while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=_SPIN_S)
+            spin_turn(executor, _SPIN_S)
         _drain(executor, recorder)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -90,6 +90,24 @@ def spin(executor) -> None:  # type: ignore[no-untyped-def]
             break
 
 
+def spin_turn(executor: Any, timeout_s: float) -> None:
+    """Handle callbacks for ``timeout_s`` seconds (a loop's turn between two checks of its
+    stop condition).
+
+    With the EventsExecutor one turn is one ``spin_until_future_complete`` on a future that
+    never completes: its C++ loop handles every event of the turn, where ``spin_once`` would
+    cross into Python once per event (measured: about 1.3 calls per message at 20 kHz); it
+    returns at the timeout and sleeps meanwhile (0.07 s of CPU in 3 s idle). Other executors:
+    ``spin_once``.
+    """
+    # rclpy.experimental.EventsExecutor is a factory function; the class is pybind11's
+    if type(executor).__name__ == 'EventsExecutor':
+        from rclpy.task import Future
+        executor.spin_until_future_complete(Future(), timeout_sec=timeout_s)
+    else:
+        executor.spin_once(timeout_sec=timeout_s)
+
+
 @contextmanager
 def spin_in_thread(executor: Any, period_s: float = 0.05) -> Iterator[None]:
     """Spin ``executor`` in a background thread for the duration of the ``with`` block (a
@@ -114,7 +132,7 @@ def spin_in_thread(executor: Any, period_s: float = 0.05) -> Iterator[None]:
         thread.join(timeout=2.0)
 
 
-def make_executor() -> object:
+def make_executor() -> Any:
     """The EventsExecutor (≈3x the throughput of the default one) unless
     ``INERTIA_LAB_EXECUTOR=single`` asks for the SingleThreadedExecutor."""
     import os
