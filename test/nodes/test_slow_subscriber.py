@@ -1,0 +1,69 @@
+"""A slow subscriber does not stall the simulators: the encoder and the IMU publish every
+sample due on lab time while a subscriber that takes 20 ms per message falls behind (it loses
+on its own side: reliable, depth 10)."""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Imu, JointState
+
+from inertia_lab.cli.launch import ProcessGroup
+from inertia_lab.cli.operator import operator_session
+from inertia_lab.cli.summary import published_counts
+
+ROOT = Path(__file__).resolve().parents[2]
+PARAMS = ROOT / 'config' / 'lab.yaml'
+LAB_S = 3.0
+
+
+@pytest.mark.parametrize(('simulator', 'topic', 'cls', 'rate'), [
+    ('rs38_encoder', '/drive_wheel/joint_states', JointState, 500.0),
+    ('gx1_imu', '/pendulum/imu/data', Imu, 200.0),
+])
+def test_a_slow_subscriber_does_not_slow_the_simulator(tmp_path: Path, simulator: str,
+                                                       topic: str, cls: type,
+                                                       rate: float) -> None:
+    group = ProcessGroup(tmp_path, os.environ)
+    got = [0]
+    lock = threading.Lock()
+
+    def slow(_data: bytes) -> None:
+        time.sleep(0.02)
+        with lock:
+            got[0] += 1
+
+    try:
+        group.start('lab_clock', 'inertia_lab.nodes.lab_clock',
+                    ['--ros-args', '--params-file', str(PARAMS), '-p', 'speed_factor:=1.0',
+                     '-p', 'start_paused:=true'])
+        group.start(simulator, f'inertia_lab.nodes.{simulator}',
+                    ['--ros-args', '--params-file', str(PARAMS), '-p', 'use_sim_time:=true',
+                     '-p', f'sample_rate_hz:={rate!r}'])
+        with operator_session(use_sim_time=True, wall_timeout_s=30.0) as op:
+            op.create_subscription(cls, topic, slow, QoSProfile(
+                depth=10, reliability=ReliabilityPolicy.RELIABLE), raw=True)
+            op.wait_for('the simulator to publish', lambda: bool(
+                op.get_publishers_info_by_topic(topic)))
+            time.sleep(1.0)
+            assert op.call_trigger('/lab_clock/start')[0]
+            t0 = op.now_s()
+            while op.now_s() - t0 < LAB_S:
+                time.sleep(0.05)
+            op.call_trigger('/lab_clock/pause')
+            lab_s = op.now_s() - t0
+            time.sleep(0.5)
+            group.stop(simulator)
+            assert not group.failed()
+    finally:
+        group.stop_all([simulator, 'lab_clock'])
+    published = published_counts(tmp_path).get(topic, 0)
+    expected = rate * lab_s
+    assert published == pytest.approx(expected, rel=0.03, abs=3)   # every sample due
+    with lock:
+        assert got[0] < 0.5 * published          # the subscriber really was too slow
