@@ -84,7 +84,7 @@ def _compile(option: str, pattern: str | None) -> re.Pattern[str] | None:
         return None
     try:
         return re.compile(pattern)
-    except re.error as exc:
+    except (re.error, OverflowError, RecursionError) as exc:   # OverflowError: 'a{99999999999}'
         raise InertiaLabError(f'{option} {pattern!r}: {exc}') from None
 
 

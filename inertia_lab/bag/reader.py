@@ -31,6 +31,7 @@ from mcap.records import Channel, Schema
 from rosbags.interfaces import Qos
 from rosbags.rosbag2 import ReaderError
 from rosbags.rosbag2.metadata import parse_qos
+from rosbags.serde import SerdeError
 from ruamel.yaml import YAML
 from ruamel.yaml.error import YAMLError
 
@@ -40,11 +41,13 @@ from inertia_lab.errors import BagError
 if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
 
-__all__ = ['BagInfo', 'BagMessage', 'TopicInfo', 'bag_files', 'decode', 'natural_key', 'read_info',
-           'read_messages']
+__all__ = ['BagInfo', 'BagMessage', 'TopicInfo', 'bag_files', 'decode', 'natural_key',
+           'offered_qos', 'read_info', 'read_messages']
 
+#: What reading a corrupt MCAP file raises (OverflowError, MemoryError: a length field far
+#: beyond the file, which a read then tries to allocate).
 _CORRUPT = (McapError, struct.error, EOFError, OSError, ValueError, KeyError, IndexError,
-            zstandard.ZstdError)
+            zstandard.ZstdError, OverflowError, MemoryError)
 
 
 class BagMessage(NamedTuple):
@@ -101,8 +104,9 @@ def _load_metadata(path: Path) -> dict[str, Any] | None:
         info = doc['rosbag2_bagfile_information']
         if not isinstance(info, dict):
             raise TypeError('not a mapping')
-    except (YAMLError, OSError, KeyError, TypeError) as exc:
-        raise BagError(f'{meta}: not a rosbag2 metadata file ({exc})') from None
+    # ValueError: not UTF-8, or a scalar the YAML constructor cannot convert
+    except (YAMLError, OSError, KeyError, TypeError, ValueError, RecursionError) as exc:
+        raise BagError(f'{meta}: not a rosbag2 metadata file ({_reason(exc)})') from None
     return info
 
 
@@ -185,11 +189,27 @@ def _summary_info(path: Path, files: list[Path]) -> BagInfo:
 
 
 def _channel_qos(channel: Channel) -> tuple[Qos, ...]:
-    text = channel.metadata.get('offered_qos_profiles', '')
+    return offered_qos(channel.metadata.get('offered_qos_profiles', ''))
+
+
+def offered_qos(value: Any) -> tuple[Qos, ...]:
+    """The offered QoS profiles of a topic, from the YAML text of a channel's
+    ``offered_qos_profiles`` or the list of ``metadata.yaml``; ``()`` if they are
+    unreadable or not well typed (numbers where numbers belong)."""
     try:
-        return tuple(parse_qos(text))
-    except (ReaderError, KeyError, TypeError):
+        profiles = tuple(parse_qos(value))
+    except (ReaderError, KeyError, TypeError, AttributeError, ValueError, RecursionError):
         return ()
+    for qos in profiles:
+        times = (qos.deadline, qos.lifespan, qos.liveliness_lease_duration)
+        if not (_is_int(qos.depth) and all(_is_int(t.sec) and _is_int(t.nsec) for t in times)
+                and isinstance(qos.avoid_ros_namespace_conventions, bool)):
+            return ()
+    return profiles
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def read_info(path: str | Path) -> BagInfo:
@@ -206,20 +226,22 @@ def read_info(path: str | Path) -> BagInfo:
         topics: dict[str, TopicInfo] = {}
         for item in info.get('topics_with_message_count') or []:
             meta = item['topic_metadata']
-            try:
-                offered = tuple(parse_qos(meta.get('offered_qos_profiles') or []))
-            except (ReaderError, KeyError, TypeError):
-                offered = ()
-            topics[meta['name']] = TopicInfo(meta['name'], meta['type'],
-                                             int(item['message_count']), offered,
-                                             meta.get('serialization_format', 'cdr'))
+            name, msgtype = meta['name'], meta['type']
+            form = meta.get('serialization_format', 'cdr')
+            if not all(isinstance(v, str) for v in (name, msgtype, form)):
+                raise TypeError('topic name, type and serialization_format must be text')
+            topics[name] = TopicInfo(name, msgtype, int(item['message_count']),
+                                     offered_qos(meta.get('offered_qos_profiles') or []), form)
         return BagInfo(path, tuple(files), topics, int(info['message_count']),
                        int(info['starting_time']['nanoseconds_since_epoch']),
                        int(info['duration']['nanoseconds']), True,
                        str(info.get('compression_mode') or ''))
-    except (KeyError, TypeError, ValueError) as exc:
+    except KeyError as exc:
         raise BagError(f'{path / "metadata.yaml"}: incomplete rosbag2 metadata '
                        f'(missing {exc})') from None
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise BagError(f'{path / "metadata.yaml"}: malformed rosbag2 metadata '
+                       f'({_reason(exc)})') from None
 
 
 # -- reading ----------------------------------------------------------------------------------
@@ -409,5 +431,5 @@ def decode(msgtype: str, raw: bytes | memoryview, typestore: Typestore | None = 
         return store.deserialize_cdr(raw, msgtype)
     except KeyError:
         raise BagError(f'message type {msgtype} is unknown to the typestore') from None
-    except (AssertionError, ValueError, IndexError, struct.error) as exc:
+    except (AssertionError, ValueError, IndexError, struct.error, SerdeError) as exc:
         raise BagError(f'cannot decode a {msgtype} message ({_reason(exc)})') from None

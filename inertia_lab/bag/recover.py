@@ -32,8 +32,8 @@ def salvage(file: Path) -> tuple[list[tuple[str, str, str, int, bytes, Any]], st
     from mcap.exceptions import McapError
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
-    from rosbags.rosbag2 import ReaderError
-    from rosbags.rosbag2.metadata import parse_qos
+
+    from inertia_lab.bag.reader import offered_qos
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     out: list[tuple[str, str, str, int, bytes, Any]] = []
@@ -47,11 +47,8 @@ def salvage(file: Path) -> tuple[list[tuple[str, str, str, int, bytes, Any]], st
                     schemas[record.id] = record
                 elif isinstance(record, Channel):
                     channels[record.id] = record
-                    try:
-                        qos_of[record.id] = tuple(parse_qos(
-                            record.metadata.get('offered_qos_profiles', '')))
-                    except (ReaderError, KeyError, TypeError):
-                        qos_of[record.id] = ()
+                    qos_of[record.id] = offered_qos(
+                        record.metadata.get('offered_qos_profiles', ''))
                 elif isinstance(record, Message):
                     channel = channels.get(record.channel_id)
                     if channel is None:
@@ -64,8 +61,9 @@ def salvage(file: Path) -> tuple[list[tuple[str, str, str, int, bytes, Any]], st
                 # a chunk's messages come out only once the chunk record was read whole
                 out.extend(pending)
                 pending.clear()
+        # OverflowError, MemoryError: a record length far beyond the file
         except (McapError, EOFError, struct.error, ValueError, KeyError, OSError,
-                zstandard.ZstdError) as exc:
+                zstandard.ZstdError, OverflowError, MemoryError) as exc:
             end = f'stopped at an incomplete record ({type(exc).__name__})'
     return out, end
 

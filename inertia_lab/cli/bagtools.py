@@ -99,7 +99,8 @@ def load_custom_data(path: Path) -> dict[str, Any]:
     try:
         doc = YAML(typ='safe').load(meta.read_text('utf8'))
         data = doc['rosbag2_bagfile_information'].get('custom_data') or {}
-    except (YAMLError, OSError, KeyError, TypeError, AttributeError):
+    except (YAMLError, OSError, KeyError, TypeError, AttributeError, ValueError,
+            RecursionError):
         return {}
     return dict(data) if isinstance(data, dict) else {}
 
@@ -130,9 +131,18 @@ def format_info(path: Path) -> str:
                      f'{topic.serialization_format} | Offered QoS: {qos}')
     loss = parse_loss(load_custom_data(path))
     if loss:
+        good = {str(topic): item for topic, item in loss.items() if _counters(item)}
         lines.append('Recording counters (received by the recorder / written to the bag):')
-        lines.extend('  ' + line for line in format_loss(loss))
+        lines.extend('  ' + line for line in format_loss(good))
+        if len(good) < len(loss):
+            lines.append(f'  ({len(loss) - len(good)} malformed entry(ies) left out)')
     return '\n'.join(lines)
+
+
+def _counters(item: Any) -> bool:
+    """Whether ``item`` is a topic's counters as the recorder stores them (name → int)."""
+    return isinstance(item, dict) and all(
+        isinstance(v, int) and not isinstance(v, bool) for v in item.values())
 
 
 def main_info(args: argparse.Namespace) -> int:

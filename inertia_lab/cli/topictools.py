@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import signal
 import statistics
 import sys
@@ -31,10 +32,16 @@ __all__ = ['add_arguments', 'one_line_errors', 'rate_stats']
 DISCOVERY_S = 2.0
 
 
+#: Characters that end a line (``str.splitlines``); escaped in a one-line error.
+_LINE_BREAKS = re.compile('[\n\r\x0b\x0c\x1c-\x1e\x85\u2028\u2029]')
+
+
 def one_line_errors(parser: argparse.ArgumentParser) -> None:
-    """Make ``parser`` report a usage error as one ``ERROR:`` line and exit 1."""
+    """Make ``parser`` report a usage error as one ``ERROR:`` line and exit 1 (line breaks
+    in the user's arguments, which argparse quotes as they are, printed escaped)."""
     def error(message: str) -> NoReturn:
-        print(f'ERROR: {parser.prog}: {message}', file=sys.stderr)
+        text = _LINE_BREAKS.sub(lambda m: repr(m.group())[1:-1], message)
+        print(f'ERROR: {parser.prog}: {text}', file=sys.stderr)
         raise SystemExit(1)
     parser.error = error  # type: ignore[method-assign]
 

@@ -96,7 +96,10 @@ class ParamSpec:
                 raise self._error(shown, f'must be an integer in {self.allowed()}')
             value = int(value)
         elif isinstance(self.default, (float, list)):
-            value = float(value)
+            try:
+                value = float(value)
+            except OverflowError:             # an integer beyond the range of a double
+                raise self._error(shown, f'must be finite, in {self.allowed()}') from None
         if isinstance(value, float) and not math.isfinite(value):
             raise self._error(shown, f'must be finite, in {self.allowed()}')
         below = self.low is not None and (value <= self.low if self.low_open else value < self.low)
@@ -113,7 +116,11 @@ class ParamSpec:
 
     def _error(self, value: Any, why: str) -> ConfigError:
         unit = f' {self.unit}' if self.unit else ''
-        return ConfigError(f"parameter '{self.name}' = {value!r}{unit} {why}")
+        try:
+            shown = repr(value)
+        except (ValueError, RecursionError):  # an int too long to print, lists nested deep
+            shown = f'<{type(value).__name__} too large to show>'
+        return ConfigError(f"parameter '{self.name}' = {shown}{unit} {why}")
 
 
 def _fmt(x: float) -> str:

@@ -28,20 +28,52 @@ _RosYamlLoader.add_implicit_resolver(
     list('-+0123456789.'))
 
 
+#: Most entries (maps and values) :func:`flatten` walks: YAML aliases let a small file
+#: describe an exponentially large tree.
+MAX_ENTRIES = 100_000
+#: Deepest nesting of maps :func:`flatten` follows.
+MAX_DEPTH = 100
+
+
 def safe_load(text: str) -> Any:
-    """Parse YAML safely (no object construction), with ROS's reading of floats."""
-    return yaml.load(text, Loader=_RosYamlLoader)  # noqa: S506 - a SafeLoader subclass
+    """Parse YAML safely (no object construction), with ROS's reading of floats.
+
+    Raises:
+        yaml.YAMLError: Not YAML, an unsafe tag, or nested too deeply to read.
+    """
+    try:
+        return yaml.load(text, Loader=_RosYamlLoader)  # noqa: S506 - a SafeLoader subclass
+    except RecursionError:
+        raise yaml.YAMLError('YAML nested too deeply to read') from None
+    except ValueError as err:     # PyYAML's float() of a scalar its resolver took, e.g. '._'
+        raise yaml.YAMLError(f'unreadable scalar ({err})') from None
 
 
 def flatten(tree: dict[str, Any], prefix: str = '') -> dict[str, Any]:
-    """Flatten nested maps to dotted names, as ROS 2 does with parameter files."""
+    """Flatten nested maps to dotted names, as ROS 2 does with parameter files.
+
+    Raises:
+        ConfigError: A map contains itself (a YAML alias), is nested deeper than
+            :data:`MAX_DEPTH`, or holds more than :data:`MAX_ENTRIES` entries in all.
+    """
     flat: dict[str, Any] = {}
-    for key, value in tree.items():
-        name = f'{prefix}{key}'
-        if isinstance(value, dict):
-            flat.update(flatten(value, name + '.'))
-        else:
-            flat[name] = value
+    walked = [0]
+
+    def walk(tree: dict[str, Any], prefix: str, parents: tuple[int, ...]) -> None:
+        if id(tree) in parents:
+            raise ConfigError(f"map '{prefix.rstrip('.')}' contains itself (a YAML alias)")
+        if len(parents) >= MAX_DEPTH:
+            raise ConfigError(f'maps nested deeper than {MAX_DEPTH} levels')
+        for key, value in tree.items():
+            walked[0] += 1
+            if walked[0] > MAX_ENTRIES:
+                raise ConfigError(f'more than {MAX_ENTRIES} entries (YAML aliases?)')
+            name = f'{prefix}{key}'
+            if isinstance(value, dict):
+                walk(value, name + '.', (*parents, id(tree)))
+            else:
+                flat[name] = value
+    walk(tree, prefix, ())
     return flat
 
 
@@ -59,6 +91,9 @@ def load_node_parameters(path: str | Path, node: str) -> dict[str, Any]:
         text = path.read_text(encoding='utf-8')
     except OSError as err:
         raise ConfigError(f'cannot read parameter file {path}: {err.strerror}') from err
+    except UnicodeDecodeError as err:
+        raise ConfigError(f'parameter file {path} is not UTF-8 text (byte {err.start}: '
+                          f'{err.reason})') from None
     try:
         doc = safe_load(text)
     except yaml.YAMLError as err:
@@ -75,7 +110,10 @@ def load_node_parameters(path: str | Path, node: str) -> dict[str, Any]:
         if not isinstance(section, dict) or not isinstance(section.get('ros__parameters'), dict):
             raise ConfigError(
                 f"parameter file {path}: section '{key}' needs a 'ros__parameters:' map")
-        params.update(flatten(section['ros__parameters']))
+        try:
+            params.update(flatten(section['ros__parameters']))
+        except ConfigError as err:
+            raise ConfigError(f"parameter file {path}: section '{key}': {err}") from None
     return params
 
 
