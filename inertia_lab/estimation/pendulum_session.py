@@ -33,6 +33,16 @@ interval (``inertia_corrected_u_kg_m2``, ``inertia_corrected_ci95_low/high_kg_m2
 ``part_inertia_exact_kg_m2``, ``part_inertia_corrected_u_kg_m2`` and ci95), from the period's
 u (samples' scatter vs standard error) and the amplitude's.
 
+Sensor faults (issue 9; :mod:`~inertia_lab.estimation.stream_faults`). A dropout (gap longer
+than ``max_gap_s``) or a NaN rate in a sample makes it invalid (the tracker's reason); a
+saturated gyro (flat tops at the clip level, or at ``gyro_range_rad_s``) anywhere between a
+sample's first and last crossing, or a step of the gyro bias inside it (the per-oscillation
+mean of the signed half-wave peaks steps by more than ``bias_step_min_rad_s`` and 6 standard
+errors), makes a sample that the tracker found valid invalid, with the fault in ``reason``. At
+rest a bias step is seen in the means of 1 s blocks of readings (also across a swing) and
+counted; it affects no sample (the period detector cancels a constant bias). Counters:
+:class:`SessionCounts`; the /diagnostics keys: :meth:`PendulumSession.fault_values`.
+
 Output layouts (DiagnosticStatus key/value text; floats as ``repr``) are listed in
 :data:`SAMPLE_KEYS`, :data:`SERIES_KEYS`, :data:`REDUCED_KEYS`.
 """
@@ -53,11 +63,14 @@ from inertia_lab.estimation.pendulum_fit import (Z95, PendulumFitResult, combine
 from inertia_lab.estimation.period import PeriodConfig, PeriodLive, PeriodSample, PeriodTracker
 from inertia_lab.estimation.reduction import (ChainPart, WheelGroup, reduce_engine_side,
                                               reduce_running_gear)
+from inertia_lab.estimation.stream_faults import (FlatTopDetector, RestBiasMonitor,
+                                                  peak_bias_step)
 from inertia_lab.estimation.trifilar import (corrected_inertia_from_rate, mean_period,
                                              part_inertia, small_angle_inertia)
 from inertia_lab.physics.trifilar import TrifilarGeometry
 
-__all__ = ['IMU_TOPIC', 'INPUT_TOPICS', 'ITEM_TOPIC', 'PLATFORM_ITEM', 'REDUCED_KEYS',
+__all__ = ['GYRO_RANGE_RAD_S', 'IMU_TOPIC', 'INPUT_TOPICS', 'ITEM_TOPIC', 'PLATFORM_ITEM',
+           'REDUCED_KEYS',
            'SAMPLE_KEYS', 'SERIES_KEYS', 'PendulumAnalysis', 'PendulumEvent', 'PendulumSession',
            'SessionConfig', 'SessionCounts', 'analyze_pendulum']
 
@@ -67,6 +80,8 @@ ITEM_TOPIC = '/pendulum/item'
 INPUT_TOPICS: tuple[str, ...] = (IMU_TOPIC, ITEM_TOPIC)
 PLATFORM_ITEM = 'platform'
 _RUNNING_GEAR = ('tensioning_wheel', 'road_wheel', 'support_roller')
+#: The 3DM-GX1 gyro range (+-300 deg/s) in rad/s: the estimator's default saturation level.
+GYRO_RANGE_RAD_S = math.radians(300.0)
 
 #: Keys of a sample. An invalid sample has only the first six (no numbers).
 SAMPLE_KEYS: tuple[str, ...] = (
@@ -109,6 +124,8 @@ class SessionConfig:
     motion_threshold_rad_s: float = 0.1
     rest_duration_s: float = 1.0
     u_rate_scale: float = 0.0    # relative gyro scale uncertainty (uncertainty addition)
+    gyro_range_rad_s: float = GYRO_RANGE_RAD_S    # sensor faults: readings there are clipped
+    bias_step_min_rad_s: float = 0.005            # sensor faults: smallest bias step reported
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.platform_mass_kg) and self.platform_mass_kg > 0):
@@ -117,7 +134,8 @@ class SessionConfig:
         if not (isinstance(self.samples_per_series, int) and self.samples_per_series >= 1):
             raise ConfigError(f"parameter 'samples_per_series' = {self.samples_per_series!r} "
                               'must be an integer >= 1')
-        for name in ('motion_threshold_rad_s', 'rest_duration_s'):
+        for name in ('motion_threshold_rad_s', 'rest_duration_s', 'gyro_range_rad_s',
+                     'bias_step_min_rad_s'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ConfigError(f"parameter '{name}' = {v!r} must be > 0")
@@ -129,7 +147,9 @@ class SessionConfig:
         return cls(geometry_from(p), catalog_from(p), float(p['platform_mass_kg']),
                    period_config_from(p), int(p['samples_per_series']),
                    float(p['motion_threshold_rad_s']), float(p['rest_duration_s']),
-                   float(p.get('u_rate_scale', 0.0)))
+                   float(p.get('u_rate_scale', 0.0)),
+                   float(p.get('gyro_range_rad_s', GYRO_RANGE_RAD_S)),
+                   float(p.get('bias_step_min_rad_s', 0.005)))
 
     def mass_of(self, item: str) -> float:
         """Mass that swings with ``item`` on the platform: m_p or m_p-i = m_p + m_i (kg)."""
@@ -168,6 +188,11 @@ class SessionCounts:
     partial_discarded: int = 0
     series_complete: int = 0
     last_invalid_reason: str = ''
+    # sensor faults (issue 9)
+    saturation_events: int = 0
+    saturated_samples: int = 0
+    bias_steps: int = 0
+    bias_steps_at_rest: int = 0
 
     def as_dict(self) -> dict[str, object]:
         """Counters by name."""
@@ -213,6 +238,12 @@ class PendulumSession:
         self._pending: dict[str, list[_Sample]] = {}
         self._series: dict[str, _Series] = {}
         self._series_count: dict[str, int] = {}
+        # sensor faults (issue 9)
+        self._flat = FlatTopDetector(config.motion_threshold_rad_s, config.gyro_range_rad_s)
+        self._saturated: list[tuple[int, int, float, int]] = []     # this swing's flat tops
+        self._rest_bias = RestBiasMonitor(config.bias_step_min_rad_s)
+        self._faults_at_sample = 0
+        self._last_sample_fault = ''
 
     @property
     def moving(self) -> bool:
@@ -267,8 +298,15 @@ class PendulumSession:
             if not (finite and abs(rate_rad_s) > thr):
                 if not finite or gap:
                     c.faults_at_rest += 1
+                elif self._rest_bias.update(stamp_ns, rate_rad_s) is not None:
+                    c.bias_steps_at_rest += 1
                 return []
             self._start_swing()
+        if finite:
+            for run in self._flat.update(stamp_ns, rate_rad_s):
+                self._saturated.append(run)
+                c.saturation_events += 1
+                c.saturated_samples += run[3]
         events = self._handle(self._tracker.feed(stamp_ns, rate_rad_s), stamp_ns)
         if finite and abs(rate_rad_s) < thr:
             if self._quiet_since is None:
@@ -289,6 +327,9 @@ class PendulumSession:
     def _start_swing(self) -> None:
         self._moving = True
         self._tracker.reset()
+        self._flat.reset()
+        self._saturated = []
+        self._rest_bias.pause()
         self._quiet_since = None
         self._swing_samples = 0
         self._swing_osc = 0.0
@@ -331,6 +372,7 @@ class PendulumSession:
     def _invalid(self, stamp_ns: int, reason: str) -> PendulumEvent:
         self.counts.samples_invalid += 1
         self.counts.last_invalid_reason = reason
+        self._mark_sample(reason if self.fault_total() > self._faults_at_sample else '')
         values = self._head(False, reason)
         return PendulumEvent('sample', stamp_ns, values, ok=False,
                              message=f'invalid sample of {values["item"] or "?"}: {reason}')
@@ -339,6 +381,9 @@ class PendulumSession:
         cfg, item = self.config, self.item
         if not ps.valid:
             return [self._invalid(stamp_ns, ps.reason)]
+        fault = self._sample_fault(ps)
+        if fault:
+            return [self._invalid(stamp_ns, fault)]
         if item is None:
             return [self._invalid(stamp_ns, f'no item known (nothing received on {ITEM_TOPIC})')]
         try:
@@ -356,6 +401,7 @@ class PendulumSession:
         pending.append(_Sample(ps.period_s, ps.rate_amplitudes_rad_s, stamp_ns,
                                period_stderr(ps.crossing_stamps_ns)))
         self.counts.samples_valid += 1
+        self._mark_sample('')
         values = self._head(True, '')
         values.update({
             'series_index': str(self._series_count.get(item, 0) + 1),
@@ -436,6 +482,57 @@ class PendulumSession:
                 row['part_inertia_corrected_kg_m2'] = _f(part[1])
                 row['platform_series_index'] = str(self._series[PLATFORM_ITEM].index)
         return row
+
+    # -- sensor faults (issue 9) -----------------------------------------------------------
+    def _sample_fault(self, ps: PeriodSample) -> str:
+        """Why a sample the tracker found valid is not (saturation, bias step), or ''."""
+        start, end = ps.start_ns or 0, ps.end_ns or 0
+        hit = [r for r in self._saturated if r[1] >= start and r[0] <= end]
+        if hit:
+            n = sum(r[3] for r in hit)
+            return (f'gyro saturated: {n} readings flat at +-{hit[0][2]:.6g} rad/s in the '
+                    'sample (clipped peaks: amplitude and correction unknown)')
+        step = peak_bias_step(ps.half_wave_peaks_rad_s, self.config.bias_step_min_rad_s)
+        if step is not None:
+            self.counts.bias_steps += 1
+            return (f'gyro bias step of {step[0]:+.4g} rad/s at oscillation {step[2] + 1} of '
+                    f'the sample ({abs(step[1]):.1f} standard errors; half-wave peak asymmetry)')
+        return ''
+
+    def _mark_sample(self, fault: str) -> None:
+        self._faults_at_sample = self.fault_total()
+        self._last_sample_fault = fault
+
+    def fault_total(self) -> int:
+        """Every sensor fault detected so far (sum of :meth:`fault_values` counts)."""
+        c = self.counts
+        return c.gaps + c.nan_rates + c.saturation_events + c.bias_steps + c.bias_steps_at_rest
+
+    def fault_values(self) -> dict[str, str]:
+        """The sensor-fault keys of the estimator's /diagnostics status: ``fault_dropout``
+        (gaps > max_gap_s, in a swing or at rest), ``fault_nan`` (NaN/inf rates),
+        ``fault_saturation`` (flat-top runs judged saturated), ``fault_bias_step`` (in a sample
+        or at rest), ``faults_total``, ``faults_since_last_sample`` and ``last_sample_fault``
+        (the latest sample's reason when a fault made it invalid, else '')."""
+        c = self.counts
+        total = self.fault_total()
+        return {'fault_dropout': str(c.gaps), 'fault_nan': str(c.nan_rates),
+                'fault_saturation': str(c.saturation_events),
+                'fault_bias_step': str(c.bias_steps + c.bias_steps_at_rest),
+                'faults_total': str(total),
+                'faults_since_last_sample': str(total - self._faults_at_sample),
+                'last_sample_fault': self._last_sample_fault}
+
+    def fault_status(self) -> str:
+        """'' when no sensor fault touches the current state, else a summary for the status
+        message (the node then reports WARN): faults since the latest sample, or a fault made
+        the latest sample invalid."""
+        v = self.fault_values()
+        if v['faults_since_last_sample'] == '0' and not v['last_sample_fault']:
+            return ''
+        parts = [f'{k[6:]} {v[k]}' for k in ('fault_dropout', 'fault_nan', 'fault_saturation',
+                                             'fault_bias_step') if v[k] != '0']
+        return 'sensor faults: ' + ', '.join(parts)
 
     # -- uncertainty addition (pendulum_fit) ------------------------------------------------
     def _uncertainty_keys(self, item: str) -> dict[str, str]:

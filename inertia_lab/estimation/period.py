@@ -77,7 +77,10 @@ class PeriodSample:
     Valid: period_s = t_n_s / n from the crossing-time fit, period_endpoint_s = the raw
     (t_last - t_first) / n averaged over up- and down-crossings, period_stderr_s from the fit's
     residuals, rate_amplitudes_rad_s one per oscillation (rad/s), crossing_stamps_ns the 2n+1
-    refined crossings. Invalid: ``valid`` False, ``reason`` says why, every number is None.
+    refined crossings, half_wave_peaks_rad_s the 2n signed half-wave peaks (rad/s; their mean
+    per oscillation is the gyro bias, for the bias-step test of
+    :func:`~inertia_lab.estimation.stream_faults.peak_bias_step`). Invalid: ``valid`` False,
+    ``reason`` says why, every number is None.
     """
 
     valid: bool
@@ -92,6 +95,7 @@ class PeriodSample:
     period_stderr_s: float | None = None
     rate_amplitudes_rad_s: tuple[float, ...] = ()
     crossing_stamps_ns: tuple[int, ...] = ()
+    half_wave_peaks_rad_s: tuple[float, ...] = ()
 
     @property
     def mean_rate_amplitude_rad_s(self) -> float | None:
@@ -164,6 +168,7 @@ class PeriodTracker:
         self._cross: list[float] = []          # refined crossings of the current sample
         self._dirs: list[int] = []
         self._amps: list[float] = []           # |peak| per half-wave of the current sample
+        self._peaks: list[float] = []          # the same peaks, signed
         self._bad = False
 
     # ------------------------------------------------------------------ stream input
@@ -276,10 +281,11 @@ class PeriodTracker:
         cfg = self.config
         if self._cross and direction == self._dirs[-1]:
             # same direction twice: a crossing was lost; restart the sample here
-            self._cross, self._dirs, self._amps = [], [], []
+            self._cross, self._dirs, self._amps, self._peaks = [], [], [], []
         if self._cross:
             peak = self._half_wave_peak(self._cross[-1], tc)
             self._amps.append(abs(peak) if peak is not None else math.nan)
+            self._peaks.append(peak if peak is not None else math.nan)
         self._cross.append(tc)
         self._dirs.append(direction)
         k = len(self._cross)
@@ -303,7 +309,8 @@ class PeriodTracker:
         self.sample_index += 1
         last, last_dir = self._cross[-1], self._dirs[-1]
         amps = np.asarray(self._amps)
-        self._cross, self._dirs, self._amps = [last], [last_dir], []
+        peaks = tuple(self._peaks)
+        self._cross, self._dirs, self._amps, self._peaks = [last], [last_dir], [], []
         intervals = np.diff(times)
         med = float(np.median(intervals))
         reason = ''
@@ -322,7 +329,7 @@ class PeriodTracker:
         osc = tuple(float(0.5 * (amps[2 * j] + amps[2 * j + 1])) for j in range(n))
         return PeriodSample(True, '', idx, n, self._ns(times[0]), self._ns(times[-1]),
                             n * period, period, float(endpoint), se, osc,
-                            tuple(self._ns(x) for x in times))
+                            tuple(self._ns(x) for x in times), peaks)
 
     def _ns(self, t: float) -> int:
         return int(self._ref_ns or 0) + int(round(t * 1e9))

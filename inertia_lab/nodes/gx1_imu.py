@@ -10,7 +10,9 @@ Services: ~/swing (Trigger) twists the platform to ``initial_twist_deg`` and rel
 rest (refused while it swings, or until it has rested ``min_rest_s`` after a stop); ~/stop
 (Trigger) catches the platform and brings it to rest at zero twist. Parameters ``part``
 ('platform' or a catalog part) and ``initial_twist_deg`` can be changed between swings
-(refused during one); every other parameter only at start.
+(refused during one); every other parameter only at start. The ``fault_*`` parameters inject
+sensor faults into /pendulum/imu/data (issue 9; :mod:`inertia_lab.instruments.faults`;
+default none); the truth topics stay exact.
 """
 
 from __future__ import annotations
@@ -30,7 +32,9 @@ from std_srvs.srv import Trigger
 from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.parts import PartsCatalog
 from inertia_lab.instruments.sampling import SampleGrid
+from inertia_lab.instruments.faults import ImuFaultInjector
 from inertia_lab.instruments.gx1 import Gx1Model
+from inertia_lab.params.faults import imu_faults_from
 from inertia_lab.params.pendulum import (PENDULUM_SIM_SPECS, PLATFORM_ITEM, catalog_from,
                                          gx1_from, resolve_catalog_path, trifilar_from)
 from inertia_lab.physics.trifilar import TrifilarConfig, TrifilarRun
@@ -74,6 +78,8 @@ class Gx1ImuNode(Node):
         self._gx1_cfg = gx1_from(self._params)
         self._gx1 = Gx1Model(self._gx1_cfg, np.random.default_rng(int(self._params['seed'])))
         self._period_ns = max(1, round(1e9 / self._gx1_cfg.rate_hz))
+        faults = imu_faults_from(self._params)            # ConfigError: exit 2, named
+        self._faults = ImuFaultInjector(faults) if faults.active else None
         self._grid = SampleGrid(self._period_ns)
         self._run: TrifilarRun | None = None
         self._run_config: TrifilarConfig | None = None
@@ -190,6 +196,10 @@ class Gx1ImuNode(Node):
             phi, rate, accel_up = tr.phi, tr.phi_dot, -tr.z_ddot
             self._run_samples += n
         batch = self._gx1.sample(phi, rate, accel_up)
+        gyro, keep = batch.gyro_rad_s, None
+        if self._faults is not None:             # sensor faults (issue 9)
+            keep, gyro = self._faults.apply(stamps, gyro,
+                                            self._release_ns if self._run_id else None)
         o_cov, w_cov, a_cov = (list(batch.orientation_covariance),
                                list(batch.angular_velocity_covariance),
                                list(batch.linear_acceleration_covariance))
@@ -200,7 +210,7 @@ class Gx1ImuNode(Node):
         for i, stamp_ns in enumerate(stamps.tolist()):
             stamp = ns_to_stamp(int(stamp_ns))
             msg.header.stamp = stamp
-            q, w, a = batch.orientation_xyzw[i], batch.gyro_rad_s[i], batch.accel_m_s2[i]
+            q, w, a = batch.orientation_xyzw[i], gyro[i], batch.accel_m_s2[i]
             msg.orientation.x, msg.orientation.y = float(q[0]), float(q[1])
             msg.orientation.z, msg.orientation.w = float(q[2]), float(q[3])
             msg.angular_velocity.x, msg.angular_velocity.y = float(w[0]), float(w[1])
@@ -208,8 +218,9 @@ class Gx1ImuNode(Node):
             msg.linear_acceleration.x, msg.linear_acceleration.y = float(a[0]), float(a[1])
             msg.linear_acceleration.z = float(a[2])
             try:
-                self._pub.publish(msg)   # serializes at once: the object can be refilled
-                self._published[IMU_TOPIC] += 1
+                if keep is None or keep[i]:
+                    self._pub.publish(msg)   # serializes at once: the object can be refilled
+                    self._published[IMU_TOPIC] += 1
                 if (stamp_ns // self._period_ns) % every == 0:
                     truth.header.stamp = stamp
                     truth.position[0] = float(phi[i])
@@ -256,7 +267,14 @@ class Gx1ImuNode(Node):
             status('gx1_imu', 'gx1_platform', 'ok', f'{state}, {self._part} on the platform',
                    {'state': state, 'item': self._part, 'swings': self._run_id,
                     'samples_published': self._published[IMU_TOPIC],
-                    'rate_hz': self._gx1_cfg.rate_hz})))
+                    'rate_hz': self._gx1_cfg.rate_hz, **self._fault_values()})))
+
+    def _fault_values(self) -> dict[str, object]:
+        """What the fault injection is doing (simulator side; the estimator never reads it)."""
+        if self._faults is None:
+            return {'fault_injection': 'none'}
+        return {'fault_injection': ','.join(self._faults.faults.active),
+                **{f'injected_{k}': v for k, v in self._faults.injected.items()}}
 
     def close(self) -> None:
         """Log the per-topic publication counts (read by the campaign's loss check)."""

@@ -8,6 +8,8 @@ parts catalog. All the work is done by
 the message layouts). Publishes /estimates/pendulum/period (live, Float64),
 /estimates/pendulum/sample, /estimates/pendulum/series, /estimates/pendulum/reduced (latched
 DiagnosticStatus) and /estimates/pendulum/table (latched DiagnosticArray, one status per item).
+/diagnostics carries the session's counters and its sensor-fault keys (README "Faults";
+``PendulumSession.fault_values``), WARN while a fault touches the latest sample.
 """
 
 from __future__ import annotations
@@ -87,13 +89,15 @@ class PendulumEstimatorNode(Node):
     def _diagnostics(self) -> None:
         s = self._session
         counts = s.counts.as_dict()
-        level = 'warn' if s.counts.samples_invalid or s.item is None else 'ok'
+        faults = s.fault_status()               # sensor faults (issue 9): WARN, say which
+        level = 'warn' if s.counts.samples_invalid or s.item is None or faults else 'ok'
         state = 'swinging' if s.moving else 'at rest'
+        text = f'{state}, item {s.item or "unknown"}'
         self._diag_pub.publish(diagnostic_array(
             self.get_clock().now().to_msg(),
             status('pendulum_estimator', HARDWARE_ID, level,
-                   f'{state}, item {s.item or "unknown"}',
-                   {'state': state, 'item': s.item or '', **counts})))
+                   f'{text}; {faults}' if faults else text,
+                   {'state': state, 'item': s.item or '', **counts, **s.fault_values()})))
 
 
 def main(args: list[str] | None = None) -> int:

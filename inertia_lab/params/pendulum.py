@@ -18,6 +18,7 @@ from inertia_lab.estimation.pendulum_session import PLATFORM_ITEM
 from inertia_lab.estimation.parts import DEFAULT_CATALOG, PartsCatalog, load_parts_catalog
 from inertia_lab.estimation.period import PeriodConfig
 from inertia_lab.instruments.gx1 import BIAS_MODELS, Gx1Config
+from inertia_lab.params.faults import IMU_FAULT_SPECS, PENDULUM_FAULT_SPECS
 from inertia_lab.params.spec import ParamSpec
 from inertia_lab.physics.trifilar import (GRAVITY_M_S2, PLATFORM_INERTIA_KG_M2, TrifilarConfig,
                                           TrifilarGeometry)
@@ -86,6 +87,7 @@ PENDULUM_SIM_SPECS: tuple[ParamSpec, ...] = (
               low=1, high=1_000_000),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics updates (lab time)', 's',
               **_POS),
+    *IMU_FAULT_SPECS,         # sensor-fault injection (issue 9), default: none
 )
 
 PENDULUM_ESTIMATOR_SPECS: tuple[ParamSpec, ...] = (
@@ -127,6 +129,7 @@ PENDULUM_ESTIMATOR_SPECS: tuple[ParamSpec, ...] = (
               '(illustrative: weighed to 0.1 %)', '', low=0.0, high=0.5),
     ParamSpec('u_part_radius_m', 0.001, 'Standard uncertainty of a part rolling radius r_i in '
               'Eq. 26 (illustrative)', 'm', low=0.0),
+    *PENDULUM_FAULT_SPECS,    # sensor-fault detection (issue 9)
 )
 
 
