@@ -66,9 +66,15 @@ from inertia_lab.estimation.segmentation import (
     SampleScreen,
     locate_kink,
 )
+from inertia_lab.estimation.stream_faults import CountStepTest, FrozenCountTest, IntervalScatter
 
 __all__ = ['ClassicalGearStats', 'DropConfig', 'DropEstimator', 'DropResult', 'Event',
-           'FitUpdate', 'GearStats', 'GearSummary', 'Phase', 'PhaseChange', 'PhaseFit']
+           'FAULT_KINDS', 'FitUpdate', 'GearStats', 'GearSummary', 'Phase', 'PhaseChange',
+           'PhaseFit']
+
+#: Encoder faults the estimator detects, in the order ``DropResult.faults`` lists them.
+FAULT_KINDS: tuple[str, ...] = ('dropout', 'stuck_counts', 'count_jump', 'stamp_jitter',
+                                'duplicate_stamp', 'non_monotonic_stamp')
 
 _NS = 1_000_000_000
 
@@ -100,6 +106,15 @@ class DropConfig:
     speed, s; ``gap_factor`` interval, in median intervals, that is a gap; ``max_fall_s`` /
     ``max_rundown_s`` lab-time timeouts, s; ``min_fit_samples`` samples a phase fit needs;
     ``update_period_s`` period of :class:`FitUpdate`, s; ``method`` 'position' or 'velocity'.
+
+    Sensor faults (:mod:`~inertia_lab.estimation.stream_faults`): ``max_dropout_s`` a gap
+    (see ``gap_factor``) longer than this in a run is a dropout that invalidates the run
+    (shorter gaps are only left out of the fits), s; ``jump_counts`` a change of
+    the per-sample count increment beyond this (+ 5 % of the increment) is a count jump (or,
+    if the count stopped, stuck counts); ``stuck_factor`` no count advance for this many times
+    the last advance interval, at a speed no stop could explain, is stuck counts;
+    ``stamp_jitter_warn`` / ``stamp_jitter_max`` relative scatter of a run's sample intervals
+    above which its uncertainty is flagged as widened by jitter / the run is invalid.
     """
 
     m_kg: float = 600.0
@@ -123,6 +138,11 @@ class DropConfig:
     min_fit_samples: int = 20
     update_period_s: float = 0.5
     method: str = 'position'
+    max_dropout_s: float = 0.1
+    jump_counts: int = 8
+    stuck_factor: float = 4.0
+    stamp_jitter_warn: float = 0.02
+    stamp_jitter_max: float = 0.25
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -147,6 +167,11 @@ class DropConfig:
         if self.release_counts <= self.rest_band_counts:
             raise ConfigError(f'`release_counts` must be > `rest_band_counts` '
                               f'({self.rest_band_counts}), got {self.release_counts!r}')
+        if self.stuck_factor <= 1.0:
+            raise ConfigError(f'`stuck_factor` must be > 1, got {self.stuck_factor!r}')
+        if self.stamp_jitter_max <= self.stamp_jitter_warn:
+            raise ConfigError(f'`stamp_jitter_max` must be > `stamp_jitter_warn` '
+                              f'({self.stamp_jitter_warn}), got {self.stamp_jitter_max!r}')
 
 
 @dataclass(frozen=True)
@@ -213,6 +238,14 @@ class DropResult:
     I_echiv are kept;
     ``friction_torque_n_m`` is Eq. 21 with the chosen method; ``n_samples`` accepted samples
     of the run; ``rejected`` rejected samples of the run, per reason.
+
+    Sensor faults (issue 9): ``faults`` names, comma-separated, the faults detected in the run
+    ('dropout', 'stuck_counts', 'count_jump', 'stamp_jitter', 'duplicate_stamp',
+    'non_monotonic_stamp'; '' = none); a run a fault invalidates has ``valid`` False and the
+    fault in ``reason``. ``u_i_echiv_kg_m2`` is the standard uncertainty of ``i_echiv_kg_m2``
+    from the two phase fits' standard errors of eps1 and eps2 by Eq. 22's sensitivities (the
+    random part only; the GUM budget adds m, r, g): jittered stamps widen it through the fit
+    residuals. ``stamp_jitter`` is the run's relative interval scatter (robust std / median).
     """
 
     stamp_ns: int
@@ -240,6 +273,9 @@ class DropResult:
     friction_torque_n_m: float | None
     n_samples: int
     rejected: RejectCounts
+    faults: str = ''
+    u_i_echiv_kg_m2: float | None = None
+    stamp_jitter: float | None = None
 
 
 Event = Union[PhaseChange, FitUpdate, DropResult]
@@ -313,6 +349,19 @@ class DropEstimator:
         self._tail_w_ns = int(c.tail_window_s * _NS)
         self._tail_wait_ns_f = self._tail_w_ns + 2 * c.guard_s * _NS
         self._lag: deque[list] = deque()      # recent entries in RUNDOWN (tail criterion)
+        # sensor faults (issue 9; inertia_lab.estimation.stream_faults)
+        self._step = CountStepTest(c.jump_counts)
+        self._frozen = FrozenCountTest(c.stuck_factor, c.resolution_rad)
+        self._scatter = IntervalScatter()
+        self._step_update = self._step.update       # per-sample calls: bound once
+        self._frozen_update = self._frozen.update
+        self._scatter_add = self._scatter.add
+        self._stuck_travel_rad = 3.0 * c.resolution_rad
+        self._fault_counts = dict.fromkeys(('dropout', 'stuck_counts', 'count_jump',
+                                            'stamp_jitter'), 0)
+        self._stuck_open = False    # stuck counts detected, their catch-up step not yet seen
+        self._suspect: tuple[str, int] | None = None   # (fault, count) of a step at rest
+        self._faults_at_result = 0                     # sum of :attr:`faults` at the last result
         self._phase = Phase.WAITING
         self._new_run()
 
@@ -332,6 +381,20 @@ class DropEstimator:
         """Accepted samples since construction."""
         return self._screen.accepted
 
+    @property
+    def faults(self) -> dict[str, int]:
+        """Sensor faults detected since construction, per kind (:data:`FAULT_KINDS`):
+        dropouts (gaps), stuck-count and count-jump events, runs with jittered stamps,
+        duplicated and out-of-order (non-monotonic) stamps rejected."""
+        rej = self._screen.counts
+        return {**self._fault_counts, 'duplicate_stamp': rej.duplicate_stamp,
+                'non_monotonic_stamp': rej.non_monotonic_stamp}
+
+    @property
+    def faults_since_result(self) -> int:
+        """Faults detected since the last :class:`DropResult` (all of them before the first)."""
+        return sum(self.faults.values()) - self._faults_at_result
+
     def set_gear(self, label: str) -> None:
         """Gear label of the next drop (a drop keeps the label it had at its release)."""
         self._gear = str(label)
@@ -345,9 +408,24 @@ class DropEstimator:
     def feed(self, stamp_ns: int, position_rad: float, velocity_rad_s: float) -> list[Event]:
         """Consume one sample; return the events it caused (often none)."""
         stamp_ns = int(stamp_ns)
-        if self._screen.screen(stamp_ns, position_rad, velocity_rad_s) is not None:
-            return []
+        rejected = self._screen.screen(stamp_ns, position_rad, velocity_rad_s)
+        if rejected is not None:
+            return self._dropout(stamp_ns, position_rad) if rejected == 'gap' else []
         count = round(position_rad / self._q)
+        out: list[Event] = []
+        # sensor faults: a count step no motion makes, counts frozen while turning, jitter
+        step = self._step_update(stamp_ns, count)
+        ph = self._phase
+        if step:
+            if ph is not _WAITING:
+                self._count_fault(out, stamp_ns, step)
+            else:
+                self._stuck_open = False
+        elif ph is _FALLING or ph is _RUNDOWN or ph is _TAIL:
+            self._scatter_add(self._step.interval, self._screen.median_interval_ns)
+            frozen = self._frozen_update(stamp_ns, count if self._dir > 0 else -count)
+            if frozen:
+                self._check_frozen(out, stamp_ns, frozen)
         entry = [stamp_ns, float(position_rad), float(velocity_rad_s), 0]
         buf = self._buf
         buf.append(entry)
@@ -355,13 +433,16 @@ class DropEstimator:
         while buf[0][0] < lo_ns:
             buf.popleft()
         quiet_ns = self._quiet.update(stamp_ns, count)
-        out: list[Event] = []
         ph = self._phase
         if ph is _FALLING:
             self._n_samples += 1
             self._falling(out, entry)
         elif ph is _WAITING:
-            if quiet_ns >= self._rest_ns_f:
+            if self._suspect is not None and \
+                    abs(count - self._suspect[1]) >= self.config.release_counts:
+                self._unseen_release(out, stamp_ns, count)
+            elif quiet_ns >= self._rest_ns_f:
+                self._suspect = None
                 self._rest_count = count
                 self._change(out, stamp_ns, stamp_ns, Phase.REST)
         elif ph is _REST or ph is _STOPPED:
@@ -389,6 +470,26 @@ class DropEstimator:
         self._result(out, int(stamp), f'stream ended in phase {self._phase.value}')
         return out
 
+    def abort(self, stamp_ns: int | None, reason: str) -> list[Event]:
+        """The timeline broke (time jumped back, the stream restarted): a drop in progress
+        ends invalid with ``reason``, and segmentation starts afresh (screen, rest tracking,
+        buffers; the next drop needs a new rest). Run numbering and reject totals go on."""
+        out: list[Event] = []
+        if self._phase in (Phase.FALLING, Phase.RUNDOWN, Phase.TAIL):
+            stamp = stamp_ns if stamp_ns is not None else (self._buf[-1][0] if self._buf
+                                                           else 0)
+            self._result(out, int(stamp), reason)
+        elif self._phase is not Phase.WAITING:
+            stamp = stamp_ns if stamp_ns is not None else 0
+            self._change(out, int(stamp), int(stamp), Phase.WAITING)
+        self._screen.restart()
+        self._step.reset()                    # the count-step test: no step across timelines
+        self._quiet.reset()
+        self._buf.clear()
+        self._lag.clear()
+        self._new_run()
+        return out
+
     # -- phases -------------------------------------------------------------------------------
     def _new_run(self) -> None:
         self._fall = _PhaseFits()
@@ -407,6 +508,8 @@ class DropEstimator:
         self._next_update_ns = 0
         self._run_gear = self._gear
         self._run_mass = self._mass
+        self._run_faults: set[str] = set()
+        self._scatter.reset()
 
     def _t(self, stamp_ns: int) -> float:
         return (stamp_ns - self._origin_ns) * 1e-9
@@ -421,6 +524,8 @@ class DropEstimator:
         self._dir = 1.0 if count > self._rest_count else -1.0
         self._origin_ns = self._release_det_ns = stamp_ns
         self._n_samples = 1
+        self._frozen.start(stamp_ns, count if self._dir > 0 else -count)
+        self._stuck_open = False
         self._change(out, stamp_ns, stamp_ns, Phase.FALLING)
 
     def _falling(self, out: list[Event], e: list) -> None:
@@ -538,10 +643,125 @@ class DropEstimator:
                 self._rd.remove(self._t(b[0]), self._dir * b[1], self._dir * b[2])
                 b[3] = 0
 
+    # -- sensor faults (issue 9) ---------------------------------------------------------------
+    def _running(self) -> bool:
+        ph = self._phase
+        return ph is _FALLING or ph is _RUNDOWN or ph is _TAIL
+
+    def _end_by_fault(self, out: list[Event], stamp_ns: int, kind: str, why: str) -> None:
+        """A fault in a run: the run ends invalid now (its samples are not trusted) and the
+        estimator waits for a new rest. Between runs: disarm until a new rest."""
+        self._fault_counts[kind] += 1
+        self._stuck_open = kind == 'stuck_counts'
+        if self._running():
+            self._run_faults.add(kind)
+            self._result(out, stamp_ns, why)
+        elif self._phase is _REST or self._phase is _STOPPED:
+            self._disarm(out, stamp_ns, kind, self._step.last_count)
+
+    def _disarm(self, out: list[Event], stamp_ns: int, kind: str, count: int) -> None:
+        """A count step at rest: wait for a new rest; if the count goes on moving meanwhile,
+        the sprocket was released behind the fault (:meth:`_unseen_release`)."""
+        self._suspect = (kind, count)
+        self._change(out, stamp_ns, stamp_ns, Phase.WAITING)
+        self._quiet.reset()
+
+    def _unseen_release(self, out: list[Event], stamp_ns: int, count: int) -> None:
+        kind = self._suspect[0] if self._suspect is not None else 'count_jump'
+        self._suspect = None
+        self._release(out, stamp_ns, count)
+        self._run_faults.add(kind)
+        self._result(out, stamp_ns, f'release not observed: the counts stepped at rest '
+                                    f'({kind.replace("_", " ")}) and went on moving')
+
+    def _dropout(self, stamp_ns: int, position_rad: float) -> list[Event]:
+        """The screen found a gap before this sample (it is not fitted)."""
+        last = self._step.last_ns
+        gap_s = (stamp_ns - last) * 1e-9 if last is not None else math.nan
+        self._step.reset()
+        out: list[Event] = []
+        if not gap_s > self.config.max_dropout_s:
+            return out                          # a short gap: only left out of the fits
+        why = (f'encoder dropout: no samples for {gap_s:.3f} s (> max_dropout_s '
+               f'{self.config.max_dropout_s:g} s)')
+        if self._running():
+            self._end_by_fault(out, stamp_ns, 'dropout', why)
+            return out
+        self._fault_counts['dropout'] += 1
+        if (self._phase is _REST or self._phase is _STOPPED) and _isfinite(position_rad):
+            count = round(position_rad / self._q)
+            if abs(count - self._rest_count) >= self.config.release_counts:
+                # the sprocket left its rest during the dropout: the release was not seen
+                self._release(out, stamp_ns, count)
+                self._run_faults.add('dropout')
+                self._result(out, stamp_ns, why + ' (the release fell in it)')
+        return out
+
+    def _count_fault(self, out: list[Event], stamp_ns: int, step: float) -> None:
+        if self._stuck_open and not self._running():
+            # a stuck counter resuming: the same fault, and the motion that follows is the
+            # drop already reported invalid
+            self._stuck_open = False
+            if self._phase is _REST or self._phase is _STOPPED:
+                self._change(out, stamp_ns, stamp_ns, Phase.WAITING)
+                self._quiet.reset()
+            return
+        if self._step.increment == 0:
+            self._end_by_fault(out, stamp_ns, 'stuck_counts',
+                               f'encoder counts stuck: no count where {-step:.0f} were due')
+        else:
+            self._end_by_fault(out, stamp_ns, 'count_jump',
+                               f'encoder count jump of {step:+.0f} counts in one sample')
+
+    def _check_frozen(self, out: list[Event], stamp_ns: int, frozen_ns: int) -> None:
+        """The count has not advanced for ``frozen_ns``: stuck, unless a stop explains it."""
+        median = self._screen.median_interval_ns
+        if not median or frozen_ns < 5 * median:
+            return
+        v = self._frozen.speed_rad_s
+        if self._phase is not _FALLING:         # run-down: could it have stopped?
+            pos = self._rd.pos
+            if pos.n < self.config.min_fit_samples:
+                return
+            a_max = 2.0 * abs(pos.acceleration)
+            if not (_isfinite(a_max) and v * v > 2.0 * a_max * self._stuck_travel_rad):
+                return
+        self._end_by_fault(out, stamp_ns, 'stuck_counts',
+                           f'encoder counts stuck for {frozen_ns * 1e-9:.3f} s while turning '
+                           f'at {v:.3g} rad/s')
+
+    def _u_i_echiv(self, i_echiv: float, eps1: float, eps2: float, se1: float | None,
+                   se2: float | None) -> float | None:
+        """u(I) from u(eps1), u(eps2) by Eq. 22: dI/de1 = -m r (g - e2 r) / (e1 - e2)^2,
+        dI/de2 = I / (e1 - e2) (kg m^2)."""
+        if se1 is None or se2 is None:
+            return None
+        cfg = self.config
+        den = eps1 - eps2
+        d1 = -self._run_mass * cfg.r_m * (cfg.g - eps2 * cfg.r_m) / (den * den)
+        d2 = i_echiv / den
+        u = math.hypot(d1 * se1, d2 * se2)
+        return u if _isfinite(u) else None
+
     # -- result -------------------------------------------------------------------------------
     def _result(self, out: list[Event], stamp_ns: int, reason: str,
                 stop_ns: int | None = None) -> None:
         cfg = self.config
+        jitter = self._scatter.relative if self._scatter.n >= 10 else None
+        if jitter is not None and jitter > cfg.stamp_jitter_warn:
+            self._run_faults.add('stamp_jitter')
+            self._fault_counts['stamp_jitter'] += 1
+            if jitter > cfg.stamp_jitter_max:   # named first: it can set off the others
+                reason = (f'stamp jitter: sample intervals scatter by {100 * jitter:.1f} % '
+                          f'(> stamp_jitter_max {100 * cfg.stamp_jitter_max:g} %)'
+                          + (f'; {reason}' if reason else ''))
+        rejected = self._screen.counts.minus(self._rejects0)
+        if rejected.duplicate_stamp:
+            self._run_faults.add('duplicate_stamp')
+        if rejected.non_monotonic_stamp:
+            self._run_faults.add('non_monotonic_stamp')
+        if rejected.gap:
+            self._run_faults.add('dropout')
         landed = self._landing_ns is not None
         guard = int(cfg.guard_s * _NS)
         fall = rd = None
@@ -565,12 +785,15 @@ class DropEstimator:
         if not reason and i_echiv is None:
             reason = f'eps1 <= 0 or eps2 >= 0 by the {cfg.method} fit'
         valid = not reason
-        eps1 = eps2 = torque = None
+        eps1 = eps2 = torque = u_i = None
         if valid and fall is not None and rd is not None and i_echiv is not None:
             eps1 = fall.eps_position if use_pos else fall.eps_velocity
             eps2 = rd.eps_position if use_pos else rd.eps_velocity
-            assert eps2 is not None
+            assert eps1 is not None and eps2 is not None
             torque = friction_torque_from_rundown(i_echiv, eps2)
+            u_i = self._u_i_echiv(i_echiv, eps1, eps2,
+                                  fall.eps_position_se if use_pos else fall.eps_velocity_se,
+                                  rd.eps_position_se if use_pos else rd.eps_velocity_se)
         land = self._landing_ns
         rel = self._release_ns if landed else None
         end_lin = self._tail_ns if self._tail_ns is not None else stop_ns
@@ -586,8 +809,10 @@ class DropEstimator:
             fall=fall, rundown=rd, i_echiv_kg_m2=i_echiv if valid else None,
             i_echiv_velocity_kg_m2=i_vel if valid else None,
             i_echiv_position_kg_m2=i_pos if valid else None,
-            friction_torque_n_m=torque, n_samples=self._n_samples,
-            rejected=self._screen.counts.minus(self._rejects0)))
+            friction_torque_n_m=torque, n_samples=self._n_samples, rejected=rejected,
+            faults=','.join(k for k in FAULT_KINDS if k in self._run_faults),
+            u_i_echiv_kg_m2=u_i, stamp_jitter=jitter))
+        self._faults_at_result = sum(self.faults.values())
         if self._phase is not Phase.STOPPED:
             self._change(out, stamp_ns, stamp_ns, Phase.WAITING)
             self._quiet.reset()

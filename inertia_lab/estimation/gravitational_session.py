@@ -26,6 +26,7 @@ from dataclasses import asdict, replace
 from typing import Any
 
 from inertia_lab.estimation.drop import (
+    FAULT_KINDS,
     DropConfig,
     DropEstimator,
     DropResult,
@@ -50,7 +51,8 @@ from inertia_lab.estimation.joint_fit import (
 __all__ = ['JOINT', 'JOINT_FIT_KEYS', 'PHASE_FIT_KEYS', 'RUN_KEYS', 'SESSION_REJECT_REASONS',
            'joint_fit_config_from', 'joint_fit_values',
            'GravitationalSession', 'classical_values', 'diagnostic_values', 'drop_config_from',
-           'fit_dict', 'fit_values', 'gear_values', 'result_dict', 'run_values']
+           'fault_status', 'fault_values', 'fit_dict', 'fit_values', 'gear_values', 'result_dict',
+           'run_values']
 
 #: Joint of the RS-38 on the drive sprocket in ``/drive_wheel/joint_states``.
 JOINT = 'drive_sprocket'
@@ -96,7 +98,8 @@ def joint_fit_config_from(params: Mapping[str, Any]) -> JointFitConfig:
 def _invalidate(r: DropResult, reason: str) -> DropResult:
     return replace(r, valid=False, reason=reason, eps1_rad_s2=None, eps2_rad_s2=None,
                    i_echiv_kg_m2=None, i_echiv_velocity_kg_m2=None,
-                   i_echiv_position_kg_m2=None, friction_torque_n_m=None)
+                   i_echiv_position_kg_m2=None, friction_torque_n_m=None,
+                   u_i_echiv_kg_m2=None)
 
 
 def _jf_failed(r: DropResult, reason: str) -> JointFitResult:
@@ -206,6 +209,34 @@ class GravitationalSession:
         events = self.estimator.finish(self.last_stamp_ns)
         self._collect(events)
         return events
+
+    # -- continuity (crashes and time: inertia_lab.estimation.restart) --------------------------
+    def abort(self, reason: str, stamp_ns: int | None = None) -> list[Event]:
+        """The timeline broke (time jumped back, ...): a drop in progress ends invalid with
+        ``reason`` and segmentation restarts (:meth:`DropEstimator.abort`); results stay."""
+        events = self.estimator.abort(self.last_stamp_ns if stamp_ns is None else stamp_ns,
+                                      reason)
+        self._collect(events)
+        self._jf_active = False
+        self._jf_stamps, self._jf_pos, self._jf_last_ns = [], [], -1
+        self.last_stamp_ns = None
+        return events
+
+    def add_result(self, result: DropResult) -> None:
+        """A run this session did not measure (e.g. one interrupted by a restart), invalid:
+        numbered and kept with the others, never in the statistics."""
+        self.results.append(result)
+        self.joint_fits.append(_jf_failed(result, result.reason))
+        self.estimator.run_index = max(self.estimator.run_index, result.run_index)
+
+    def restore(self, results: Sequence[DropResult]) -> None:
+        """Results of an earlier instance (its state file): the statistics include them and the
+        numbering goes on after them; their samples are gone, so they are not refitted."""
+        for r in results:
+            self.results.append(r)
+            self.joint_fits.append(_jf_failed(r, 'restored from the state file (samples not '
+                                                 'kept: not refitted)'))
+            self.estimator.run_index = max(self.estimator.run_index, r.run_index)
 
     def _collect(self, events: list[Event]) -> None:
         for k, e in enumerate(events):
@@ -385,14 +416,16 @@ RUN_KEYS: tuple[str, ...] = (
     'tail_start_ns', 'stop_ns', 'fall_time_s', 'rundown_time_s', 'linear_rundown_time_s',
     'peak_speed_rad_s', 'eps1_rad_s2', 'eps2_rad_s2', 'i_echiv_kg_m2',
     'i_echiv_velocity_kg_m2', 'i_echiv_position_kg_m2', 'friction_torque_n_m', 'n_samples',
-    'stamp_ns')
+    'stamp_ns', 'faults', 'u_i_echiv_kg_m2', 'stamp_jitter')
 
 
 def run_values(r: DropResult) -> dict[str, str]:
     """Keys of ``/estimates/gravitational/run``: :data:`RUN_KEYS`, then ``fall_<f>`` and
     ``rundown_<f>`` for every :data:`PHASE_FIT_KEYS` field ``f`` ('' when the phase was not
     reached), then ``rejected_<reason>`` per core reject reason. Invalid runs: ``valid`` =
-    'false', ``reason`` says why, and every undetermined quantity is ''."""
+    'false', ``reason`` says why, and every undetermined quantity is ''. Sensor faults:
+    ``faults`` (the kinds detected in the run, comma-separated), ``u_i_echiv_kg_m2`` (kg·m²,
+    the fits' part of u(I_echiv)), ``stamp_jitter`` (relative interval scatter)."""
     out = {k: _v(getattr(r, k)) for k in RUN_KEYS}
     for prefix, fit in (('fall_', r.fall), ('rundown_', r.rundown)):
         for k in PHASE_FIT_KEYS:
@@ -422,10 +455,37 @@ def classical_values(c: Any) -> dict[str, str]:
                                            't2_mean_s', 'i_echiv_kg_m2')}
 
 
+def fault_values(s: GravitationalSession) -> dict[str, str]:
+    """The sensor-fault keys of the estimator's ``/diagnostics`` status (issue 9):
+    ``fault_<kind>`` per :data:`~inertia_lab.estimation.drop.FAULT_KINDS` (dropouts longer
+    than max_dropout_s, stuck-count and count-jump events, runs with jittered stamps,
+    duplicated and out-of-order stamps rejected), ``faults_total``, ``faults_since_last_run``
+    and ``last_run_faults`` (the latest run's ``faults``)."""
+    counts = s.estimator.faults
+    out = {'fault_' + k: _v(counts[k]) for k in FAULT_KINDS}
+    out['faults_total'] = _v(sum(counts.values()))
+    out['faults_since_last_run'] = _v(s.estimator.faults_since_result)
+    out['last_run_faults'] = s.results[-1].faults if s.results else ''
+    return out
+
+
+def fault_status(s: GravitationalSession) -> str:
+    """'' when no sensor fault touches the current state, else a summary for the status
+    message (the node then reports WARN): the latest run carries faults, or faults were
+    detected since it ended."""
+    since = s.estimator.faults_since_result
+    last = s.results[-1].faults if s.results else ''
+    if not since and not last:
+        return ''
+    counts = {k: v for k, v in s.estimator.faults.items() if v}
+    parts = [f'{k} {v}' for k, v in counts.items()]
+    return 'sensor faults: ' + ', '.join(parts) + (f' (last run: {last})' if last else '')
+
+
 def diagnostic_values(s: GravitationalSession) -> dict[str, str]:
     """Keys of the estimator's ``/diagnostics`` status: phase, gear, mass_kg, run_index, runs,
     valid_runs, messages, accepted, rejected_total, rejected_<reason> (session and core
-    reasons), last_stamp_ns."""
+    reasons), last_stamp_ns, then the sensor-fault keys of :func:`fault_values`."""
     rejected = s.rejected()
     out = {'phase': s.phase, 'gear': s.gear, 'mass_kg': _v(s.mass_kg),
            'run_index': _v(s.estimator.run_index), 'runs': _v(len(s.results)),
@@ -434,6 +494,7 @@ def diagnostic_values(s: GravitationalSession) -> dict[str, str]:
            'rejected_total': _v(sum(rejected.values()))}
     out.update({'rejected_' + k: _v(v) for k, v in rejected.items()})
     out['last_stamp_ns'] = _v(s.last_stamp_ns)
+    out.update(fault_values(s))
     return out
 
 

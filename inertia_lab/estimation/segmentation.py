@@ -75,6 +75,14 @@ class SampleScreen:
         """Rejected samples so far, per reason."""
         return RejectCounts(**self._counts)
 
+    def restart(self) -> None:
+        """A new timeline (time jumped back, the stream restarted): the next sample is accepted
+        at any stamp and the median interval is learnt again; the counts go on."""
+        self._last_ns = None
+        self._intervals.clear()
+        self._sorted.clear()
+        self._median_ns = 0
+
     def screen(self, stamp_ns: int, position: float, velocity: float) -> str | None:
         """Return ``None`` for a good sample, else the reject reason (and count it)."""
         reason = None

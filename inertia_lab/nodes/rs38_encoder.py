@@ -4,13 +4,16 @@ Publishes /drive_wheel/joint_states (what the instrument measures) at the sampli
 ground truth on /sim/rig/joint_states, /sim/rig/phase and /sim/rig/run (for tests and the
 report only). Subscribes /transmission/gear and /transmission/shift_in_progress. Service
 ~/release (std_srvs/Trigger) drops the weight. ``drop_mass_kg`` may be changed between runs
-(``ros2 param set`` style, through the parameter services).
+(``ros2 param set`` style, through the parameter services). The ``fault_*`` parameters inject
+sensor faults into the published stream (issue 9; :mod:`inertia_lab.instruments.faults`;
+default none); the truth topics stay exact.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -23,18 +26,23 @@ from std_srvs.srv import Trigger
 from inertia_lab.ros.logging import log_outcome
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG
 from inertia_lab.errors import ConfigError
+from inertia_lab.instruments.faults import EncoderFaultInjector
 from inertia_lab.instruments.rs38 import RS38Encoder
 from inertia_lab.instruments.sampling import SampleGrid
+from inertia_lab.params.faults import encoder_faults_from
 from inertia_lab.params.nodes import RIG_SPECS, drop_from, encoder_from, gear_loads_from
 from inertia_lab.physics.rig import DropTrajectory, RigPhase
 from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
+from inertia_lab.ros.state_file import StateFile
 
 __all__ = ['RS38EncoderNode', 'main']
 
 JOINT = 'drive_sprocket'
+#: Longest wall time (s) a restarted rig waits for its subscribers before it samples.
+RESTART_HOLD_S = 10.0
 
 
 class RS38EncoderNode(Node):
@@ -49,6 +57,10 @@ class RS38EncoderNode(Node):
         self._encoder = RS38Encoder(self._encoder_cfg,
                                     np.random.default_rng(int(self._params['seed'])))
         self._period_ns = self._encoder_cfg.period_ns
+        faults = encoder_faults_from(self._params)        # ConfigError: exit 2, named
+        self._faults = EncoderFaultInjector(
+            faults, np.random.default_rng([int(self._params['seed']), 1]),
+            self._encoder_cfg.resolution_rad) if faults.active else None
         self._gear: str | None = None
         self._shifting = False
         self._trajectory: DropTrajectory | None = None
@@ -77,6 +89,12 @@ class RS38EncoderNode(Node):
         self.create_service(Trigger, '~/release', self._on_release)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._phase_pub.publish(String(data=self._phase.value))
+        # crashes (issue 9): a run the previous instance did not finish is lost, not faked
+        self._state = StateFile(str(self._params['state_file']), 'rs38_encoder')
+        self._lost: list[int] = []
+        self._lost_pending = False
+        self._hold_until: float | None = None     # restarted: wall deadline of the hold
+        self._resume(self._state.load())                             # ConfigError: exit 2
         self.create_timer(self._period_ns * 1e-9, self._tick)
         self.create_timer(float(self._params['diagnostics_period_s']), self._diagnostics)
 
@@ -135,6 +153,8 @@ class RS38EncoderNode(Node):
         self._run_samples = 0
         self._set_phase(RigPhase.FALLING)
         self._publish_run(complete=False)
+        self._lost_pending = False
+        self._save(complete=False)
         return True, (f'run {self._run_id}: {self._params["drop_mass_kg"]:g} kg released in '
                       f'gear {self._gear}')
 
@@ -149,30 +169,44 @@ class RS38EncoderNode(Node):
 
     def _flush(self) -> None:
         """Publish every sample due up to now (a faster-than-real-time clock jumps)."""
+        if self._hold_until is not None and not self._subscribers_matched():
+            return
         ks = self._grid.due(self.get_clock().now().nanoseconds)
         if ks.size == 0:
             return
         stamps = self._encoder.sampling_instants_ns(ks * self._period_ns)
         angle, speed = self._true_state(stamps)
-        samples = self._encoder.sample(stamps, angle)
+        if self._faults is None:
+            samples = self._encoder.sample(stamps, angle)
+        else:                                    # sensor faults: counter, then link
+            origin = self._release_ns if self._run_id else None
+            samples = self._faults.deliver(
+                self._encoder.sample(stamps, self._faults.angles(stamps, angle, origin)),
+                origin)
         stop_ns = self._stop_ns()
         msg, truth = self._msg, self._truth_msg
-        for k, sample, true_angle, true_speed in zip(ks.tolist(), samples, angle.tolist(),
-                                                     speed.tolist()):
-            stamp = msg.header.stamp
-            stamp.sec, stamp.nanosec = divmod(sample.stamp_ns, 1_000_000_000)
-            msg.position[0] = sample.position_rad
-            msg.velocity[0] = sample.velocity_rad_s
-            self._pub.publish(msg)
-            if k % self._truth_every == 0:
-                truth.header.stamp = stamp
-                truth.position[0] = true_angle
-                truth.velocity[0] = true_speed
-                self._truth_pub.publish(truth)
-                self._published['/sim/rig/joint_states'] += 1
-            if self._release_ns <= sample.stamp_ns <= stop_ns:
-                self._run_samples += 1
-        self._published['/drive_wheel/joint_states'] += len(samples)
+        sent = 0
+        try:
+            for sample in samples:
+                stamp = msg.header.stamp
+                stamp.sec, stamp.nanosec = divmod(sample.stamp_ns, 1_000_000_000)
+                msg.position[0] = sample.position_rad
+                msg.velocity[0] = sample.velocity_rad_s
+                self._pub.publish(msg)
+                sent += 1
+                if self._release_ns <= sample.stamp_ns <= stop_ns:
+                    self._run_samples += 1
+        finally:
+            # counted as sent, also when SIGINT/SIGTERM cut a burst short (the loss check)
+            self._published['/drive_wheel/joint_states'] += sent
+        every = self._truth_every
+        for i in np.nonzero(ks % every == 0)[0].tolist():
+            truth.header.stamp.sec, truth.header.stamp.nanosec = divmod(int(stamps[i]),
+                                                                        1_000_000_000)
+            truth.position[0] = float(angle[i])
+            truth.velocity[0] = float(speed[i])
+            self._truth_pub.publish(truth)
+            self._published['/sim/rig/joint_states'] += 1
         self._advance_phase(int(stamps[-1]))
 
     def _stop_ns(self) -> int:
@@ -196,6 +230,7 @@ class RS38EncoderNode(Node):
         if phase is RigPhase.STOPPED:
             self._angle_offset += self._trajectory.stop_angle_rad
             self._publish_run(complete=True)
+            self._save(complete=True)
             self._trajectory = None
 
     def _publish_run(self, complete: bool) -> None:
@@ -213,21 +248,85 @@ class RS38EncoderNode(Node):
             'stop_ns': self._stop_ns(),
             'fall_time_s': repr(tr.landing_time_s), 'rundown_time_s': repr(tr.stop_duration_s),
             'peak_speed_rad_s': repr(tr.landing_speed_rad_s),
-            'encoder_samples_in_run': self._run_samples,
+            'encoder_samples_in_run': self._run_samples, 'lost': False,
         }
         self._run_pub.publish(status('rig_run', 'gravitational_rig', 'ok',
                                      f'run {self._run_id} ' + ('complete' if complete
                                                                else 'started'), values))
 
     def _diagnostics(self) -> None:
-        level = 'ok' if self._gear is not None else 'warn'
+        level = 'ok' if self._gear is not None and not self._lost_pending else 'warn'
+        lost = f'; run {self._lost[-1]} lost at a restart' if self._lost_pending else ''
         self._diag_pub.publish(diagnostic_array(
             self.get_clock().now().to_msg(),
             status('rs38_encoder', 'rs38_drive_sprocket', level,
-                   f'{self._phase.value}, gear {self._gear or "unknown"}',
+                   f'{self._phase.value}, gear {self._gear or "unknown"}{lost}',
                    {'phase': self._phase.value, 'gear': self._gear or '', 'runs': self._run_id,
                     'samples_published': self._published['/drive_wheel/joint_states'],
-                    'rate_hz': self._encoder_cfg.rate_hz})))
+                    'rate_hz': self._encoder_cfg.rate_hz, **self._fault_values(),
+                    'lost_runs': ','.join(str(k) for k in self._lost)})))
+
+    # -- crashes (issue 9) ---------------------------------------------------------------------
+    def _resume(self, saved: dict | None) -> None:
+        """Continue the numbering of the previous instance; if it stopped in the middle of a
+        run, that run is lost: published as such on /sim/rig/run, never continued (the rig
+        starts at rest, the count at 0 as an incremental encoder's after power-up)."""
+        if saved is None:
+            return
+        # A restart mid-campaign has no campaign holding lab time until the recorder is
+        # connected: sampling starts once every subscriber in the graph is matched (at most
+        # RESTART_HOLD_S), so that nobody misses the first samples (volatile topics).
+        self._hold_until = time.monotonic() + RESTART_HOLD_S
+        try:
+            self._run_id = int(saved['run_id'])
+            complete = bool(saved['complete'])
+        except (KeyError, TypeError, ValueError) as err:
+            raise ConfigError(f"parameter 'state_file' = '{self._state.path}' holds no run of "
+                              f'the rig ({type(err).__name__}: {err})') from None
+        if complete or self._run_id == 0:
+            self.get_logger().info(f'state file {self._state.path}: runs 1-{self._run_id} '
+                                   'complete; the next run is ' + str(self._run_id + 1))
+            return
+        k = self._run_id
+        self._lost.append(k)
+        self._lost_pending = True
+        why = (f'simulator restarted mid-run: run {k} was not simulated to its end; the rig '
+               'starts at rest and the next release is run ' + str(k + 1))
+        self.get_logger().warning(why)
+        self._run_pub.publish(status('rig_run', 'gravitational_rig', 'warn', f'run {k} lost', {
+            'run_id': k, 'gear': saved.get('gear', ''), 'complete': False, 'lost': True,
+            'reason': why, 'drop_mass_kg': saved.get('drop_mass_kg', ''),
+            'release_ns': saved.get('release_ns', '')}))
+        self._save(complete=True)           # reported: a second restart does not lose it again
+
+    def _subscribers_matched(self) -> bool:
+        pubs = ((self._pub, '/drive_wheel/joint_states'),
+                (self._truth_pub, '/sim/rig/joint_states'))
+        if time.monotonic() < self._hold_until and not all(  # type: ignore[operator]
+                0 < self.count_subscribers(topic) <= pub.get_subscription_count()
+                for pub, topic in pubs):
+            return False
+        self._hold_until = None
+        self.get_logger().info('sampling starts: ' + ', '.join(
+            f'{topic} matched with {pub.get_subscription_count()} subscribers'
+            for pub, topic in pubs))
+        return True
+
+    def _save(self, complete: bool) -> None:
+        try:
+            self._state.save({'run_id': self._run_id, 'complete': complete,
+                              'gear': self._run_gear,
+                              'drop_mass_kg': float(self._params['drop_mass_kg']),
+                              'release_ns': self._release_ns})
+        except OSError as err:
+            self.get_logger().error(f'cannot write the state file: {err}')
+
+    def _fault_values(self) -> dict[str, object]:
+        """What the fault injection is doing (simulator side; the estimator never reads it)."""
+        if self._faults is None:
+            return {'fault_injection': 'none'}
+        return {'fault_injection': ','.join(self._faults.faults.active),
+                **{f'injected_{k}': v for k, v in self._faults.injected.items()}}
 
     def close(self) -> None:
         """Log the per-topic publication counts (read by the campaign's loss check)."""

@@ -10,6 +10,8 @@ fields of :class:`~inertia_lab.estimation.drop.DropConfig` of the same names.
 from __future__ import annotations
 
 from inertia_lab.estimation.drop import DropConfig
+from inertia_lab.params.continuity import STATE_FILE_SPEC, TIME_SPECS
+from inertia_lab.params.faults import GRAVITATIONAL_FAULT_SPECS
 from inertia_lab.params.spec import ParamSpec
 from inertia_lab.physics.rig import STANDARD_GRAVITY
 
@@ -77,4 +79,9 @@ GRAVITATIONAL_SPECS: tuple[ParamSpec, ...] = (
               '(illustrative: rope-centre radius to +-0.2 mm)', 'm', low=0.0),
     ParamSpec('u_gravity_m_s2', 0.0005, 'Standard uncertainty of g (local value unknown: '
               'standard gravity within +-1 mm/s², rectangular)', 'm/s²', low=0.0),
+    # -- crashes and time (issue 9; inertia_lab.params.continuity) --------------------------
+    STATE_FILE_SPEC,
+    *TIME_SPECS,
+    # -- sensor faults (issue 9; inertia_lab.params.faults) ---------------------------------
+    *GRAVITATIONAL_FAULT_SPECS,
 )
