@@ -99,6 +99,15 @@ campaign:
     pendulum_samples: 10
     pendulum_speed_factor: 60.0    # lab seconds per wall second while the platform swings
     pendulum_rest_s: 2.5           # lab time at rest between swings (gx1_imu min_rest_s = 2)
+    # Starting run (Section 4, Eq. 15, Figure 12), after δ: vehicle_dynamics with the measured
+    # I_TR, I_pr, I_EP as its rotating masses, pedal at starting_throttle from the first
+    # instant, until the top gear, target_speed_m_s and the lock-up are reached (about 29 s of
+    # lab time with the default vehicle), then starting_settle_s more.
+    starting_run: true             # --no-starting-run skips it
+    starting_throttle: 1.0
+    starting_speed_factor: 10.0    # lab s per wall s; faster bursts strain the live estimator
+    starting_timeout_s: 120.0      # lab time; the start ends then even if not all reached
+    starting_settle_s: 2.0
 
 # Three-wire pendulum of Section 5.2 with the 3DM-GX1 (Table 6). Geometry and platform mass are
 # the paper's; damping and sensor noise figures are illustrative assumptions.

@@ -59,7 +59,8 @@ TOPICS: tuple[Topic, ...] = (
           ground_truth=True),
     Topic('/sim/rig/run', 'diagnostic_msgs/msg/DiagnosticStatus', 'latched', 'rs38_encoder',
           'Ground truth of the latest run: gear, mass, true inertia and friction, release, '
-          'landing and stop instants, published counts (key/value pairs, SI units).',
+          'landing and stop instants, published counts (key/value pairs, SI units); after a '
+          'restart mid-run, that run with lost = True and the reason.',
           ground_truth=True),
     Topic('/rig/drop_mass', 'std_msgs/msg/Float64', 'latched', 'rs38_encoder',
           'Marked mass (kg) of the weight in the box, as the engineer loaded it.'),
@@ -194,6 +195,9 @@ SERVICES: tuple[Service, ...] = (
             'Twist the platform to the initial angle and let it swing.'),
     Service('/gx1_imu/stop', 'std_srvs/srv/Trigger', 'gx1_imu',
             'Stop the platform (the engineer catches it).'),
+    Service('/vehicle_dynamics/published_counts', 'std_srvs/srv/Trigger', 'vehicle_dynamics',
+            'JSON map /vehicle/ sample topic → messages published so far (the campaign checks '
+            'the recorder against it before it stops the node).'),
     Service('/lab_clock/start', 'std_srvs/srv/Trigger', 'lab_clock',
             'Start (or resume) advancing /clock.'),
     Service('/lab_clock/pause', 'std_srvs/srv/Trigger', 'lab_clock', 'Hold /clock.'),

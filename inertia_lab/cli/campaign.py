@@ -3,7 +3,9 @@
 Starts the recorder first, then the lab clock (held), the gear-select unit and the rig with
 its RS-38 encoder, each as its own process; once the recorder is subscribed to every lab topic
 it lets lab time run and, for each gear, engages it and drops the weight ``drops_per_gear``
-times, each until the sprocket stops. Everything lands in one MCAP bag under ``bags/``.
+times, each until the sprocket stops. Then the three-wire pendulum, δ from the measured
+inertias and (``starting_run``) the simulated start of the vehicle with those inertias as its
+rotating masses, δ(t) by Eq. 15 beside it. Everything lands in one MCAP bag under ``bags/``.
 """
 
 from __future__ import annotations
@@ -11,16 +13,19 @@ from __future__ import annotations
 import argparse
 import json
 import datetime as dt
+import math
 import os
 import shutil
 import sys
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from inertia_lab.errors import ConfigError, InertiaLabError
 from inertia_lab.cli.analyze import BAG_PARAMS_NAME
+from inertia_lab.cli.signals import deferred, interruptible
 from inertia_lab.params import load_node_parameters, resolve
 from inertia_lab.params.yamlfile import dump_parameters, safe_load
 from inertia_lab.params.nodes import CAMPAIGN_SPECS
@@ -36,6 +41,8 @@ QUIESCENCE_POLL_S = 0.25
 #: Swings beyond pendulum_samples allowed for replacing invalid samples of one item.
 EXTRA_SWINGS = 5
 QUIESCENCE_TIMEOUT_S = 20.0
+#: Longest wall wait (s) for the recorder to hold what a publisher says it has published.
+RECORDED_TIMEOUT_S = 15.0
 #: Wall time (s) after the recorder's subscriptions are visible, for DDS matching to settle.
 MATCH_SETTLE_S = 0.3
 
@@ -51,6 +58,10 @@ class CampaignResult:
     published: dict[str, int] = field(default_factory=dict)
     estimates: list[dict[str, str]] = field(default_factory=list)
     params_file: Path | None = None
+    #: The starting run: 'performance' (/vehicle/starting_performance), 'indirect_delta'
+    #: (its status), 'rotating_masses' (parameter → value), 'sources' (parameter →
+    #: 'measured' | 'config'), 'reached' (bool), 'wall_s'; {} without a starting run.
+    starting: dict[str, Any] = field(default_factory=dict)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -76,6 +87,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              'none = no pendulum campaign)')
     parser.add_argument('--pendulum-samples', type=int, default=None,
                         help='override campaign.pendulum_samples')
+    parser.add_argument('--starting-run', action=argparse.BooleanOptionalAction, default=None,
+                        help='override campaign.starting_run (--no-starting-run: no simulated '
+                             'start, no δ(t) by Eq. 15)')
     parser.add_argument('--quiet', action='store_true', help='print only the summary')
 
 
@@ -96,10 +110,13 @@ def run_campaign(args: argparse.Namespace) -> CampaignResult:
         given['drops_per_gear'] = args.drops
     for option, name in (('classical_drops', 'classical_drops_per_gear'),
                          ('pendulum_items', 'pendulum_items'),
-                         ('pendulum_samples', 'pendulum_samples')):
+                         ('pendulum_samples', 'pendulum_samples'),
+                         ('starting_run', 'starting_run')):
         if getattr(args, option, None) is not None:
             given[name] = getattr(args, option)
     plan = resolve(CAMPAIGN_SPECS, given, node='campaign')
+    if plan['starting_run']:
+        _vehicle_params(params_file)       # a bad vehicle is an error now, not after the tests
     clock = load_node_parameters(params_file, 'lab_clock')
     wall_clock = bool(getattr(args, 'wall_clock', False))
     speed = 1.0 if args.real_time or wall_clock else float(
@@ -128,11 +145,16 @@ def _run(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim_t
     ros = ['--ros-args', '--params-file', str(effective),
            '-p', f'use_sim_time:={"true" if sim_time else "false"}']
     result = CampaignResult(bag, params_file=effective)
-    with operator_session(sim_time) as operator:
-        _drive(plan, effective, bag, speed, sim_time, say, group, ros, operator, result)
-    if bag.is_dir():
-        shutil.copyfile(effective, bag / BAG_PARAMS_NAME)
-        result.params_file = bag / BAG_PARAMS_NAME
+    # SIGTERM as SIGINT: either ends the campaign through _drive's clean-up (the bag closed)
+    with interruptible():
+        try:
+            with operator_session(sim_time) as operator:
+                _drive(plan, effective, bag, speed, sim_time, say, group, ros, operator,
+                       result)
+        finally:
+            if bag.is_dir():
+                shutil.copyfile(effective, bag / BAG_PARAMS_NAME)
+                result.params_file = bag / BAG_PARAMS_NAME
     return result
 
 
@@ -186,23 +208,28 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
             group.start('pendulum_estimator', 'inertia_lab.nodes.pendulum_estimator', ros)
             pendulum_speed = float(plan['pendulum_speed_factor'])
             if sim_time:
-                ok, why = operator.set_double('lab_clock', 'speed_factor', pendulum_speed)
-                if not ok:
-                    raise InertiaLabError(f'cannot set the pendulum speed: {why}')
+                _set_speed(operator, pendulum_speed, 'the pendulum')
             _wait_ready(operator, group, sim_time)
             lab0 = operator.now_s() if lab0 is None else lab0
             say(f'three-wire pendulum; lab time runs at {pendulum_speed:g}x' if sim_time
                 else 'three-wire pendulum (real time)')
             _pendulum(plan, pendulum_speed if sim_time else 1.0, say, group, operator)
         _report_delta(plan, say, operator)
+        if plan['starting_run']:
+            _hold_lab_time(operator, group, sim_time)
+            group.stop('gx1_imu')           # nothing swings any more
+            lab0 = _starting_run(plan, params_file, sim_time, say, group, ros, operator,
+                                 result, lab0)
         result.lab_s = operator.now_s() - lab0 if lab0 is not None else 0.0
         _check(group)
     finally:
         result.wall_s = time.monotonic() - wall0
-        _hold_lab_time(operator, group, sim_time)
-        group.stop_all(['rs38_encoder', 'gear_select', 'gx1_imu', 'gravitational_estimator',
-                        'pendulum_estimator', 'delta_estimator', 'lab_clock'])
-        group.stop('recorder', timeout_s=30.0)
+        with deferred():                # a second Ctrl-C must not leave nodes or the bag open
+            _hold_lab_time(operator, group, sim_time)
+            group.stop_all(['rs38_encoder', 'gear_select', 'gx1_imu', 'vehicle_dynamics',
+                            'gravitational_estimator', 'pendulum_estimator', 'delta_estimator',
+                            'indirect_delta_estimator', 'lab_clock'])
+            group.stop('recorder', timeout_s=30.0)
 
 
 def _gravitational(plan: dict[str, Any], drops: list[float], speed: float, say: Any,
@@ -298,6 +325,178 @@ def _report_delta(plan: dict[str, Any], say: Any, operator: Any) -> None:
         values = operator.delta_gears.get(gear, {})
         say(f'    gear {gear:>3}: delta = {float(values["delta"]):.4f}' if values.get('delta')
             else f'    gear {gear:>3}: no delta: {values.get("reason", "nothing published")}')
+
+
+#: vehicle_dynamics parameters of the rotating masses, and what sets each from the results:
+#: (topic, key in its status) - /estimates/gravitational/gears per gear, the pendulum's Eq. 26/27.
+ROTATING_MASSES: dict[str, tuple[str, str]] = {
+    **{f'inertias.i_tr.{g}_kg_m2': ('/estimates/gravitational/gears', g)
+       for g in ('I', 'II', 'III', 'IV')},
+    'inertias.i_pr_kg_m2': ('/estimates/pendulum/reduced', 'I_pr_kg_m2'),
+    'inertias.i_ep_kg_m2': ('/estimates/pendulum/reduced', 'I_EP_kg_m2'),
+}
+
+
+def measured_rotating_masses(gravitational_gears: Mapping[str, Mapping[str, str]],
+                             reduced: Mapping[str, str]) -> dict[str, float]:
+    """The ``vehicle_dynamics`` parameters (:data:`ROTATING_MASSES`) the measurement gives: I_TR
+    per gear = the gear's ``mean_kg_m2`` on ``/estimates/gravitational/gears``, I_pr and I_EP
+    from ``/estimates/pendulum/reduced`` (Eq. 26/27) - the inputs of delta_estimator, never
+    ``/sim/``. What was not measured (or is not a positive number) is left out: the vehicle's
+    configured value stands for it."""
+    out: dict[str, float] = {}
+    for name, (topic, key) in ROTATING_MASSES.items():
+        text = (gravitational_gears.get(key, {}).get('mean_kg_m2')
+                if topic.endswith('/gears') else reduced.get(key))
+        try:
+            value = float(text) if text not in (None, '') else math.nan
+        except (TypeError, ValueError):
+            value = math.nan
+        if math.isfinite(value) and value > 0:
+            out[name] = value
+    return out
+
+
+def _vehicle_params(params_file: Path) -> dict[str, Any]:
+    """The resolved ``vehicle_dynamics`` parameters of ``params_file`` (the vehicle: its
+    ``delta_estimator`` section), the model built once to check them (ConfigError if bad)."""
+    from inertia_lab.params.vehicle import VEHICLE_SPECS, vehicle_model_from
+    given = load_node_parameters(params_file, 'vehicle_dynamics')
+    given['vehicle_params_file'] = str(params_file)
+    p = dict(resolve(VEHICLE_SPECS, given, node='vehicle_dynamics', ignore=('use_sim_time',)))
+    vehicle_model_from(p)
+    return p
+
+
+def _set_rotating_masses(params_file: Path, masses: Mapping[str, float]) -> None:
+    """Write the measured rotating masses into the ``vehicle_dynamics`` section of the
+    effective parameter file (stored in the bag: the record of what the vehicle ran with)."""
+    doc = safe_load(params_file.read_text(encoding='utf-8')) or {}
+    section = doc.setdefault('vehicle_dynamics', {}).setdefault('ros__parameters', {})
+    for name, value in masses.items():
+        node = section
+        *path, leaf = name.split('.')
+        for key in path:
+            node = node.setdefault(key, {})
+        node[leaf] = float(value)
+        section.pop(name, None)             # a flattened spelling would shadow the nested one
+    params_file.write_text(dump_parameters(doc), encoding='utf-8')
+
+
+def _starting_run(plan: dict[str, Any], params_file: Path, sim_time: bool, say: Any,
+                  group: Any, ros: list[str], operator: Any, result: CampaignResult,
+                  lab0: float | None) -> float | None:
+    """The vehicle's start (Section 4, Figure 12): vehicle_dynamics with the measured rotating
+    masses and the pedal at ``starting_throttle`` from its first instant, indirect_delta_estimator
+    beside it, until the top gear and the target speed (and the lock-up, if the vehicle has one)
+    are reached, then ``starting_settle_s`` more. Lab time is held when this is called; returns
+    the campaign's first lab instant."""
+    wall0 = time.monotonic()
+    masses = measured_rotating_masses(operator.gravitational_gears, operator.reduced)
+    _set_rotating_masses(params_file, masses)
+    vehicle = _vehicle_params(params_file)
+    names = list(ROTATING_MASSES)
+    sources = {n: 'measured' if n in masses else 'config' for n in names}
+    result.starting = {'rotating_masses': {n: float(vehicle[n]) for n in names},
+                       'sources': sources, 'reached': False}
+    throttle = float(plan['starting_throttle'])
+    group.start('vehicle_dynamics', 'inertia_lab.nodes.vehicle_dynamics',
+                [*ros, '-p', f'vehicle_params_file:={params_file}',
+                 '-p', f'throttle:={throttle!r}'])
+    group.start('indirect_delta_estimator', 'inertia_lab.nodes.indirect_delta_estimator', ros)
+    speed = float(plan['starting_speed_factor']) if sim_time else 1.0
+    if sim_time:
+        _set_speed(operator, speed, 'the starting run')
+    _wait_ready(operator, group, sim_time)
+    lab0 = operator.now_s() if lab0 is None else lab0
+    start = operator.now_s()
+    gears = list(vehicle['shift.gears'])
+    lockup = float(vehicle['lockup.speed_ratio']) > 0 and gears[-1] == 'IV'
+    target = float(vehicle['target_speed_m_s'])
+    say(f'starting run: pedal {throttle:g}, lab time at {speed:g}x; rotating masses '
+        + ', '.join(f'{_mass_label(n)} {vehicle[n]:.5g}'
+                    + ('' if sources[n] == 'measured' else ' (config)') for n in names)
+        + ' kg·m²')
+
+    def perf() -> dict[str, str]:
+        return operator.starting_performance
+
+    def shifts() -> list[list[Any]]:
+        try:
+            return json.loads(perf().get('shifts') or '[]')
+        except ValueError:
+            return []
+
+    def reached() -> bool:
+        top = len(gears) == 1 or (bool(shifts()) and shifts()[-1][1] == gears[-1])
+        return perf().get('t_d_s', '') != '' and top and \
+            (not lockup or perf().get('lockup_s', '') != '')
+
+    timeout = float(plan['starting_timeout_s'])
+    printed: set[str] = set()
+    while True:
+        _check(group)
+        events = _start_events(perf(), target)
+        try:
+            operator.wait_for('the start', lambda n=len(events): reached() or len(
+                _start_events(perf(), target)) > n or operator.now_s() - start > timeout,
+                wall_timeout_s=timeout / speed + 30.0)
+        except InertiaLabError:
+            break
+        for key, line in _start_events(perf(), target):
+            if key not in printed:
+                printed.add(key)
+                say(f'[start] {line}')
+        if reached() or operator.now_s() - start > timeout:
+            break
+    result.starting['reached'] = reached()
+    if not reached():
+        say(f'[start] not reached within {timeout:g} s of lab time: top gear {gears[-1]}, '
+            f'{target:g} m/s' + (', lock-up' if lockup else ''))
+    operator.sleep_lab(float(plan['starting_settle_s']))
+    _hold_lab_time(operator, group, sim_time)
+    _wait_recorded(operator, 'vehicle_dynamics')
+    status = dict(operator.indirect_delta)
+    result.starting.update(performance=dict(perf()), indirect_delta=status,
+                           wall_s=time.monotonic() - wall0)
+    spans = json.loads(status.get('masked_spans') or '[]')
+    say(f'    indirect δ (Eq. 15): {status.get("valid_samples", 0)} samples published, '
+        f'{status.get("masked_samples", 0)} masked in {len(spans)} spans '
+        f'({", ".join(sorted({str(sp[2]) for sp in spans})) or "none"}); last δ '
+        f'{float(status["last_delta"]):.4f}' if status.get('last_delta')
+        else '    indirect δ (Eq. 15): nothing published')
+    return lab0
+
+
+def _mass_label(name: str) -> str:
+    leaf = name.split('.')[-1].removesuffix('_kg_m2')
+    return f'I_TR {leaf}' if name.startswith('inertias.i_tr.') else \
+        {'i_pr': 'I_pr', 'i_ep': 'I_EP'}.get(leaf, leaf)
+
+
+def _start_events(perf: Mapping[str, str], target: float) -> list[tuple[str, str]]:
+    """What the starting performance says so far, as (key, line) in time order: each shift,
+    the target speed, the lock-up (times from the pedal)."""
+    events: list[tuple[float, str, str]] = []
+    try:
+        shifts = json.loads(perf.get('shifts') or '[]')
+    except ValueError:
+        shifts = []
+    for t, gear in shifts:
+        events.append((float(t), f'shift {gear}', f'gear {gear} engaged'))
+    if perf.get('t_d_s'):
+        events.append((float(perf['t_d_s']), 'target',
+                       f'{target:g} m/s reached, s_d = {float(perf["s_d_m"]):.1f} m'))
+    if perf.get('lockup_s'):
+        events.append((float(perf['lockup_s']), 'lockup', 'converter locked'))
+    return [(key, f't = {t:7.3f} s: {text}') for t, key, text in sorted(events)]
+
+
+def _set_speed(operator: Any, speed: float, phase: str) -> None:
+    """Set the lab clock's speed factor for ``phase`` (InertiaLabError if refused)."""
+    ok, why = operator.set_double('lab_clock', 'speed_factor', speed)
+    if not ok:
+        raise InertiaLabError(f'cannot set the lab speed for {phase}: {why}')
 
 
 def _change_recorded(operator: Any, topic: str, change: Any, seen: Any) -> None:
@@ -414,6 +613,22 @@ def _hold_lab_time(operator: Any, group: Any, sim_time: bool) -> None:
         time.sleep(QUIESCENCE_POLL_S)
 
 
+def _wait_recorded(operator: Any, node: str, timeout_s: float = RECORDED_TIMEOUT_S) -> None:
+    """Wait until the recorder has received every message ``node`` says it has published
+    (its ``~/published_counts``). The quiescence wait alone is not enough for a fast burst: a
+    reliable sample lost on the wire is resent only at the writer's next heartbeat (seconds
+    later, while the counts look settled). After ``timeout_s`` the summary shows what is lost."""
+    ok, text = operator.call_trigger(f'/{node}/published_counts')
+    published = json.loads(text) if ok else {}
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        ok, text = operator.call_trigger('/recorder/received_counts')
+        received = json.loads(text) if ok else {}
+        if all(int(received.get(t, 0)) >= int(n) for t, n in published.items()):
+            return
+        time.sleep(QUIESCENCE_POLL_S)
+
+
 def _alive(group: Any, name: str) -> bool:
     return name in group.processes and group.processes[name].alive()
 
@@ -447,11 +662,18 @@ def _wait_ready(operator: Any, group: Any, sim_time: bool) -> None:
         raise InertiaLabError(f'the recorder is not connected to {", ".join(missing)}')
     listening = {'gravitational_estimator': ['/drive_wheel/joint_states', '/transmission/gear',
                                              '/rig/drop_mass'],
-                 'pendulum_estimator': ['/pendulum/imu/data', '/pendulum/item']}
+                 'pendulum_estimator': ['/pendulum/imu/data', '/pendulum/item'],
+                 'indirect_delta_estimator': ['/vehicle/traction_force', '/vehicle/resistance',
+                                              '/vehicle/accel', '/vehicle/mass',
+                                              '/vehicle/transmission']}
     for node, wanted in listening.items():
         if node in alive:
             operator.wait_for(f'{node} to subscribe',
                               lambda n=node, w=wanted: not operator.unsubscribed(n, w))
+    if sim_time and 'vehicle_dynamics' in alive:
+        # its simulation starts at its first lab instant: have it follow /clock from the start
+        operator.wait_for('vehicle_dynamics to follow /clock',
+                          lambda: not operator.unsubscribed('vehicle_dynamics', ['/clock']))
     time.sleep(MATCH_SETTLE_S)
     if sim_time:
         ok, message = operator.call_trigger('/lab_clock/start')

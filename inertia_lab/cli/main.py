@@ -13,7 +13,8 @@ __all__ = ['build_parser', 'main']
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     from inertia_lab.cli import analyze, campaign, report
-    parser = argparse.ArgumentParser(
+    from inertia_lab.cli.argtypes import LabArgumentParser
+    parser = LabArgumentParser(
         prog='inertia-lab', description='Emulated tracked-vehicle inertia test lab (ROS 2).')
     sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
     run = sub.add_parser('campaign', help='run the emulated test campaign (the main job)')
@@ -44,9 +45,10 @@ def main(argv: list[str] | None = None) -> int:
     except InertiaLabError as err:
         print(f'ERROR: {err}', file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as err:      # SIGINT, or SIGTERM in a campaign (cli.signals)
+        from inertia_lab.cli.signals import exit_code
         print('interrupted; the bag was closed', file=sys.stderr)
-        return 130
+        return exit_code(err)
 
 
 if __name__ == '__main__':

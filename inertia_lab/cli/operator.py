@@ -78,6 +78,20 @@ class LabOperator(Node):
         self.estimates: dict[int, dict[str, str]] = {}
         self.create_subscription(DiagnosticStatus, '/estimates/gravitational/run',
                                  self._on_estimate, LATCHED)
+        # the measured inertias, as delta_estimator reads them (results only, never /sim/)
+        self.gravitational_gears: dict[str, dict[str, str]] = {}
+        self.create_subscription(DiagnosticArray, '/estimates/gravitational/gears',
+                                 self._on_gravitational_gears, LATCHED)
+        self.reduced: dict[str, str] = {}
+        self.create_subscription(DiagnosticStatus, '/estimates/pendulum/reduced',
+                                 lambda m: self._store('reduced', m), LATCHED)
+        # the starting run
+        self.starting_performance: dict[str, str] = {}
+        self.create_subscription(DiagnosticStatus, '/vehicle/starting_performance',
+                                 lambda m: self._store('starting_performance', m), LATCHED)
+        self.indirect_delta: dict[str, str] = {}
+        self.create_subscription(DiagnosticStatus, '/estimates/indirect_delta/status',
+                                 lambda m: self._store('indirect_delta', m), LATCHED)
         self._service_clients: dict[str, Any] = {}
 
     # -- callbacks (executor thread) ---------------------------------------------------------
@@ -128,6 +142,15 @@ class LabOperator(Node):
     def _on_delta(self, msg: DiagnosticArray) -> None:
         self.delta_gears = {str(v.get('gear')): v for v in
                             ({kv.key: kv.value for kv in st.values} for st in msg.status)}
+        self._notify()
+
+    def _on_gravitational_gears(self, msg: DiagnosticArray) -> None:
+        self.gravitational_gears = {str(v.get('gear')): v for v in
+                                    ({kv.key: kv.value for kv in st.values} for st in msg.status)}
+        self._notify()
+
+    def _store(self, attribute: str, msg: DiagnosticStatus) -> None:
+        setattr(self, attribute, {kv.key: kv.value for kv in msg.values})
         self._notify()
 
     def _on_item(self, msg: String) -> None:
@@ -256,8 +279,11 @@ def operator_session(use_sim_time: bool, wall_timeout_s: float = 60.0) -> Iterat
     down on exit. The caller's thread blocks in ``wait_for``; callbacks run in the thread."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init()
+    # No rclpy signal handlers: they would shut the context down on SIGINT/SIGTERM, and the
+    # caller's clean-up (hold lab time, wait for the recorder, stop the nodes) needs it.
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     operator = LabOperator(use_sim_time, wall_timeout_s)
     executor = SingleThreadedExecutor()
     executor.add_node(operator)

@@ -62,6 +62,7 @@ def print_campaign_summary(result: CampaignResult, out: TextIO) -> None:
         lost = '' if pub is None else str(pub - rec)
         out.write(f'{name:<36} {"" if pub is None else pub:>10} {rec:>10} {lost:>6}\n')
     _print_estimates(result, out)
+    _print_starting_run(result, out)
     ratio = result.lab_s / result.wall_s if result.wall_s > 0 else float('nan')
     out.write(f'\nlab time {result.lab_s:.1f} s, wall time {result.wall_s:.1f} s, '
               f'{ratio:.1f}x real time; bag {result.bag} '
@@ -98,6 +99,22 @@ def _print_estimates(result: CampaignResult, out: TextIO) -> None:
     compared, worst = live_vs_offline(result.estimates, analysis['gravitational'])
     out.write(f'\nlive gravitational_estimator vs offline `inertia-lab analyze` of the bag: '
               f'{compared} runs, largest relative difference {worst:.1e}\n')
+
+
+def _print_starting_run(result: CampaignResult, out: TextIO) -> None:
+    """δ(t) by Eq. 15 from the bag against δ from the measured inertias, and the starting
+    performance (nothing without a starting run in the bag)."""
+    from inertia_lab.report.starting import (format_starting_run, read_starting_run,
+                                             rotating_masses)
+    run = read_starting_run(result.bag, result.params_file)
+    if run is None:
+        return
+    out.write('\n' + format_starting_run(run, rotating_masses(result.params_file)) + '\n')
+    wall = result.starting.get('wall_s')
+    if wall is not None:
+        out.write(f'starting run: {wall:.1f} s wall time (nodes started, start simulated and '
+                  'recorded)' + ('' if result.starting.get('reached') else
+                                 '; top gear / target speed NOT reached') + '\n')
 
 
 def true_delta(analyzers: list[Any], truth: dict[str, dict[str, float]]) -> dict[str, float]:

@@ -5,8 +5,11 @@ Subscribes ``/vehicle/traction_force``, ``/vehicle/resistance``, ``/vehicle/acce
 by header stamp), ``/vehicle/mass`` (M_a) and ``/vehicle/transmission`` (gear / shift /
 lock-up changes stamped with their sample instant, for the shift mask). A sample is evaluated
 once a sample :data:`LAG_S` later is complete (or, at the end of a run, after a lab second
-without new ones), so that a transmission change published with it has arrived. All the work
-is done by
+without new ones), so that a transmission change published with it has arrived; samples are
+evaluated in stamp order - one still lacking a signal, or a gap in the regular stamps, holds the
+later ones back until a sample :data:`STALE_S` later has arrived (then the incomplete one is
+dropped) - because the shift mask is a state machine over time (in a fast-running lab a
+reliable sample lost on the wire arrives late, after later ones). All the work is done by
 :class:`inertia_lab.estimation.indirect_delta.IndirectDeltaEstimator`.
 
 Publishes ``/estimates/indirect_delta/delta`` (std_msgs/Float64) for every valid sample and
@@ -36,6 +39,7 @@ __all__ = ['IndirectDeltaEstimatorNode', 'main']
 
 MAX_PENDING = 100_000       #: samples kept while waiting for /vehicle/mass or a partner topic
 LAG_S = 0.5                 #: lab time a sample waits for late transmission changes (s)
+STALE_S = 10.0              #: lab time an incomplete sample holds the later ones back (s)
 
 
 class IndirectDeltaEstimatorNode(Node):
@@ -67,6 +71,10 @@ class IndirectDeltaEstimatorNode(Node):
                                  self._on_transmission, STATUS)
         self._timeline: list[tuple[int, str, bool]] = []     # (stamp ns, gear, shifting)
         self._newest_ns = 0
+        self._latest_ns = 0                 # newest stamp of any signal
+        self._incomplete = 0
+        self._done_ns: int | None = None    # stamp of the last sample evaluated
+        self._period_ns: int | None = None  # shortest step between evaluated stamps
         self._idle_ticks = 0
         self.create_timer(1.0, self._tick)
         self._publish_status()
@@ -112,6 +120,7 @@ class IndirectDeltaEstimatorNode(Node):
         row = self._pending.setdefault(ns, [None, None, None])
         row[slot] = float(value)
         self._idle_ticks = 0
+        self._latest_ns = max(self._latest_ns, ns)
         if None not in row:
             self._newest_ns = max(self._newest_ns, ns)
         if len(self._pending) > MAX_PENDING:
@@ -122,9 +131,24 @@ class IndirectDeltaEstimatorNode(Node):
         if self.estimator is None:
             return
         horizon = self._newest_ns - round(LAG_S * 1e9)
-        for ns in sorted(k for k, row in self._pending.items() if None not in row):
+        stale = self._latest_ns - round(STALE_S * 1e9)
+        for ns in sorted(self._pending):
             if ns > horizon and not flush:
                 break
+            row = self._pending[ns]
+            gap = self._done_ns is not None and self._period_ns is not None and \
+                ns - self._done_ns > 1.5 * self._period_ns
+            if (None in row or gap) and not flush and ns > stale:
+                break                         # a late sample may still come: keep the order
+            if None in row:
+                del self._pending[ns]
+                self._incomplete += 1
+                continue
+            if self._done_ns is not None and ns > self._done_ns:
+                step = ns - self._done_ns
+                self._period_ns = step if self._period_ns is None else min(self._period_ns,
+                                                                           step)
+            self._done_ns = ns
             f_t, r, a = self._pending.pop(ns)
             gear, shifting = self._state_at(ns)
             p = self.estimator.update(ns * 1e-9, f_t, r, a, shifting,  # type: ignore[arg-type]
@@ -146,6 +170,7 @@ class IndirectDeltaEstimatorNode(Node):
         values = {'valid_samples': est.valid, 'masked_samples': est.masked,
                   'last_delta': '' if self._last is None else repr(self._last[1]),
                   'last_stamp_ns': '' if self._last is None else self._last[0],
+                  'incomplete_samples': self._incomplete,
                   'min_abs_accel_m_s2': est.config.min_abs_accel_m_s2,
                   'shift_guard_s': est.config.shift_guard_s,
                   'masked_spans': json.dumps([[s.start_s, s.end_s, s.reason, s.samples]

@@ -54,6 +54,7 @@ from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,  
 from inertia_lab.bag.loss import CUSTOM_DATA_KEY as LOSS_KEY  # noqa: E402
 from inertia_lab.bag.loss import LossTracker, header_checker  # noqa: E402
 from inertia_lab.bag.writer import BagWriter, default_typestore  # noqa: E402
+from inertia_lab.cli.argtypes import LabArgumentParser  # noqa: E402
 from inertia_lab.errors import BagError  # noqa: E402
 from inertia_lab.ros import qos as lab_qos  # noqa: E402
 from inertia_lab.ros.runner import make_executor, spin_turn  # noqa: E402
@@ -91,7 +92,7 @@ _PROFILES: dict[str, QoSProfile] = {
 
 
 # -- CLI ----------------------------------------------------------------------------------------
-class _Parser(argparse.ArgumentParser):
+class _Parser(LabArgumentParser):
     def error(self, message: str) -> NoReturn:
         print(f'ERROR: {message}', file=sys.stderr)
         raise SystemExit(1)
@@ -145,7 +146,7 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
         if text is not None:
             try:
                 pattern = re.compile(text)
-            except re.error as exc:
+            except (re.error, OverflowError, RecursionError) as exc:  # 'a{99999999999}'
                 parser.error(f'--{name.replace("_", "-")} {text!r}: {exc}')
             setattr(args, 'include' if name == 'regex' else 'exclude', pattern)
     if args.topics is not None:

@@ -19,6 +19,10 @@ the sample instant; see :mod:`inertia_lab.topics`): ``/vehicle/twist``, ``/vehic
 ``/vehicle/starting_performance``; ``/vehicle/transmission`` (DiagnosticArray stamped with the
 sample instant of each change of gear / shift / lock-up, so that a subscriber can line the
 state up with the sample stream); ``/diagnostics``.
+
+Service ``~/published_counts`` (std_srvs/Trigger): a JSON map sample topic → messages published
+so far, so that a recorder's counts can be checked against it before the node is stopped (a
+reliable burst lost on the wire is repaired only at the writer's next heartbeat).
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64, String
+from std_srvs.srv import Trigger
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.params.vehicle import VEHICLE_SPECS, vehicle_model_from
@@ -101,11 +106,16 @@ class VehicleDynamicsNode(Node):
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
         self._mass_pub.publish(Float64(data=float(self.model.vehicle.mass_kg)))
         self.create_subscription(Float64, '/vehicle/throttle', self._on_throttle, STATUS)
+        self.create_service(Trigger, '~/published_counts', self._on_counts)
         # Wall-clock (steady) timer: a lab-time timer at the sample rate would fire every
         # 1/(rate x speed_factor) s of wall time and starve the throttle subscription; each tick
         # publishes every sample due so far.
         self.create_timer(WALL_TICK_S, self._flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(float(self._p['diagnostics_period_s']), self._diagnostics)
+
+    def _on_counts(self, _req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
+        res.success, res.message = True, json.dumps(self._published)
+        return res
 
     def _on_throttle(self, msg: Float64) -> None:
         try:

@@ -12,7 +12,9 @@ from typing import Any
 from inertia_lab.instruments.gear_select import GearSelectorConfig
 from inertia_lab.instruments.hydraulics import PressureCurve, PressureModel
 from inertia_lab.instruments.rs38 import EncoderConfig
+from inertia_lab.params.continuity import STATE_FILE_SPEC
 from inertia_lab.params.delta import DELTA_SPECS
+from inertia_lab.params.faults import ENCODER_FAULT_SPECS
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, PENDULUM_SIM_SPECS
 from inertia_lab.params.spec import GEARS, ParamSpec
@@ -77,6 +79,8 @@ RIG_SPECS: tuple[ParamSpec, ...] = (
               low=1, high=1_000_000),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics updates (lab time)', 's',
               **POSITIVE),
+    *ENCODER_FAULT_SPECS,     # sensor-fault injection (issue 9), default: none
+    STATE_FILE_SPEC,          # crashes (issue 9): a restart continues the run numbering
 )
 
 GEAR_SELECT_SPECS: tuple[ParamSpec, ...] = (
@@ -142,6 +146,20 @@ CAMPAIGN_SPECS: tuple[ParamSpec, ...] = (
               low_open=True, high=10_000.0),
     ParamSpec('pendulum_rest_s', 2.5, 'Rest between two swings (lab time)', 's',
               **NON_NEGATIVE),
+    ParamSpec('starting_run', True,
+              'After δ: simulate the start (vehicle_dynamics with the measured rotating masses, '
+              'indirect_delta_estimator: δ(t) by Eq. 15); false = no starting run'),
+    ParamSpec('starting_throttle', 1.0, 'Accelerator pedal during the starting run', '',
+              low=0.0, low_open=True, high=1.0),
+    ParamSpec('starting_speed_factor', 10.0,
+              'Lab time per wall time during the starting run', '', low=0.0, low_open=True,
+              high=10_000.0),
+    ParamSpec('starting_timeout_s', 120.0,
+              'Lab time after which a start that has not reached the top gear and the target '
+              'speed (and the lock-up, if the vehicle has one) is ended anyway', 's',
+              **POSITIVE),
+    ParamSpec('starting_settle_s', 2.0,
+              'Lab time the start goes on once that is reached', 's', **NON_NEGATIVE),
 )
 
 NODE_SPECS: dict[str, tuple[ParamSpec, ...]] = {

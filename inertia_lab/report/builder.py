@@ -3,14 +3,18 @@
 Estimates come only from what the instruments published: the offline analyzers of
 :func:`~inertia_lab.cli.analyze.analyze_bag` (encoder, gear and drop-mass topics for the
 gravitational method; the 3DM-GX1 and the item topic for the pendulum), the encoder stream for
-the ω(t) figures and the ``/estimates/delta/...`` topics for δ. The ``/sim/...`` topics are read
-for the truth columns only. Layout of the output directory::
+the ω(t) figures, the ``/estimates/delta/...`` topics for δ and the ``/vehicle/...`` signals of a
+starting run for δ(t) by Eq. 15 (:mod:`inertia_lab.report.starting`). The ``/sim/...`` topics are
+read for the truth columns only. Layout of the output directory::
 
     report.md               header, Tables 3-6 analogues, δ, links to the figures
     omega_<gear>.png        Figures 20/21: ω(t) of every run, the ε1/ε2 lines, the tail
     i_echiv.png             I_echiv per gear: Eq. 22 mean ± std, Eq. 19, truth
     pendulum_periods.png    Figure 26: the sample periods of every item and their mean
     delta_turbine_speed.png, delta_vehicle_speed.png, delta_gears.png   Figures 8, 9, 27
+    indirect_delta_t.png    Figure 12: δ(t) by Eq. 15 during the starting run, beside δ from
+                            the measured inertias (δ(v), δ per gear as Figure 27, δ_IVm)
+    indirect_delta_v.png    the same δ(t) samples against v over the δ(v) curves
 
 Figures whose data are not in the bag are not drawn; the report says so.
 """
@@ -31,6 +35,9 @@ from inertia_lab.errors import BagError, ConfigError
 from inertia_lab.report.markdown import (delta_gears_md, md_table, methods_md, num,
                                          pendulum_periods_md,
                                          table3_md, table4_md, table5_md, table6_md, to_float)
+from inertia_lab.report.starting import (FIGURE_T, FIGURE_V, figure_indirect_delta_t,
+                                         figure_indirect_delta_v, read_starting_run,
+                                         rotating_masses, starting_run_md)
 from inertia_lab.report.tables import error_pct, truth_from_rig_runs
 
 __all__ = ['DELTA_CURVE_N_T', 'DELTA_CURVE_V', 'DELTA_GEARS', 'ENCODER_TOPIC', 'ReportData',
@@ -543,6 +550,23 @@ def build_report(bag: str | Path, out_dir: str | Path | None = None,
             'Figure 9 analogue: δ against the vehicle speed, per gear')
         fig('delta_gears.png', figure_delta_gears(data.delta_gears, out / 'delta_gears.png'),
             'Figure 27 analogue: δ per gear')
+
+    # -- the starting run (issue: starting process)
+    start = read_starting_run(bag, pfile)
+    drawn_start: dict[str, str] = {}
+    if start is not None:
+        if figure_indirect_delta_t(start, out / FIGURE_T):
+            drawn_start[FIGURE_T] = (
+                'Figure 12 analogue: δ(t) by Eq. 15 during the start (gaps and shading: '
+                'masked moments), δ from the measured inertias at the same speed, δ per gear '
+                '(Eq. 37, as Figure 27) and δ_IVm over each gear’s span; below, v(t) and the '
+                'shift instants')
+        if figure_indirect_delta_v(start, out / FIGURE_V):
+            drawn_start[FIGURE_V] = ('δ against the vehicle speed: the Eq. 15 samples of each '
+                                     'gear over δ(v) of the measured inertias (Figure 9), '
+                                     'δ_IVm where locked')
+    figs += list(drawn_start)
+    lines += starting_run_md(start, rotating_masses(pfile), drawn_start)
 
     report = out / 'report.md'
     try:

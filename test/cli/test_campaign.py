@@ -1,10 +1,12 @@
 """End to end: the campaign starts every node as its own process, engages gears, drops the
-weight and records one bag; the bag holds what the instruments published, complete and
+weight, swings the pendulum, computes δ and simulates the start of the vehicle with the measured
+rotating masses, and records one bag; the bag holds what the instruments published, complete and
 decodable by two independent readers (rosbags and mcap_ros2)."""
 
 from __future__ import annotations
 
 import argparse
+import json
 from collections import Counter
 from pathlib import Path
 
@@ -21,6 +23,8 @@ SPEED = 20.0
 #: The platform and every catalog part (one sample each): enough for I_pr and I_EP, so δ.
 PENDULUM_ITEMS = ['platform', 'tensioning_wheel', 'road_wheel', 'support_roller', 'flywheel',
                   'torque_converter_turbine', 'gearbox_input_gear']
+VEHICLE_SIGNALS = ('/vehicle/twist', '/vehicle/accel', '/vehicle/drivetrain',
+                   '/vehicle/traction_force', '/vehicle/resistance')
 
 
 @pytest.fixture(scope='module')
@@ -85,7 +89,7 @@ def test_nothing_published_was_lost(campaign: CampaignResult) -> None:
     published = published_counts(campaign.bag.parent / f'{campaign.bag.name}_logs')
     recorded = read_info(campaign.bag).counts
     for name in ('/drive_wheel/joint_states', '/sim/rig/joint_states',
-                 '/transmission/control_pressure'):
+                 '/transmission/control_pressure', *VEHICLE_SIGNALS):
         assert published[name] > 0
         assert recorded[name] == published[name], name
 
@@ -160,9 +164,12 @@ def test_delta_published_live_equals_the_offline_delta_and_the_true_one(
 
 def test_the_report_holds_the_published_estimates(campaign: CampaignResult) -> None:
     from inertia_lab.report.builder import build_report
-    report = build_report(campaign.bag).read_text()
+    out = build_report(campaign.bag)
+    report = out.read_text()
     for estimate in campaign.estimates:
         assert f'{float(estimate["i_echiv_kg_m2"]):.2f}' in report
+    assert '## Indirect δ(t) (Eq. 15, as Figure 12)' in report
+    assert (out.parent / 'indirect_delta_t.png').stat().st_size > 5000
 
 
 def test_lab_time_covers_every_run(campaign: CampaignResult) -> None:
@@ -191,3 +198,45 @@ def test_offline_pendulum_series_equal_the_live_ones_recorded_in_the_bag(
         a, b = live_first[item], offline_first[item]
         for key in ('mean_period_s', 'inertia_small_angle_kg_m2', 'inertia_corrected_kg_m2'):
             assert float(a[key]) == pytest.approx(float(b[key]), rel=1e-12), (item, key)
+
+
+def test_the_starting_run_drives_the_vehicle_with_the_measured_rotating_masses(
+        campaign: CampaignResult) -> None:
+    start = campaign.starting
+    assert start['reached']
+    perf = start['performance']
+    assert float(perf['t_d_s']) > 0 and perf['lockup_s']
+    assert [g for _, g in json.loads(perf['shifts'])] == ['II', 'III', 'IV']
+    # measured: I_TR of gear IV (the only driving gear dropped), I_pr and I_EP (every part);
+    # the other gears keep the vehicle's configured I_TR
+    sources = start['sources']
+    assert sources['inertias.i_tr.IV_kg_m2'] == sources['inertias.i_pr_kg_m2'] == \
+        sources['inertias.i_ep_kg_m2'] == 'measured'
+    assert {sources[f'inertias.i_tr.{g}_kg_m2'] for g in ('I', 'II', 'III')} == {'config'}
+    grav = {}
+    for msg in read_messages(campaign.bag, topics=['/estimates/gravitational/gears']):
+        grav = {kv.key: kv.value for st in decode(msg.msgtype, msg.data).status
+                for kv in st.values if any(v.key == 'gear' and v.value == 'IV'
+                                           for v in st.values)}
+    assert start['rotating_masses']['inertias.i_tr.IV_kg_m2'] == float(grav['mean_kg_m2'])
+    from inertia_lab.params import load_node_parameters
+    stored = load_node_parameters(campaign.bag / 'lab_params.yaml', 'vehicle_dynamics')
+    assert stored['inertias.i_tr.IV_kg_m2'] == float(grav['mean_kg_m2'])
+
+
+def test_the_indirect_delta_of_the_start_is_in_the_bag_and_compared(
+        campaign: CampaignResult) -> None:
+    from inertia_lab.report.starting import read_starting_run
+    run = read_starting_run(campaign.bag)
+    assert run is not None and not run.error and run.incomplete == 0
+    # every δ the live estimator published is (bitwise) one of the offline δ(t); on a loaded
+    # machine a burst repaired late by DDS can put a few out of stamp order or keep them from
+    # being evaluated before the node stops
+    live = run.live
+    assert live.matched == live.published > 0.9 * live.offline_valid
+    rows = {c.gear: c for c in run.comparison}
+    # δ(v) only for gear IV (measured); there and locked Eq. 15 agrees with the measured δ
+    assert rows['IV'].compared > 400 and abs(rows['IV'].diff_pct) < 0.1
+    assert rows['IVm'].compared > 50 and abs(rows['IVm'].diff_pct) < 1e-6
+    assert rows['I'].compared == 0 and rows['I'].valid > 100
+    assert rows['all'].masked_fraction < 0.2

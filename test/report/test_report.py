@@ -8,6 +8,7 @@ part, and δ topics in the layout of the δ estimator).
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import re
 import sys
@@ -73,7 +74,7 @@ def campaign_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp('campaign') / 'bag'
     run_campaign(argparse.Namespace(params_file=PARAMS, output=out, speed=30.0,
                                     real_time=False, gears=['IV'], drops=1, classical_drops=1,
-                                    pendulum_items=[], quiet=True))
+                                    pendulum_items=[], starting_run=False, quiet=True))
     return out
 
 
@@ -258,7 +259,9 @@ def test_a_bag_without_pendulum_or_delta_data_still_reports(tmp_path: Path) -> N
     pend = text.split('## Three-wire pendulum', 1)[1]
     assert 'Not measured' in pend.split('##', 1)[0]
     assert 'Not in the bag' in text.split('## Coefficient of inertia masses', 1)[1]
+    assert 'Not in the bag (no `/vehicle/' in text.split('## Indirect δ(t) (Eq. 15', 1)[1]
     assert not (tmp_path / 'out' / 'pendulum_periods.png').exists()
+    assert not (tmp_path / 'out' / 'indirect_delta_t.png').exists()
     assert (tmp_path / 'out' / 'omega_IV.png').read_bytes()[:8] == PNG
     rows = table_after(text, '### Table 5')
     assert rows[-1]['truth (kg·m²)'] == '840.00'
@@ -300,6 +303,167 @@ def test_pendulum_and_delta_sections(synthetic_bag: Path, params_small: Path,
         png = report.parent / name
         assert png.stat().st_size > 5000 and png.read_bytes()[:8] == PNG, name
         assert f']({name})' in text
+
+
+# -- the starting run -----------------------------------------------------------------------
+START_NS = 2000 * NS
+START_DT = 0.02
+
+
+@pytest.fixture(scope='module')
+def start_run() -> dict[str, Any]:
+    """The lab's vehicle simulated from rest at full throttle for 31 s (past the lock-up), δ(t)
+    by Eq. 15 of its samples and δ from the same inertias (as the δ estimator publishes it)."""
+    from inertia_lab.estimation.delta_session import DeltaConfig, delta_from_results
+    from inertia_lab.estimation.indirect_delta import IndirectDeltaConfig, indirect_delta
+    from inertia_lab.params.spec import resolve
+    from inertia_lab.params.vehicle import VEHICLE_SPECS, load_vehicle_section, vehicle_model_from
+    from inertia_lab.physics.vehicle import VehicleSimulator
+    model = vehicle_model_from(resolve(VEHICLE_SPECS, {}, node='vehicle_dynamics'),
+                               load_vehicle_section(str(PARAMS)))
+    sim = VehicleSimulator(model)
+    first = sim.sample()
+    samples = sim.advance(31.0, 1.0, np.arange(1, 1551) * START_DT)
+    # stamps as the bag has them (int ns): the shift guard compares times to the sample
+    t = np.array([(START_NS + round(s.t_s * 1e9)) * 1e-9 for s in samples])
+    delta, reasons, spans = indirect_delta(
+        t, [s.traction_force_n for s in samples], [s.resistance_n for s in samples],
+        [s.acceleration_m_s2 for s in samples], IndirectDeltaConfig(model.vehicle.mass_kg),
+        [s.shifting for s in samples], [s.gear for s in samples])
+    m = model.masses
+    results = delta_from_results(dict(m.i_tr_kg_m2), m.i_pr_kg_m2, m.i_ep_kg_m2,
+                                 DeltaConfig(model.vehicle))
+    return {'model': model, 'sim': sim, 'first': first, 'samples': samples, 'delta': delta,
+            'spans': spans, 'results': results}
+
+
+def _write_starting(path: Path, run: dict[str, Any]) -> None:
+    """A bag in the layout of vehicle_dynamics, indirect_delta_estimator and delta_estimator."""
+    from inertia_lab.estimation.delta_session import gear_values, locked_values
+    ts, T = _writer_types()
+    ser = ts.serialize_cdr
+    hdr, vec = T['std_msgs/msg/Header'], T['geometry_msgs/msg/Vector3']
+    zero = vec(x=0.0, y=0.0, z=0.0)
+    model, results = run['model'], run['results']
+    diag = 'diagnostic_msgs/msg/DiagnosticArray'
+
+    def status_array(ns: int, *statuses: Any) -> bytes:
+        return ser(T[diag](header=hdr(stamp=_stamp(T, ns), frame_id=''), status=list(statuses)),
+                   diag)
+
+    def state(ns: int, s: Any) -> None:
+        bag.write('/vehicle/transmission', diag, ns, status_array(ns, _status(
+            T, 'transmission', {'gear': s.gear, 'shifting': str(s.shifting),
+                                'locked': str(s.locked)})))
+
+    with BagWriter(path) as bag:
+        t0 = START_NS
+        f64 = 'std_msgs/msg/Float64'
+        bag.write('/vehicle/mass', f64, t0, ser(T[f64](data=model.vehicle.mass_kg), f64))
+        arr, lay, dim = (T['std_msgs/msg/Float64MultiArray'], T['std_msgs/msg/MultiArrayLayout'],
+                         T['std_msgs/msg/MultiArrayDimension'])
+        for gear, o in results.gears.items():
+            x, d = o.curve_speed
+            msg = arr(layout=lay(dim=[dim(label='xy', size=2, stride=2 * x.size),
+                                      dim(label='sample', size=x.size, stride=x.size)],
+                                 data_offset=0), data=np.concatenate([x, d]))
+            bag.write(f'/estimates/delta/curve/v/{gear}', 'std_msgs/msg/Float64MultiArray', t0,
+                      ser(msg, 'std_msgs/msg/Float64MultiArray'))
+        bag.write('/estimates/delta/gears', diag, t0, status_array(t0, *(
+            _status(T, f'delta_gear_{g}', gear_values(o, model.vehicle))
+            for g, o in results.gears.items())))
+        bag.write('/estimates/delta/locked', 'diagnostic_msgs/msg/DiagnosticStatus', t0,
+                  ser(_status(T, 'delta_locked', locked_values(results.locked, model.vehicle)),
+                      'diagnostic_msgs/msg/DiagnosticStatus'))
+        state(t0, run['first'])
+        last = (run['first'].gear, run['first'].shifting, run['first'].locked)
+        live = iter(run['delta'].tolist())
+        for s, d in zip(run['samples'], live):
+            ns = t0 + round(s.t_s * 1e9)
+            h = hdr(stamp=_stamp(T, ns), frame_id='base_link')
+            for topic, msg in (
+                    ('/vehicle/twist', T['geometry_msgs/msg/TwistStamped'](
+                        header=h, twist=T['geometry_msgs/msg/Twist'](
+                            linear=vec(x=s.speed_m_s, y=0.0, z=0.0), angular=zero))),
+                    ('/vehicle/accel', T['geometry_msgs/msg/AccelStamped'](
+                        header=h, accel=T['geometry_msgs/msg/Accel'](
+                            linear=vec(x=s.acceleration_m_s2, y=0.0, z=0.0), angular=zero))),
+                    ('/vehicle/drivetrain', T['sensor_msgs/msg/JointState'](
+                        header=h, name=['pump', 'turbine', 'sprocket'],
+                        position=np.full(3, math.nan),
+                        velocity=np.array([s.pump_speed_rpm, s.turbine_speed_rpm,
+                                           s.speed_m_s * 60 / (2 * math.pi * 0.3)]) * math.pi / 30,
+                        effort=np.zeros(3))),
+                    ('/vehicle/traction_force', T['geometry_msgs/msg/WrenchStamped'](
+                        header=h, wrench=T['geometry_msgs/msg/Wrench'](
+                            force=vec(x=s.traction_force_n, y=0.0, z=0.0), torque=zero))),
+                    ('/vehicle/resistance', T['geometry_msgs/msg/WrenchStamped'](
+                        header=h, wrench=T['geometry_msgs/msg/Wrench'](
+                            force=vec(x=s.resistance_n, y=0.0, z=0.0), torque=zero)))):
+                bag.write(topic, msg.__msgtype__, ns, ser(msg, msg.__msgtype__))
+            if (s.gear, s.shifting, s.locked) != last:
+                last = (s.gear, s.shifting, s.locked)
+                state(ns, s)
+            if d == d:                       # the live node publishes every valid sample
+                bag.write('/estimates/indirect_delta/delta', 'std_msgs/msg/Float64', ns,
+                          ser(T['std_msgs/msg/Float64'](data=d), 'std_msgs/msg/Float64'))
+        log = run['sim'].shift_log
+        perf = {'target_speed_m_s': '8.0', 't_d_s': '22.5', 's_d_m': '117.25',
+                'shifts': json.dumps([[t, g] for t, ev, g in log if ev == 'engaged']),
+                'lockup_s': repr(next(t for t, ev, _ in log if ev == 'locked')),
+                'max_speed_m_s': '8.7', 'max_acceleration_m_s2': '1.5'}
+        bag.write('/vehicle/starting_performance', 'diagnostic_msgs/msg/DiagnosticStatus', ns,
+                  ser(_status(T, 'starting_performance', perf),
+                      'diagnostic_msgs/msg/DiagnosticStatus'))
+
+
+def test_starting_run_section_compares_delta_t_with_the_measured_delta(
+        start_run: dict[str, Any], tmp_path: Path) -> None:
+    from inertia_lab.estimation.starting_run import compare_with_measured
+    bag = tmp_path / 'start'
+    _write_starting(bag, start_run)
+    report = build_report(bag, tmp_path / 'rep', PARAMS)
+    text = report.read_text()
+    section = text.split('## Indirect δ(t) (Eq. 15, as Figure 12)', 1)[1]
+    for name in ('indirect_delta_t.png', 'indirect_delta_v.png'):
+        png = report.parent / name
+        assert png.stat().st_size > 5000 and png.read_bytes()[:8] == PNG, name
+        assert f']({name})' in section
+    samples, results = start_run['samples'], start_run['results']
+    n_valid = int(np.isfinite(start_run['delta']).sum())
+    assert f'{len(samples)} samples (50 Hz' in section
+    assert f'{n_valid} values, {n_valid} of them equal (bitwise) to offline ones' in section
+    # the table: what compare_with_measured gives for the simulator's own samples
+    expected = compare_with_measured(
+        [s.gear for s in samples], [s.locked for s in samples], start_run['delta'],
+        [s.speed_m_s for s in samples],
+        {g: o.curve_speed for g, o in results.gears.items()},
+        delta_per_gear={g: o.result.delta for g, o in results.gears.items()},
+        delta_locked=results.locked.result.delta)
+    rows = table_after(section, '### δ(t) against δ from the measured inertias')
+    assert [r['gear'] for r in rows] == ['I', 'II', 'III', 'IV', 'IVm', 'all']
+    for row, e in zip(rows, expected):
+        assert (int(row['samples']), int(row['valid']), int(row['compared'])) == (
+            e.samples, e.valid, e.compared), e.gear
+        assert close(row['masked (%)'], 100 * e.masked_fraction, 1)
+        assert close(row['median δ(t) Eq. 15'], e.indirect_median, 4)
+        assert close(row['median δ measured (same v)'], e.measured_median, 4)
+        assert close(row['difference (%)'], e.diff_pct, 2)
+        assert close(row['max abs. Δ (%)'], e.pointwise_max_pct, 2)
+        assert close(row['δ per gear Eq. 37 (Fig. 27)'], e.delta_gear, 4)
+    by = {r['gear']: r for r in rows}
+    assert all(int(by[g]['masked (%)'].split('.')[0]) < 25 for g in ('I', 'II', 'III', 'IV'))
+    # same inertias on both sides: in gear IV within 0.1 %, locked δ_15 = δ_IVm (Eq. 9)
+    assert abs(float(by['IV']['difference (%)'])) < 0.1
+    assert float(by['IVm']['max abs. Δ (%)']) == 0.0
+    perf = {r['quantity']: r for r in table_after(section, '### Starting performance')}
+    assert perf['t_d (start time to the target speed)']['published'] == '22.500'
+    assert perf['gear IV engaged']['published'] == format(
+        next(t for t, ev, g in start_run['sim'].shift_log if g == 'IV' and ev == 'engaged'),
+        '.3f')
+    assert 0 < float(perf['t_d (start time to the target speed)']['from the samples']) < 31
+    masses = table_after(section, '### Rotating masses of the simulated vehicle')
+    assert [r['source'] for r in masses] == ['measured'] * 6
 
 
 def test_missing_bag_is_a_clean_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

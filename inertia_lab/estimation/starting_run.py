@@ -1,0 +1,469 @@
+"""The starting run of a campaign, offline (Alexa et al. 2020, Section 4, Eq. 15, Figure 12),
+and its comparison with δ from the measured inertias (Eq. 13/14, Eq. 37, Figure 27). Pure: no
+rclpy; messages are duck-typed (rosbags-decoded and rclpy messages alike).
+
+:class:`StartingRunSession` takes the recorded messages of a start - the stamped
+``/vehicle/...`` samples, lined up by header stamp, the stamped transmission changes, the vehicle
+mass - and computes δ(t) by Eq. 15 again with the very
+:class:`~inertia_lab.estimation.indirect_delta.IndirectDeltaEstimator` and shift mask the live
+``indirect_delta_estimator`` applies (so that the two agree, and the offline series has the
+stamps, speeds and gears the live ``Float64`` lacks). It also keeps what the δ estimator
+published from the measured inertias (``/estimates/delta/...``: δ(v) per gear, δ per gear,
+δ_IVm) and the live node's output, for :func:`compare_with_measured` and the live check.
+
+:func:`compare_with_measured` is the quantified difference: per gear, over that gear's unmasked
+samples, the median δ(t) of Eq. 15 against the median of δ(v) of the measured inertias
+interpolated at the same vehicle speeds (in a gear, with the converter working, v and n_t are
+tied by v = ω_t r_rm / i_cd, so this is also "at the same turbine speed"); where the converter
+is locked (gear IV, label ``IVm``), against δ_IVm (Eq. 9).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from inertia_lab.estimation.delta import DRIVING_GEARS, LOCKED_GEAR
+from inertia_lab.estimation.indirect_delta import (IndirectDeltaConfig, MaskedSpan,
+                                                   indirect_delta, starting_performance)
+
+__all__ = ['CURVE_V', 'LOCKED_LABEL', 'SAMPLE_TOPICS', 'TOPICS', 'GearComparison',
+           'LiveCheck', 'StartingRunResult', 'StartingRunSession', 'compare_with_measured',
+           'published_shifts', 'reference_delta']
+
+#: Stamped signals of one sample (F_t, R, a - what Eq. 15 needs - then v and n_t).
+SAMPLE_TOPICS: tuple[str, ...] = ('/vehicle/traction_force', '/vehicle/resistance',
+                                  '/vehicle/accel', '/vehicle/twist', '/vehicle/drivetrain')
+MASS = '/vehicle/mass'
+TRANSMISSION = '/vehicle/transmission'
+PERFORMANCE = '/vehicle/starting_performance'
+LIVE_DELTA = '/estimates/indirect_delta/delta'
+LIVE_STATUS = '/estimates/indirect_delta/status'
+DELTA_GEARS = '/estimates/delta/gears'
+DELTA_LOCKED = '/estimates/delta/locked'
+#: δ(v) of the measured inertias: ``<CURVE_V><gear>`` (Float64MultiArray 2×N, v row, δ row).
+CURVE_V = '/estimates/delta/curve/v/'
+#: Every topic the session reads.
+TOPICS: tuple[str, ...] = (*SAMPLE_TOPICS, MASS, TRANSMISSION, PERFORMANCE, LIVE_DELTA,
+                           LIVE_STATUS, DELTA_GEARS, DELTA_LOCKED,
+                           *(CURVE_V + g for g in DRIVING_GEARS))
+#: Row label of the samples with the converter locked (mechanical operation, δ_IVm).
+LOCKED_LABEL = f'{LOCKED_GEAR}m'
+ALL_LABEL = 'all'
+_RAD_S_TO_RPM = 30.0 / math.pi
+_NS = 1_000_000_000
+
+
+def _stamp_ns(msg: Any) -> int:
+    st = msg.header.stamp
+    return int(st.sec) * _NS + int(st.nanosec)
+
+
+def _kv(status: Any) -> dict[str, str]:
+    return {str(kv.key): str(kv.value) for kv in status.values}
+
+
+def _number(text: Any) -> float | None:
+    try:
+        x = float(text)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def _curve(msg: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    data = np.asarray(msg.data, dtype=float)
+    dims = list(msg.layout.dim)
+    n = int(dims[1].size) if len(dims) >= 2 else data.size // 2
+    off = int(msg.layout.data_offset)
+    if n < 2 or data.size < off + 2 * n:
+        return None
+    return data[off:off + n].copy(), data[off + n:off + 2 * n].copy()
+
+
+# -- the comparison ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class GearComparison:
+    """One row of the comparison: the samples of ``gear`` (``IVm``: converter locked;
+    ``all``: every sample, gear N of the shifts included).
+
+    ``valid`` samples are unmasked; ``compared`` of them have a reference value (the speed
+    within the δ(v) curve; δ_IVm for ``IVm``). The medians are over the compared samples (over
+    the valid ones when there is no reference), ``diff_pct`` = 100 (indirect / measured − 1) of
+    the medians, the pointwise figures over 100 |δ_15(t_k) / δ_meas(v_k) − 1| (``all``: counts
+    and pointwise figures only).
+    ``delta_gear``: δ of the gear from the measured inertias at the operating point (Eq. 37,
+    Figure 27; δ_IVm for ``IVm``), for reference.
+    """
+
+    gear: str
+    samples: int
+    masked: int
+    valid: int
+    compared: int
+    indirect_median: float | None
+    measured_median: float | None
+    diff_pct: float | None
+    pointwise_median_pct: float | None
+    pointwise_max_pct: float | None
+    delta_gear: float | None = None
+    reference: str = ''
+
+    @property
+    def masked_fraction(self) -> float | None:
+        """Masked samples / samples (None without samples)."""
+        return self.masked / self.samples if self.samples else None
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-able, with ``masked_fraction``."""
+        return {'gear': self.gear, 'samples': self.samples, 'masked': self.masked,
+                'masked_fraction': self.masked_fraction, 'valid': self.valid,
+                'compared': self.compared, 'indirect_median': self.indirect_median,
+                'measured_median': self.measured_median, 'diff_pct': self.diff_pct,
+                'pointwise_median_pct': self.pointwise_median_pct,
+                'pointwise_max_pct': self.pointwise_max_pct, 'delta_gear': self.delta_gear,
+                'reference': self.reference}
+
+
+def _row(label: str, sel: np.ndarray, delta: np.ndarray, ref: np.ndarray,
+         delta_gear: float | None, reference: str) -> GearComparison:
+    d = delta[sel]
+    r = ref[sel]
+    valid = np.isfinite(d)
+    both = valid & np.isfinite(r)
+    use = both if both.any() else valid
+    ind = float(np.median(d[use])) if use.any() else None
+    meas = float(np.median(r[both])) if both.any() else None
+    diff = 100.0 * (ind / meas - 1.0) if ind is not None and meas else None
+    point = 100.0 * np.abs(d[both] / r[both] - 1.0) if both.any() else np.zeros(0)
+    return GearComparison(label, int(sel.sum()), int((~valid).sum()), int(valid.sum()),
+                          int(both.sum()), ind, meas, diff,
+                          float(np.median(point)) if point.size else None,
+                          float(np.max(point)) if point.size else None,
+                          delta_gear, reference if both.any() else '')
+
+
+def reference_delta(gears: Sequence[str], locked: Sequence[bool], speed_m_s: Sequence[float],
+                    curves_v: Mapping[str, tuple[Sequence[float], Sequence[float]]],
+                    delta_locked: float | None = None) -> np.ndarray:
+    """δ from the measured inertias at each sample: δ(v) of the sample's gear (Eq. 13/14,
+    linear interpolation of the published curve; v increasing) where the converter works and
+    v lies within the curve, δ_IVm (Eq. 9) where it is locked; NaN elsewhere (gear N, no
+    curve, outside it)."""
+    g = np.asarray([str(x) for x in gears], dtype=object)
+    lk = np.asarray(locked, dtype=bool)
+    v = np.asarray(speed_m_s, dtype=float)
+    if not (g.size == lk.size == v.size):
+        raise ValueError('gears, locked and speed need one value per sample')
+    ref = np.full(v.size, np.nan)
+    for gear, (cx, cd) in curves_v.items():
+        x, y = np.asarray(cx, dtype=float), np.asarray(cd, dtype=float)
+        if x.size < 2 or x.size != y.size or np.any(np.diff(x) <= 0):
+            continue
+        sel = (g == gear) & ~lk & (v >= x[0]) & (v <= x[-1])
+        ref[sel] = np.interp(v[sel], x, y)
+    if delta_locked is not None and math.isfinite(delta_locked):
+        ref[lk] = delta_locked
+    return ref
+
+
+def compare_with_measured(gears: Sequence[str], locked: Sequence[bool],
+                          delta: Sequence[float], speed_m_s: Sequence[float],
+                          curves_v: Mapping[str, tuple[Sequence[float], Sequence[float]]],
+                          *, delta_per_gear: Mapping[str, float] | None = None,
+                          delta_locked: float | None = None) -> list[GearComparison]:
+    """Per gear, δ(t) of Eq. 15 against δ from the measured inertias at the same speed
+    (:func:`reference_delta`).
+
+    Args:
+        gears: Engaged gear at each sample ('N' during a shift).
+        locked: Converter locked at each sample (compared with ``delta_locked``).
+        delta: δ(t) by Eq. 15, NaN where masked.
+        speed_m_s: Vehicle speed at each sample.
+        curves_v: Gear → (v, δ) of the measured inertias (Eq. 13/14), v increasing; a speed
+            outside a curve has no reference.
+        delta_per_gear: Gear → δ at the operating point (Eq. 37), shown beside.
+        delta_locked: δ_IVm (Eq. 9), the reference of the locked samples.
+
+    Returns:
+        One row per driving gear with unlocked samples (in gear order), ``IVm`` if a sample is
+        locked, and ``all``.
+    """
+    g = np.asarray([str(x) for x in gears], dtype=object)
+    lk = np.asarray(locked, dtype=bool)
+    d = np.asarray(delta, dtype=float)
+    if d.size != g.size:
+        raise ValueError('gears, locked, delta and speed need one value per sample')
+    ref = reference_delta(gears, locked, speed_m_s, curves_v, delta_locked)
+    per_gear = dict(delta_per_gear or {})
+    rows = [_row(gear, (g == gear) & ~lk, d, ref, per_gear.get(gear), 'δ(v), Eq. 13/14')
+            for gear in DRIVING_GEARS if np.any((g == gear) & ~lk)]
+    if lk.any():
+        rows.append(_row(LOCKED_LABEL, lk, d, ref, delta_locked, 'δ_IVm, Eq. 9'))
+    whole = _row(ALL_LABEL, np.ones(d.size, dtype=bool), d, ref, None, 'as per gear')
+    # a median over every gear mixes different δ: only the counts and the pointwise figures
+    rows.append(dataclasses.replace(whole, indirect_median=None, measured_median=None,
+                                    diff_pct=None))
+    return rows
+
+
+# -- the session -------------------------------------------------------------------------------
+@dataclass
+class LiveCheck:
+    """The live node's δ(t) (``/estimates/indirect_delta/delta``, unstamped) against the offline
+    valid samples: ``matched`` live values equal (bitwise) an offline value, each offline value
+    matched once; ``in_order`` of them also in stamp order from the first; for the others the
+    largest relative difference to the nearest offline value. The live node publishes each valid
+    sample once, up to the last one it evaluated before it was stopped."""
+
+    published: int = 0
+    offline_valid: int = 0
+    matched: int = 0
+    in_order: int = 0
+    max_rel_diff: float | None = None
+    status: dict[str, str] = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, live: Sequence[float], offline: np.ndarray,
+           status: Mapping[str, str]) -> LiveCheck:
+        """Compare ``live`` (publication order) with ``offline`` (valid δ in stamp order)."""
+        out = cls(len(live), int(offline.size), status=dict(status))
+        left = Counter(offline.tolist())
+        worst = 0.0
+        for x in live:
+            if left[x] > 0:
+                left[x] -= 1
+                out.matched += 1
+            elif offline.size:
+                near = offline[int(np.argmin(np.abs(offline - x)))]
+                worst = max(worst, abs(x - near) / max(abs(near), 1e-300))
+        out.max_rel_diff = worst if out.matched < out.published else None
+        n = min(len(live), offline.size)
+        same = np.asarray(live[:n], dtype=float) == offline[:n]
+        out.in_order = int(n if same.all() else np.argmin(same))
+        return out
+
+
+@dataclass
+class StartingRunResult:
+    """The start as recorded and recomputed (times in s of lab time; ``t0_s`` = the first
+    instant of the run, the simulation's start)."""
+
+    t_s: np.ndarray
+    t0_s: float
+    speed_m_s: np.ndarray
+    accel_m_s2: np.ndarray
+    traction_n: np.ndarray
+    resistance_n: np.ndarray
+    turbine_rpm: np.ndarray
+    gears: list[str]
+    shifting: np.ndarray
+    locked: np.ndarray
+    delta: np.ndarray
+    reasons: list[str]
+    spans: list[MaskedSpan]
+    mass_kg: float | None
+    performance: dict[str, str]
+    offline_performance: dict[str, Any]
+    transitions: list[tuple[float, str, bool, bool]]
+    comparison: list[GearComparison]
+    curves_v: dict[str, tuple[np.ndarray, np.ndarray]]
+    delta_per_gear: dict[str, float]
+    delta_locked: float | None
+    measured_inertias: dict[str, float]
+    live: LiveCheck
+    reference: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    incomplete: int = 0
+    error: str = ''
+
+    @property
+    def samples(self) -> int:
+        """Samples with F_t, R and a (v, n_t NaN where they were not recorded)."""
+        return int(self.t_s.size)
+
+    def shift_instants(self) -> list[tuple[float, str]]:
+        """(t − t0, gear) each time a driving gear is engaged after another (from the stamped
+        transmission changes), and (t − t0, 'locked') at the lock-up."""
+        out: list[tuple[float, str]] = []
+        last: str | None = None
+        was_locked = False
+        for t, gear, _shifting, locked in self.transitions:
+            if gear != 'N' and gear != last:
+                if last is not None:
+                    out.append((t - self.t0_s, gear))
+                last = gear
+            if locked and not was_locked:
+                out.append((t - self.t0_s, 'locked'))
+            was_locked = locked
+        return out
+
+
+class StartingRunSession:
+    """Collects a start's messages (any order of topics; samples matched by header stamp) and
+    computes :class:`StartingRunResult` in :meth:`result`.
+
+    Args:
+        min_abs_accel_m_s2, shift_guard_s: The ``indirect_delta_estimator`` parameters the
+            live node ran with (the mask).
+    """
+
+    def __init__(self, min_abs_accel_m_s2: float = 0.05, shift_guard_s: float = 0.2) -> None:
+        self.min_abs_accel_m_s2 = float(min_abs_accel_m_s2)
+        self.shift_guard_s = float(shift_guard_s)
+        self._rows: dict[int, list[float | None]] = {}
+        self._transitions: list[tuple[int, str, bool, bool]] = []
+        self.mass_kg: float | None = None
+        self.performance: dict[str, str] = {}
+        self.live: list[float] = []
+        self.live_status: dict[str, str] = {}
+        self.delta_per_gear: dict[str, float] = {}
+        self.inertias: dict[str, float] = {}
+        self.delta_locked: float | None = None
+        self.curves_v: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.messages = 0
+
+    @property
+    def has_samples(self) -> bool:
+        """A ``/vehicle/...`` sample was fed."""
+        return bool(self._rows)
+
+    def _put(self, msg: Any, slot: int, value: float) -> None:
+        row = self._rows.setdefault(_stamp_ns(msg), [None] * len(SAMPLE_TOPICS))
+        row[slot] = float(value)
+
+    def feed(self, topic: str, msg: Any) -> None:
+        """One decoded message of :data:`TOPICS` (others are ignored)."""
+        self.messages += 1
+        if topic == '/vehicle/traction_force':
+            self._put(msg, 0, msg.wrench.force.x)
+        elif topic == '/vehicle/resistance':
+            self._put(msg, 1, msg.wrench.force.x)
+        elif topic == '/vehicle/accel':
+            self._put(msg, 2, msg.accel.linear.x)
+        elif topic == '/vehicle/twist':
+            self._put(msg, 3, msg.twist.linear.x)
+        elif topic == '/vehicle/drivetrain':
+            names = list(msg.name)
+            vel = list(msg.velocity)
+            if 'turbine' in names and names.index('turbine') < len(vel):
+                self._put(msg, 4, vel[names.index('turbine')] * _RAD_S_TO_RPM)
+        elif topic == MASS:
+            if self.mass_kg is None:           # the live node takes the first one too
+                self.mass_kg = float(msg.data)
+        elif topic == TRANSMISSION:
+            for st in msg.status:
+                if st.name == 'transmission':
+                    kv = _kv(st)
+                    self._transitions.append((_stamp_ns(msg), kv.get('gear', ''),
+                                              kv.get('shifting') == 'True',
+                                              kv.get('locked') == 'True'))
+        elif topic == PERFORMANCE:
+            self.performance = _kv(msg)
+        elif topic == LIVE_DELTA:
+            self.live.append(float(msg.data))
+        elif topic == LIVE_STATUS:
+            self.live_status = _kv(msg)
+        elif topic == DELTA_GEARS:             # latched: the last array is the whole table
+            self.delta_per_gear, self.inertias = {}, {}
+            for st in msg.status:
+                kv = _kv(st)
+                gear, d = kv.get('gear', ''), _number(kv.get('delta'))
+                if d is not None:
+                    self.delta_per_gear[gear] = d
+                for key in ('I_pr_kg_m2', 'I_EP_kg_m2'):
+                    if _number(kv.get(key)) is not None:
+                        self.inertias[key] = float(kv[key])
+                if _number(kv.get('I_TR_kg_m2')) is not None:
+                    self.inertias[f'I_TR_{gear}_kg_m2'] = float(kv['I_TR_kg_m2'])
+        elif topic == DELTA_LOCKED:
+            self.delta_locked = _number(_kv(msg).get('delta'))
+        elif topic.startswith(CURVE_V):
+            curve = _curve(msg)
+            if curve is not None:
+                self.curves_v[topic[len(CURVE_V):]] = curve
+
+    def result(self) -> StartingRunResult:
+        """Line up the samples, recompute δ(t), compare, check the live series."""
+        # Eq. 15 needs F_t, R and a (what the live node matches); v and n_t are NaN if missing
+        stamps = sorted(ns for ns, row in self._rows.items() if None not in row[:3])
+        incomplete = len(self._rows) - len(stamps)
+        cols = np.array([[math.nan if x is None else x for x in self._rows[ns]]
+                         for ns in stamps], dtype=float).reshape(len(stamps), len(SAMPLE_TOPICS))
+        f_t, r, a, v, n_t = (cols[:, k] for k in range(len(SAMPLE_TOPICS)))
+        trans = sorted(self._transitions)
+        gears: list[str] = []
+        shifting = np.zeros(len(stamps), dtype=bool)
+        locked = np.zeros(len(stamps), dtype=bool)
+        k = -1
+        for i, ns in enumerate(stamps):         # the state of the latest change at or before
+            while k + 1 < len(trans) and trans[k + 1][0] <= ns:
+                k += 1
+            if k >= 0:
+                _, g, sh, lk = trans[k]
+                gears.append(g)
+                shifting[i], locked[i] = sh, lk
+            else:
+                gears.append('')
+        t = np.asarray(stamps, dtype=float) * 1e-9
+        # the run starts with the first transmission state (published as the simulation
+        # starts, before its first sample)
+        t0 = min(([float(t[0])] if t.size else []) + ([trans[0][0] * 1e-9] if trans else []),
+                 default=0.0)
+        error = ''
+        delta = np.full(t.size, np.nan)
+        reasons = ['no_mass'] * t.size
+        spans: list[MaskedSpan] = []
+        if self.mass_kg is None:
+            error = f'no {MASS} in the bag: δ(t) cannot be recomputed'
+        elif t.size:
+            config = IndirectDeltaConfig(self.mass_kg, self.min_abs_accel_m_s2,
+                                         self.shift_guard_s)
+            # gear '' (no transmission change yet) passes as None, as the live node's
+            delta, reasons, spans = indirect_delta(
+                t, f_t, r, a, config, shifting.tolist(), [g or None for g in gears])
+        live = LiveCheck.of(self.live, delta[np.isfinite(delta)], self.live_status)
+        comparison = compare_with_measured(
+            gears, locked, delta, v, self.curves_v,
+            delta_per_gear=self.delta_per_gear, delta_locked=self.delta_locked) \
+            if t.size else []
+        reference = reference_delta(gears, locked, v, self.curves_v, self.delta_locked)
+        return StartingRunResult(
+            t, float(t0), v, a, f_t, r, n_t, gears, shifting, locked, delta, list(reasons),
+            spans, self.mass_kg, dict(self.performance),
+            _offline_performance(t, t0, v, a, self.performance),
+            [(ns * 1e-9, g, sh, lk) for ns, g, sh, lk in trans], comparison,
+            dict(self.curves_v), dict(self.delta_per_gear), self.delta_locked,
+            dict(self.inertias), live, reference, incomplete, error)
+
+
+def _offline_performance(t: np.ndarray, t0: float, v: np.ndarray, a: np.ndarray,
+                         published: Mapping[str, str]) -> dict[str, Any]:
+    """t_d and s_d from the recorded samples (the run starts at rest at ``t0``; s by the
+    trapezoid rule over the samples), to set beside the published ones."""
+    target = _number(published.get('target_speed_m_s'))
+    keep = np.isfinite(v) & np.isfinite(a)
+    t, v, a = t[keep], v[keep], a[keep]
+    if target is None or target <= 0 or t.size < 2:
+        return {}
+    tt = np.concatenate([[t0], t])
+    vv = np.concatenate([[0.0], v])
+    x = np.concatenate([[0.0], np.cumsum(0.5 * (vv[1:] + vv[:-1]) * np.diff(tt))])
+    perf = starting_performance(tt, vv, x, target, None, np.concatenate([[a[0]], a]))
+    return {'target_speed_m_s': target, 't_d_s': perf.t_d_s, 's_d_m': perf.s_d_m,
+            'max_speed_m_s': perf.max_speed_m_s,
+            'max_acceleration_m_s2': perf.max_acceleration_m_s2}
+
+
+def published_shifts(performance: Mapping[str, str]) -> list[tuple[float, str]]:
+    """The ``shifts`` of ``/vehicle/starting_performance``: (t from the pedal, gear)."""
+    try:
+        return [(float(t), str(g)) for t, g in json.loads(performance.get('shifts') or '[]')]
+    except (ValueError, TypeError):
+        return []
