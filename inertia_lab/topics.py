@@ -195,6 +195,12 @@ SERVICES: tuple[Service, ...] = (
             'Twist the platform to the initial angle and let it swing.'),
     Service('/gx1_imu/stop', 'std_srvs/srv/Trigger', 'gx1_imu',
             'Stop the platform (the engineer catches it).'),
+    Service('/rs38_encoder/published_counts', 'std_srvs/srv/Trigger', 'rs38_encoder',
+            'JSON map topic → messages published so far (the campaign checks the recorder '
+            'against it before it stops the node).'),
+    Service('/gx1_imu/published_counts', 'std_srvs/srv/Trigger', 'gx1_imu',
+            'JSON map topic → messages published so far (the campaign checks the recorder '
+            'against it before it stops the node).'),
     Service('/vehicle_dynamics/published_counts', 'std_srvs/srv/Trigger', 'vehicle_dynamics',
             'JSON map /vehicle/ sample topic → messages published so far (the campaign checks '
             'the recorder against it before it stops the node).'),

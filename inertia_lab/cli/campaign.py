@@ -201,6 +201,7 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
                 else 'gravitational tests (real time)')
             _gravitational(plan, drops, speed, say, group, operator, result)
             _hold_lab_time(operator, group, sim_time)
+            _wait_recorded(operator, 'rs38_encoder')
             group.stop('rs38_encoder')
             group.stop('gear_select')
         if plan['pendulum_items']:
@@ -217,6 +218,7 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
         _report_delta(plan, say, operator)
         if plan['starting_run']:
             _hold_lab_time(operator, group, sim_time)
+            _wait_recorded(operator, 'gx1_imu')
             group.stop('gx1_imu')           # nothing swings any more
             lab0 = _starting_run(plan, params_file, sim_time, say, group, ros, operator,
                                  result, lab0)
@@ -226,6 +228,9 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
         result.wall_s = time.monotonic() - wall0
         with deferred():                # a second Ctrl-C must not leave nodes or the bag open
             _hold_lab_time(operator, group, sim_time)
+            for node in ('rs38_encoder', 'gx1_imu', 'vehicle_dynamics'):
+                if _alive(group, node) and _alive(group, 'recorder'):
+                    _wait_recorded(operator, node)
             group.stop_all(['rs38_encoder', 'gear_select', 'gx1_imu', 'vehicle_dynamics',
                             'gravitational_estimator', 'pendulum_estimator', 'delta_estimator',
                             'indirect_delta_estimator', 'lab_clock'])
@@ -618,11 +623,17 @@ def _wait_recorded(operator: Any, node: str, timeout_s: float = RECORDED_TIMEOUT
     (its ``~/published_counts``). The quiescence wait alone is not enough for a fast burst: a
     reliable sample lost on the wire is resent only at the writer's next heartbeat (seconds
     later, while the counts look settled). After ``timeout_s`` the summary shows what is lost."""
-    ok, text = operator.call_trigger(f'/{node}/published_counts')
+    try:
+        ok, text = operator.call_trigger(f'/{node}/published_counts')
+    except InertiaLabError:         # the node is gone or does not answer: nothing to wait for
+        return
     published = json.loads(text) if ok else {}
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        ok, text = operator.call_trigger('/recorder/received_counts')
+        try:
+            ok, text = operator.call_trigger('/recorder/received_counts')
+        except InertiaLabError:
+            return
         received = json.loads(text) if ok else {}
         if all(int(received.get(t, 0)) >= int(n) for t, n in published.items()):
             return

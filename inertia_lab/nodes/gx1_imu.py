@@ -104,6 +104,9 @@ class Gx1ImuNode(Node):
         self._item_pub.publish(String(data=self._part))
         self.create_service(Trigger, '~/swing', self._on_swing)
         self.create_service(Trigger, '~/stop', self._on_stop)
+        # messages published so far per topic (JSON): a launcher stops this node only once
+        # the recorder has them all
+        self.create_service(Trigger, '~/published_counts', self._on_published_counts)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_timer(self._period_ns * 1e-9, self._flush)
         self.create_timer(float(self._params['diagnostics_period_s']), self._diagnostics)
@@ -114,6 +117,12 @@ class Gx1ImuNode(Node):
         return trifilar_from(self._params, mass, inertia, twist_deg)
 
     # -- parameters and services -------------------------------------------------------------
+
+    def _on_published_counts(self, _req: Trigger.Request,
+                             res: Trigger.Response) -> Trigger.Response:
+        res.success, res.message = True, json.dumps(self._published)
+        return res
+
     def _on_set_parameters(self, params: list[Any]) -> SetParametersResult:
         new = {'part': self._part, 'initial_twist_deg': self._params['initial_twist_deg']}
         for param in params:

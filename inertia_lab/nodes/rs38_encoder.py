@@ -87,6 +87,9 @@ class RS38EncoderNode(Node):
         self.create_subscription(String, '/transmission/gear', self._on_gear, LATCHED)
         self.create_subscription(Bool, '/transmission/shift_in_progress', self._on_shift, LATCHED)
         self.create_service(Trigger, '~/release', self._on_release)
+        # messages published so far per topic (JSON): a launcher stops this node only once
+        # the recorder has them all
+        self.create_service(Trigger, '~/published_counts', self._on_published_counts)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._phase_pub.publish(String(data=self._phase.value))
         # crashes (issue 9): a run the previous instance did not finish is lost, not faked
@@ -99,6 +102,12 @@ class RS38EncoderNode(Node):
         self.create_timer(float(self._params['diagnostics_period_s']), self._diagnostics)
 
     # -- inputs ------------------------------------------------------------------------------
+
+    def _on_published_counts(self, _req: Trigger.Request,
+                             res: Trigger.Response) -> Trigger.Response:
+        res.success, res.message = True, json.dumps(self._published)
+        return res
+
     def _on_gear(self, msg: String) -> None:
         self._gear = msg.data
 
