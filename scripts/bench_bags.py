@@ -1,6 +1,9 @@
 #!/usr/bin/env python3
 """Benchmark the bag tools, side by side with their peers in one run.
 
+0. **Bag writers** (``--only writer``): the per-message cost of the lab's
+   :class:`~inertia_lab.bag.writer.BagWriter` beside the ``mcap`` library's writer and
+   rosbags' writer, the same messages, in-process.
 1. **Recorder vs a bare rclpy raw subscriber.** This process publishes sensor_msgs/JointState
    (as the RS-38 encoder does, the lab's sensor-stream QoS: reliable, depth 50000) on
    ``/bench/js`` at each rate of ``--rates`` for ``--seconds`` s, to one subscriber process at a
@@ -27,7 +30,7 @@
 ROS_DOMAIN_ID 96 (``--domain``), localhost discovery. Figures go to stdout.
 
 Usage: python scripts/bench_bags.py [--rates 1000,2000,5000,10000] [--seconds 3]
-       [--burst 30000] [--play-seconds 5] [--only record|play|analyze]
+       [--burst 60000] [--play-seconds 5] [--only writer|record|play|analyze]
 """
 
 from __future__ import annotations
@@ -293,6 +296,48 @@ def bench_play(args: argparse.Namespace) -> None:
     rclpy.try_shutdown()
 
 
+# -- writer -------------------------------------------------------------------------------------
+def bench_writer(args: argparse.Namespace) -> None:
+    """Per-message cost of the lab's BagWriter vs the mcap library's and rosbags' writers."""
+    from mcap.writer import CompressionType
+    from mcap.writer import Writer as McapLibraryWriter
+    from rosbags.rosbag2 import StoragePlugin
+    from rosbags.rosbag2 import Writer as RosbagsWriter
+
+    from inertia_lab.bag.writer import BagWriter, default_typestore, make_qos
+    n = args.writer_messages
+    data = b'\x00\x01\x00\x00' + b'x' * 100
+    results = {}
+    with tempfile.TemporaryDirectory(prefix='bench_writer_') as tmp:
+        bag = BagWriter(Path(tmp) / 'lab').open()
+        qos = [make_qos()]
+        t = time.perf_counter()
+        for i in range(n):
+            bag.write('/t', 'std_msgs/msg/String', i * 1000, data, qos)
+        results['lab BagWriter'] = time.perf_counter() - t
+        bag.close()
+        with (Path(tmp) / 'lib.mcap').open('wb') as stream:
+            lib = McapLibraryWriter(stream, compression=CompressionType.NONE)
+            lib.start('ros2', 'bench')
+            channel = lib.register_channel('/t', 'cdr', lib.register_schema('s', 'ros2msg', b''))
+            t = time.perf_counter()
+            for i in range(n):
+                lib.add_message(channel, i * 1000, data, i * 1000)
+            results['mcap library Writer'] = time.perf_counter() - t
+            lib.finish()
+        rb = RosbagsWriter(Path(tmp) / 'rosbags', version=9, storage_plugin=StoragePlugin.MCAP)
+        rb.open()
+        conn = rb.add_connection('/t', 'std_msgs/msg/String', typestore=default_typestore())
+        t = time.perf_counter()
+        for i in range(n):
+            rb.write(conn, i * 1000, data)
+        results['rosbags Writer'] = time.perf_counter() - t
+        rb.close()
+    print(f'0. bag writers, {n} messages of {len(data)} B, in-process (no ROS)')
+    for name, seconds in results.items():
+        print(f'  {name:<20} {seconds / n * 1e6:6.2f} us per message')
+
+
 # -- analyze ------------------------------------------------------------------------------------
 def bench_analyze(args: argparse.Namespace) -> None:
     import importlib.util
@@ -342,7 +387,8 @@ def main() -> int:
     parser.add_argument('--drops', type=int, default=1)
     parser.add_argument('--repeat', type=int, default=3)
     parser.add_argument('--domain', default='96')
-    parser.add_argument('--only', choices=('record', 'play', 'analyze'), default=None)
+    parser.add_argument('--writer-messages', type=int, default=100000)
+    parser.add_argument('--only', choices=('writer', 'record', 'play', 'analyze'), default=None)
     parser.add_argument('--child-subscriber', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child_subscriber:
@@ -350,6 +396,8 @@ def main() -> int:
     os.environ['ROS_DOMAIN_ID'] = args.domain
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
+    if args.only in (None, 'writer'):
+        bench_writer(args)
     if args.only in (None, 'record'):
         bench_record(args)
     if args.only in (None, 'play'):
