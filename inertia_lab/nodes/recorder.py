@@ -85,9 +85,19 @@ _DRAIN_S = 1.0
 #: Longest wait of one executor turn (s): bounds the reaction time to SIGINT/SIGTERM.
 _SPIN_S = 0.1
 
+
+def _recording(profile: QoSProfile) -> QoSProfile:
+    """``profile``'s reliability and durability with a history as deep as the sensor
+    streams': a busy recorder queues a burst of latched state changes (two gear messages
+    while 6000 encoder samples/s arrive) instead of keeping only the newest of them, which
+    lost a gear change at 60x lab time."""
+    return QoSProfile(history=profile.history, depth=max(profile.depth, DISCOVERED_DEPTH),
+                      reliability=profile.reliability, durability=profile.durability)
+
+
 _PROFILES: dict[str, QoSProfile] = {
-    'sensor': lab_qos.SENSOR_STREAM, 'latched': lab_qos.LATCHED,
-    'status': lab_qos.STATUS, 'clock': lab_qos.CLOCK,
+    'sensor': lab_qos.SENSOR_STREAM, 'latched': _recording(lab_qos.LATCHED),
+    'status': _recording(lab_qos.STATUS), 'clock': lab_qos.CLOCK,
 }
 
 

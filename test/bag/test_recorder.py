@@ -137,6 +137,48 @@ def test_recorder_records_and_closes(ros: tuple[Context, Node], tmp_path: Path,
     assert count == info.message_count
 
 
+def test_a_busy_recorder_keeps_every_latched_state_change(ros: tuple[Context, Node],
+                                                          tmp_path: Path) -> None:
+    # Several gear messages back to back while a burst of samples keeps the recorder busy:
+    # with a subscription history of 1 (the publishers' latched depth) only the newest
+    # waiting one survived, and the campaign timed out waiting for a gear change.
+    context, node = ros
+    gear = node.create_publisher(String, GEAR_TOPIC, LATCHED)
+    joints = node.create_publisher(JointState, JS_TOPIC, SENSOR_STREAM)
+    out = tmp_path / 'bag'
+    proc = subprocess.Popen([*_recorder_cmd(), '-o', str(out), '--ros-args', '-p',
+                             'use_sim_time:=false'], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env=os.environ.copy())
+    gears = ['N', 'I', 'II', 'III', 'IV'] * 4
+    try:
+        _wait_for_line(proc, b'recording ', 15.0)
+        deadline = time.monotonic() + 10.0
+        while not (recorder_subscribed(node, [JS_TOPIC, GEAR_TOPIC])
+                   and joints.get_subscription_count() > 0
+                   and gear.get_subscription_count() > 0):
+            assert time.monotonic() < deadline, 'recorder never subscribed'
+            time.sleep(0.05)
+        for i, g in enumerate(gears):
+            for k in range(100):
+                joints.publish(_joint_state(100 * i + k))
+            gear.publish(String(data=g))
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=15)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+        node.destroy_publisher(gear)
+        node.destroy_publisher(joints)
+    assert proc.returncode == 0, stderr.decode()[-2000:]
+    store = default_typestore()
+    recorded = [store.deserialize_cdr(m.data, m.msgtype).data for m in read_messages(out)
+                if m.topic == GEAR_TOPIC]
+    assert recorded == gears
+    assert read_info(out).counts[JS_TOPIC] == 100 * len(gears)
+
+
 def test_recorder_cli_error(tmp_path: Path) -> None:
     proc = subprocess.run([*_recorder_cmd(), '-o', str(tmp_path)], capture_output=True,
                           timeout=30, env=os.environ.copy())
