@@ -33,6 +33,7 @@ from inertia_lab.estimation.gravitational_session import (
 )
 from inertia_lab.params import load_node_parameters, resolve
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
+from inertia_lab.ros import cdr
 
 __all__ = ['ANALYZERS', 'Analyzer', 'GravitationalAnalyzer', 'add_arguments', 'analyze_bag',
            'decode_imu_rate', 'decode_joint_state', 'main_analyze', 'truth_from_bag']
@@ -198,28 +199,16 @@ class GravitationalAnalyzer:
 
 # -- the pendulum analyzer --------------------------------------------------------------------
 def decode_imu_rate(raw: bytes | memoryview) -> tuple[int, float]:
-    """(stamp ns, angular_velocity.z rad/s) of a little-endian CDR sensor_msgs/Imu, read at
-    fixed offsets: header (stamp, frame_id), then 8-aligned orientation (4 doubles) and
-    orientation_covariance (9 doubles) precede angular_velocity (x, y, z).
+    """(stamp ns, angular_velocity.z rad/s) of a little-endian CDR sensor_msgs/Imu
+    (:func:`inertia_lab.ros.cdr.decode_imu_rate`).
 
     Raises:
         BagError: not a little-endian CDR Imu of plausible size.
     """
-    data = bytes(raw[:4096])
-    if len(data) < 16 or data[1] != 1:
-        raise BagError('not a little-endian CDR sensor_msgs/Imu message')
-    sec, nanosec, strlen = _IMU_HEAD.unpack_from(data, 4)
-    body = 12 + strlen                      # offset inside the CDR body, after frame_id
-    body = (body + 7) & ~7                  # doubles are 8-aligned
-    offset = 4 + body + 13 * 8 + 16         # skip orientation + covariance, then x and y
-    if offset + 8 > len(raw):
-        raise BagError('truncated sensor_msgs/Imu message')
-    (rate_z,) = _DOUBLE.unpack_from(data, offset)
-    return sec * 1_000_000_000 + nanosec, rate_z
-
-
-_IMU_HEAD = struct.Struct('<iII')
-_DOUBLE = struct.Struct('<d')
+    try:
+        return cdr.decode_imu_rate(raw)
+    except cdr.ImuCdrError as err:
+        raise BagError(str(err)) from err
 
 
 class PendulumAnalyzer:

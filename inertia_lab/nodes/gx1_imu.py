@@ -38,6 +38,7 @@ from inertia_lab.params.faults import imu_faults_from
 from inertia_lab.params.pendulum import (PENDULUM_SIM_SPECS, PLATFORM_ITEM, catalog_from,
                                          gx1_from, resolve_catalog_path, trifilar_from)
 from inertia_lab.physics.trifilar import TrifilarConfig, TrifilarRun
+from inertia_lab.ros.cdr import encode_imus
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG, diagnostic_array, status
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
@@ -89,8 +90,6 @@ class Gx1ImuNode(Node):
         self._run_samples = 0
         self._published = {IMU_TOPIC: 0, STATE_TOPIC: 0}
         self._truth_every = int(self._params['truth_decimation'])
-        self._msg = Imu()
-        self._msg.header.frame_id = FRAME_ID
         self._truth_msg = JointState()
         self._truth_msg.name = [JOINT]
         self._truth_msg.position = [0.0]
@@ -209,33 +208,25 @@ class Gx1ImuNode(Node):
         if self._faults is not None:             # sensor faults (issue 9)
             keep, gyro = self._faults.apply(stamps, gyro,
                                             self._release_ns if self._run_id else None)
-        o_cov, w_cov, a_cov = (list(batch.orientation_covariance),
-                               list(batch.angular_velocity_covariance),
-                               list(batch.linear_acceleration_covariance))
-        msg, truth, every = self._msg, self._truth_msg, self._truth_every
-        msg.orientation_covariance = o_cov
-        msg.angular_velocity_covariance = w_cov
-        msg.linear_acceleration_covariance = a_cov
+        # serialized here in one numpy pass and published as bytes: about half the CPU of
+        # filling an Imu per sample and letting rclpy serialize it (issue 5)
+        raws = encode_imus(FRAME_ID, stamps, batch.orientation_xyzw,
+                           batch.orientation_covariance, gyro,
+                           batch.angular_velocity_covariance, batch.accel_m_s2,
+                           batch.linear_acceleration_covariance)
+        truth, every, period = self._truth_msg, self._truth_every, self._period_ns
+        publish, published = self._pub.publish, self._published
         for i, stamp_ns in enumerate(stamps.tolist()):
-            stamp = ns_to_stamp(int(stamp_ns))
-            msg.header.stamp = stamp
-            q, w, a = batch.orientation_xyzw[i], gyro[i], batch.accel_m_s2[i]
-            msg.orientation.x, msg.orientation.y = float(q[0]), float(q[1])
-            msg.orientation.z, msg.orientation.w = float(q[2]), float(q[3])
-            msg.angular_velocity.x, msg.angular_velocity.y = float(w[0]), float(w[1])
-            msg.angular_velocity.z = float(w[2])
-            msg.linear_acceleration.x, msg.linear_acceleration.y = float(a[0]), float(a[1])
-            msg.linear_acceleration.z = float(a[2])
             try:
                 if keep is None or keep[i]:
-                    self._pub.publish(msg)   # serializes at once: the object can be refilled
-                    self._published[IMU_TOPIC] += 1
-                if (stamp_ns // self._period_ns) % every == 0:
-                    truth.header.stamp = stamp
+                    publish(raws[i])
+                    published[IMU_TOPIC] += 1
+                if (stamp_ns // period) % every == 0:
+                    truth.header.stamp = ns_to_stamp(int(stamp_ns))
                     truth.position[0] = float(phi[i])
                     truth.velocity[0] = float(rate[i])
                     self._truth_pub.publish(truth)
-                    self._published[STATE_TOPIC] += 1
+                    published[STATE_TOPIC] += 1
             except Exception:
                 # SIGINT/SIGTERM shut the context down while this burst was going out
                 if rclpy.ok():

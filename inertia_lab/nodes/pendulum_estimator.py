@@ -16,12 +16,14 @@ from __future__ import annotations
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64, String
 
 from inertia_lab.estimation.pendulum_session import (IMU_TOPIC, ITEM_TOPIC, PendulumEvent,
                                                      PendulumSession, SessionConfig)
 from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS
+from inertia_lab.ros.cdr import ImuCdrError, decode_imu_rate
 from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
@@ -51,12 +53,18 @@ class PendulumEstimatorNode(Node):
                                                   '/estimates/pendulum/reduced', LATCHED)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
         self._table_pub.publish(diagnostic_array(self.get_clock().now().to_msg()))
-        self.create_subscription(Imu, IMU_TOPIC, self._on_imu, SENSOR_STREAM)
+        self.create_subscription(Imu, IMU_TOPIC, self._on_imu, SENSOR_STREAM, raw=True)
         self.create_subscription(String, ITEM_TOPIC, self._on_item, LATCHED)
         self.create_timer(float(params['diagnostics_period_s']), self._diagnostics)
 
-    def _on_imu(self, msg: Imu) -> None:
-        self._publish(self._session.feed_imu(msg))
+    def _on_imu(self, raw: bytes) -> None:
+        # raw: the session needs only the stamp and gyro z, read at fixed offsets (a third
+        # of the CPU of deserializing every Imu); any other encoding goes through rclpy
+        try:
+            events = self._session.feed_rate(*decode_imu_rate(raw))
+        except ImuCdrError:
+            events = self._session.feed_imu(deserialize_message(raw, Imu))
+        self._publish(events)
 
     def _on_item(self, msg: String) -> None:
         self._publish(self._session.feed_item(msg))

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -95,19 +96,28 @@ class TrifilarGeometry:
 
     def depth(self, phi: ArrayLike) -> NDArray[np.float64]:
         """z(phi): depth of the platform below the fixed disk (m)."""
-        p = np.asarray(phi, dtype=float)
-        return np.sqrt(self.vertical_height_m ** 2 - 4 * self.rR * np.sin(p / 2) ** 2)
+        return _depth_terms(self.vertical_height_m ** 2, self.rR,
+                            np.asarray(phi, dtype=float), np)[0]
 
     def depth_slope(self, phi: ArrayLike) -> NDArray[np.float64]:
         """dz/dphi = -R r sin(phi) / z (m/rad)."""
-        p = np.asarray(phi, dtype=float)
-        return -self.rR * np.sin(p) / self.depth(p)
+        return _depth_terms(self.vertical_height_m ** 2, self.rR,
+                            np.asarray(phi, dtype=float), np)[1]
 
     def depth_curvature(self, phi: ArrayLike) -> NDArray[np.float64]:
         """d2z/dphi2 = -R r cos(phi) / z - (R r sin(phi))^2 / z^3 (m/rad^2)."""
-        p = np.asarray(phi, dtype=float)
-        z = self.depth(p)
-        return -self.rR * np.cos(p) / z - (self.rR * np.sin(p)) ** 2 / z ** 3
+        return _depth_terms(self.vertical_height_m ** 2, self.rR,
+                            np.asarray(phi, dtype=float), np)[2]
+
+
+def _depth_terms(z0_sq: float, rr: float, phi: Any, xp: Any) -> tuple[Any, Any, Any]:
+    """(z, dz/dphi, d2z/dphi2) at twist ``phi`` with the math functions of ``xp`` (``math``
+    for a float, as in the integrator's right-hand side; ``numpy`` for arrays):
+    z = sqrt(z0^2 - 4 R r sin^2(phi/2)), z' = -R r sin(phi) / z,
+    z'' = -R r cos(phi) / z - (R r sin(phi))^2 / z^3."""
+    z = xp.sqrt(z0_sq - 4 * rr * xp.sin(phi / 2) ** 2)
+    rs = rr * xp.sin(phi)
+    return z, -rs / z, -rr * xp.cos(phi) / z - rs * rs / (z * z * z)
 
 
 @dataclass(frozen=True)
@@ -218,12 +228,14 @@ def energy(config: TrifilarConfig, phi: ArrayLike, phi_dot: ArrayLike) -> NDArra
     return 0.5 * m_eff * w ** 2 + m * geo.gravity_m_s2 * (geo.vertical_height_m - geo.depth(p))
 
 
-def _accel(config: TrifilarConfig, phi: NDArray[np.float64],
-           w: NDArray[np.float64]) -> NDArray[np.float64]:
+def _accel(config: TrifilarConfig, phi: Any, w: Any, xp: Any = np) -> Any:
+    """phi'' (rad/s^2) from the equation of motion in the module docstring, at twist ``phi``
+    and rate ``w``: arrays with ``xp = numpy``, floats with ``xp = math`` (the integrator's
+    right-hand side, about 10x faster on a float)."""
     geo, m = config.geometry, config.total_mass_kg
-    zs, zc = geo.depth_slope(phi), geo.depth_curvature(phi)
+    _, zs, zc = _depth_terms(geo.vertical_height_m ** 2, geo.rR, phi, xp)
     torque = (m * geo.gravity_m_s2 * zs - m * zs * zc * w ** 2
-              - config.viscous_damping_n_m_s * w - config.drag_damping_n_m_s2 * w * np.abs(w))
+              - config.viscous_damping_n_m_s * w - config.drag_damping_n_m_s2 * w * abs(w))
     return torque / (config.total_inertia_kg_m2 + m * zs ** 2)
 
 
@@ -258,7 +270,8 @@ class TrifilarRun:
         self._t_end = 0.0
 
     def _fun(self, _t: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.array([y[1], float(_accel(self.config, y[0], y[1]))])
+        phi, w = float(y[0]), float(y[1])
+        return np.array([w, _accel(self.config, phi, w, math)])
 
     def _extend(self, t_needed: float) -> None:
         while self._t_end < t_needed:
