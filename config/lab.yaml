@@ -6,7 +6,7 @@
 
 lab_clock:
   ros__parameters:
-    speed_factor: 30.0          # lab seconds per wall second (campaign --speed overrides)
+    speed_factor: 60.0          # lab seconds per wall second (campaign --speed overrides)
     publish_rate_hz: 100.0      # /clock messages per wall second
     start_paused: false
     start_time_s: -1.0          # -1: start lab time at the wall time of start
@@ -97,7 +97,7 @@ campaign:
     pendulum_items: ["platform", "tensioning_wheel", "road_wheel", "support_roller",
                      "flywheel", "torque_converter_turbine", "gearbox_input_gear"]
     pendulum_samples: 10
-    pendulum_speed_factor: 60.0    # lab seconds per wall second while the platform swings
+    pendulum_speed_factor: 100.0   # lab seconds per wall second while the platform swings
     pendulum_rest_s: 2.5           # lab time at rest between swings (gx1_imu min_rest_s = 2)
     # Starting run (Section 4, Eq. 15, Figure 12), after δ: vehicle_dynamics with the measured
     # I_TR, I_pr, I_EP as its rotating masses, pedal at starting_throttle from the first

@@ -38,7 +38,8 @@ def main() -> None:
             result = run_campaign(argparse.Namespace(
                 params_file=ROOT / 'config' / 'lab.yaml', output=out, speed=speed,
                 real_time=False, gears=None, drops=None, classical_drops=None,
-                pendulum_items=None if args.full else [], pendulum_samples=None, quiet=True))
+                pendulum_items=None if args.full else [], pendulum_samples=None,
+                starting_run=None if args.full else False, quiet=True))
             published = published_counts(out.parent / f'{out.name}_logs')
             recorded = read_info(out).counts
             shown = 'config' if speed is None else f'{speed:g}'

@@ -28,7 +28,7 @@ from inertia_lab.cli.analyze import BAG_PARAMS_NAME
 from inertia_lab.cli.signals import deferred, interruptible
 from inertia_lab.params import load_node_parameters, resolve
 from inertia_lab.params.yamlfile import dump_parameters, safe_load
-from inertia_lab.params.nodes import CAMPAIGN_SPECS
+from inertia_lab.params.nodes import CAMPAIGN_SPECS, CLOCK_SPECS
 from inertia_lab.ros.env import ros_environment
 from inertia_lab.topics import TOPICS
 
@@ -100,6 +100,10 @@ def _default_params() -> Path:
     return Path(get_package_share_directory('inertia_lab')) / 'config' / 'lab.yaml'
 
 
+#: lab_clock's speed_factor when the parameter file does not set it.
+_DEFAULT_SPEED = next(s.default for s in CLOCK_SPECS if s.name == 'speed_factor')
+
+
 def run_campaign(args: argparse.Namespace) -> CampaignResult:
     """Run the campaign described by ``args``; raise InertiaLabError on failure."""
     params_file = args.params_file or _default_params()
@@ -120,7 +124,7 @@ def run_campaign(args: argparse.Namespace) -> CampaignResult:
     clock = load_node_parameters(params_file, 'lab_clock')
     wall_clock = bool(getattr(args, 'wall_clock', False))
     speed = 1.0 if args.real_time or wall_clock else float(
-        args.speed if args.speed is not None else clock.get('speed_factor', 30.0))
+        args.speed if args.speed is not None else clock.get('speed_factor', _DEFAULT_SPEED))
     if not speed > 0:
         raise ConfigError(f"--speed must be > 0, got {speed!r}")
     stamp = dt.datetime.now().strftime('%Y%m%d_%H%M%S')
@@ -202,8 +206,7 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
             _gravitational(plan, drops, speed, say, group, operator, result)
             _hold_lab_time(operator, group, sim_time)
             _wait_recorded(operator, 'rs38_encoder')
-            group.stop('rs38_encoder')
-            group.stop('gear_select')
+            group.stop_many(['rs38_encoder', 'gear_select'])
         if plan['pendulum_items']:
             group.start('gx1_imu', 'inertia_lab.nodes.gx1_imu', ros)
             group.start('pendulum_estimator', 'inertia_lab.nodes.pendulum_estimator', ros)
@@ -231,9 +234,12 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
             for node in ('rs38_encoder', 'gx1_imu', 'vehicle_dynamics'):
                 if _alive(group, node) and _alive(group, 'recorder'):
                     _wait_recorded(operator, node)
-            group.stop_all(['rs38_encoder', 'gear_select', 'gx1_imu', 'vehicle_dynamics',
-                            'gravitational_estimator', 'pendulum_estimator', 'delta_estimator',
-                            'indirect_delta_estimator', 'lab_clock'])
+            # simulators, then the estimators (which still take what was sent last), then
+            # the clock; the recorder last of all
+            group.stop_many(['rs38_encoder', 'gear_select', 'gx1_imu', 'vehicle_dynamics'])
+            group.stop_many(['gravitational_estimator', 'pendulum_estimator',
+                             'delta_estimator', 'indirect_delta_estimator'])
+            group.stop('lab_clock')
             group.stop('recorder', timeout_s=30.0)
 
 
@@ -320,9 +326,12 @@ def _report_delta(plan: dict[str, Any], say: Any, operator: Any) -> None:
     driving = [g for g in plan['gears'] if g != 'N']
     if not driving:
         return
+    # without a pendulum phase there is no I_pr / I_EP, so δ cannot come: do not wait long
+    timeout_s = 10.0 if plan['pendulum_items'] else 1.0
     try:
         operator.wait_for('δ per gear', lambda: all(
-            operator.delta_gears.get(g, {}).get('delta') for g in driving), wall_timeout_s=10.0)
+            operator.delta_gears.get(g, {}).get('delta') for g in driving),
+            wall_timeout_s=timeout_s)
     except InertiaLabError:
         pass
     say('coefficient of inertia masses (delta_estimator, Eq. 37):')

@@ -70,24 +70,34 @@ class ProcessGroup:
 
     def stop(self, name: str, timeout_s: float = 10.0) -> int | None:
         """Stop one node: SIGINT, then SIGTERM, then SIGKILL; return its exit code."""
-        process = self.processes.get(name)
-        if process is None:
-            return None
-        self.stopped.add(name)
+        codes = self.stop_many([name], timeout_s)
+        return codes.get(name)
+
+    def stop_many(self, names: Sequence[str], timeout_s: float = 10.0) -> dict[str, int | None]:
+        """Stop several nodes at once: SIGINT to all, up to ``timeout_s`` for them to exit,
+        then SIGTERM (3 s), then SIGKILL (3 s) to those left; return name → exit code. Each
+        node shuts down on its own, so they need not wait for one another."""
+        procs = {n: self.processes[n] for n in dict.fromkeys(names) if n in self.processes}
+        self.stopped.update(procs)
         for sig, wait in ((signal.SIGINT, timeout_s), (signal.SIGTERM, 3.0),
                           (signal.SIGKILL, 3.0)):
-            if not process.alive():
-                break
-            try:
-                os.kill(process.popen.pid, sig)
-            except ProcessLookupError:
-                break
+            left = [p for p in procs.values() if p.alive()]
+            for process in left:
+                try:
+                    os.kill(process.popen.pid, sig)
+                except ProcessLookupError:
+                    pass
             deadline = time.monotonic() + wait
-            while process.alive() and time.monotonic() < deadline:
+            while any(p.alive() for p in left) and time.monotonic() < deadline:
                 time.sleep(0.02)
-        return process.popen.poll()
+        return {n: p.popen.poll() for n, p in procs.items()}
 
-    def stop_all(self, order: Sequence[str] = ()) -> None:
-        """Stop the named nodes in ``order``, then every other one."""
-        for name in [*order, *[n for n in self.processes if n not in order]]:
-            self.stop(name)
+    def stop_all(self, order: Sequence[str | Sequence[str]] = ()) -> None:
+        """Stop the nodes in ``order`` stage by stage (a stage is one name, or several names
+        stopped together), then every other node together. Stop publishers a stage before
+        their subscribers, so that these still process what was sent last."""
+        stages = [[item] if isinstance(item, str) else list(item) for item in order]
+        for stage in stages:
+            self.stop_many(stage)
+        named = {name for stage in stages for name in stage}
+        self.stop_many([n for n in self.processes if n not in named])

@@ -110,7 +110,7 @@ GEAR_SELECT_SPECS: tuple[ParamSpec, ...] = (
 )
 
 CLOCK_SPECS: tuple[ParamSpec, ...] = (
-    ParamSpec('speed_factor', 30.0, 'Lab time per wall time', '', low=0.0, low_open=True,
+    ParamSpec('speed_factor', 60.0, 'Lab time per wall time', '', low=0.0, low_open=True,
               high=10_000.0),
     ParamSpec('publish_rate_hz', 100.0, 'Wall-clock rate of /clock messages', 'Hz', low=1.0,
               high=10_000.0),
@@ -141,7 +141,7 @@ CAMPAIGN_SPECS: tuple[ParamSpec, ...] = (
               'others name parts of the catalog); empty = no pendulum campaign'),
     ParamSpec('pendulum_samples', 10, 'Samples (of n oscillations each) per item (Eq. 34)', '',
               low=1, high=1000),
-    ParamSpec('pendulum_speed_factor', 60.0,
+    ParamSpec('pendulum_speed_factor', 100.0,
               'Lab time per wall time during the pendulum campaign', '', low=0.0,
               low_open=True, high=10_000.0),
     ParamSpec('pendulum_rest_s', 2.5, 'Rest between two swings (lab time)', 's',
