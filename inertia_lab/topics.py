@@ -204,6 +204,15 @@ SERVICES: tuple[Service, ...] = (
     Service('/vehicle_dynamics/published_counts', 'std_srvs/srv/Trigger', 'vehicle_dynamics',
             'JSON map /vehicle/ sample topic → messages published so far (the campaign checks '
             'the recorder against it before it stops the node).'),
+    Service('/rs38_encoder/matched_subscriptions', 'std_srvs/srv/Trigger', 'rs38_encoder',
+            'JSON map sample topic → subscriptions its writer has matched (the campaign '
+            'starts lab time only once they include every subscription in the graph).'),
+    Service('/gx1_imu/matched_subscriptions', 'std_srvs/srv/Trigger', 'gx1_imu',
+            'JSON map sample topic → subscriptions its writer has matched (the campaign '
+            'starts lab time only once they include every subscription in the graph).'),
+    Service('/vehicle_dynamics/matched_subscriptions', 'std_srvs/srv/Trigger', 'vehicle_dynamics',
+            'JSON map sample topic → subscriptions its writer has matched (the campaign '
+            'starts lab time only once they include every subscription in the graph).'),
     Service('/lab_clock/start', 'std_srvs/srv/Trigger', 'lab_clock',
             'Start (or resume) advancing /clock.'),
     Service('/lab_clock/pause', 'std_srvs/srv/Trigger', 'lab_clock', 'Hold /clock.'),

@@ -45,6 +45,8 @@ QUIESCENCE_TIMEOUT_S = 20.0
 RECORDED_TIMEOUT_S = 15.0
 #: Wall time (s) after the recorder's subscriptions are visible, for DDS matching to settle.
 MATCH_SETTLE_S = 0.3
+#: Longest wait for the simulators' writers to match the graph's subscriptions (s).
+WRITER_MATCH_TIMEOUT_S = 10.0
 
 
 @dataclass
@@ -694,12 +696,38 @@ def _wait_ready(operator: Any, group: Any, sim_time: bool) -> None:
         # its simulation starts at its first lab instant: have it follow /clock from the start
         operator.wait_for('vehicle_dynamics to follow /clock',
                           lambda: not operator.unsubscribed('vehicle_dynamics', ['/clock']))
+    _wait_writers_matched(operator, alive)
     time.sleep(MATCH_SETTLE_S)
     if sim_time:
         ok, message = operator.call_trigger('/lab_clock/start')
         if not ok:
             raise InertiaLabError(f'lab clock did not start: {message}')
         operator.wait_for('lab time', lambda: operator.now_s() > 0)
+
+
+def _wait_writers_matched(operator: Any, alive: set[str]) -> None:
+    """Wait until each simulator's sample writers have matched every subscription that the
+    campaign's nodes have on their topics (``~/matched_subscriptions``): the recorder's
+    reader-side match alone does not mean the writer will deliver to it yet. After
+    WRITER_MATCH_TIMEOUT_S (an incompatible subscriber never matches) lab time starts
+    anyway; the summary shows any loss."""
+    deadline = time.monotonic() + WRITER_MATCH_TIMEOUT_S
+    for node in ('rs38_encoder', 'gx1_imu', 'vehicle_dynamics'):
+        if node not in alive:
+            continue
+        while time.monotonic() < deadline:
+            try:
+                ok, text = operator.call_trigger(f'/{node}/matched_subscriptions')
+            except InertiaLabError:
+                return
+            matched = json.loads(text) if ok else {}
+            # the subscriptions of this campaign's nodes (not those of a killed process that
+            # the graph still lists until its lease runs out)
+            if all(int(n) >= sum(i.node_name in alive
+                                 for i in operator.get_subscriptions_info_by_topic(topic))
+                   for topic, n in matched.items()):
+                break
+            time.sleep(0.02)
 
 
 def main_campaign(args: argparse.Namespace) -> int:

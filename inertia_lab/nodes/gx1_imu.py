@@ -43,6 +43,7 @@ from inertia_lab.ros.diagnostics import PUBLISHED_TAG, diagnostic_array, status
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
+from inertia_lab.ros.stream_services import add_stream_services
 from inertia_lab.ros.stamps import ns_to_stamp
 
 __all__ = ['FRAME_ID', 'Gx1ImuNode', 'JOINT', 'check_part', 'main']
@@ -103,9 +104,9 @@ class Gx1ImuNode(Node):
         self._item_pub.publish(String(data=self._part))
         self.create_service(Trigger, '~/swing', self._on_swing)
         self.create_service(Trigger, '~/stop', self._on_stop)
-        # messages published so far per topic (JSON): a launcher stops this node only once
-        # the recorder has them all
-        self.create_service(Trigger, '~/published_counts', self._on_published_counts)
+        # ~/published_counts, ~/matched_subscriptions: for a launcher (ros/stream_services)
+        add_stream_services(self, self._published, {IMU_TOPIC: self._pub,
+                                                    STATE_TOPIC: self._truth_pub})
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_timer(self._period_ns * 1e-9, self._flush)
         self.create_timer(float(self._params['diagnostics_period_s']), self._diagnostics)
@@ -116,11 +117,6 @@ class Gx1ImuNode(Node):
         return trifilar_from(self._params, mass, inertia, twist_deg)
 
     # -- parameters and services -------------------------------------------------------------
-
-    def _on_published_counts(self, _req: Trigger.Request,
-                             res: Trigger.Response) -> Trigger.Response:
-        res.success, res.message = True, json.dumps(self._published)
-        return res
 
     def _on_set_parameters(self, params: list[Any]) -> SetParametersResult:
         new = {'part': self._part, 'initial_twist_deg': self._params['initial_twist_deg']}

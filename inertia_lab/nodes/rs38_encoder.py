@@ -36,6 +36,7 @@ from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
+from inertia_lab.ros.stream_services import add_stream_services
 from inertia_lab.ros.state_file import StateFile
 
 __all__ = ['RS38EncoderNode', 'main']
@@ -87,9 +88,9 @@ class RS38EncoderNode(Node):
         self.create_subscription(String, '/transmission/gear', self._on_gear, LATCHED)
         self.create_subscription(Bool, '/transmission/shift_in_progress', self._on_shift, LATCHED)
         self.create_service(Trigger, '~/release', self._on_release)
-        # messages published so far per topic (JSON): a launcher stops this node only once
-        # the recorder has them all
-        self.create_service(Trigger, '~/published_counts', self._on_published_counts)
+        # ~/published_counts, ~/matched_subscriptions: for a launcher (ros/stream_services)
+        add_stream_services(self, self._published, {'/drive_wheel/joint_states': self._pub,
+                                                    '/sim/rig/joint_states': self._truth_pub})
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._phase_pub.publish(String(data=self._phase.value))
         # crashes (issue 9): a run the previous instance did not finish is lost, not faked
@@ -102,11 +103,6 @@ class RS38EncoderNode(Node):
         self.create_timer(float(self._params['diagnostics_period_s']), self._diagnostics)
 
     # -- inputs ------------------------------------------------------------------------------
-
-    def _on_published_counts(self, _req: Trigger.Request,
-                             res: Trigger.Response) -> Trigger.Response:
-        res.success, res.message = True, json.dumps(self._published)
-        return res
 
     def _on_gear(self, msg: String) -> None:
         self._gear = msg.data

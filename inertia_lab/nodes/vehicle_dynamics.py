@@ -37,7 +37,6 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64, String
-from std_srvs.srv import Trigger
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.params.vehicle import VEHICLE_SPECS, vehicle_model_from
@@ -48,6 +47,7 @@ from inertia_lab.ros.logging import log_outcome
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
+from inertia_lab.ros.stream_services import add_stream_services
 from inertia_lab.ros.stamps import ns_to_stamp
 
 __all__ = ['VehicleDynamicsNode', 'main']
@@ -106,16 +106,12 @@ class VehicleDynamicsNode(Node):
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
         self._mass_pub.publish(Float64(data=float(self.model.vehicle.mass_kg)))
         self.create_subscription(Float64, '/vehicle/throttle', self._on_throttle, STATUS)
-        self.create_service(Trigger, '~/published_counts', self._on_counts)
+        add_stream_services(self, self._published, self._pubs)
         # Wall-clock (steady) timer: a lab-time timer at the sample rate would fire every
         # 1/(rate x speed_factor) s of wall time and starve the throttle subscription; each tick
         # publishes every sample due so far.
         self.create_timer(WALL_TICK_S, self._flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(float(self._p['diagnostics_period_s']), self._diagnostics)
-
-    def _on_counts(self, _req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
-        res.success, res.message = True, json.dumps(self._published)
-        return res
 
     def _on_throttle(self, msg: Float64) -> None:
         try:

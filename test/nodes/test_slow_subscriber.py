@@ -67,3 +67,32 @@ def test_a_slow_subscriber_does_not_slow_the_simulator(tmp_path: Path, simulator
     assert published == pytest.approx(expected, rel=0.03, abs=3)   # every sample due
     with lock:
         assert got[0] < 0.5 * published          # the subscriber really was too slow
+
+
+def test_a_simulator_reports_its_writers_matched_subscriptions(tmp_path: Path) -> None:
+    # what the campaign waits for before it starts lab time (ros/stream_services)
+    import json
+    group = ProcessGroup(tmp_path, os.environ)
+    try:
+        group.start('gx1_imu', 'inertia_lab.nodes.gx1_imu',
+                    ['--ros-args', '--params-file', str(PARAMS), '-p', 'use_sim_time:=true'])
+        with operator_session(use_sim_time=True, wall_timeout_s=30.0) as op:
+            op.wait_for('gx1_imu', lambda: bool(
+                op.get_publishers_info_by_topic('/pendulum/imu/data')))
+
+            def matched() -> dict[str, int]:
+                ok, text = op.call_trigger('/gx1_imu/matched_subscriptions')
+                assert ok
+                return json.loads(text)
+
+            before = matched()
+            assert set(before) == {'/pendulum/imu/data', '/sim/pendulum/state'}
+            op.create_subscription(Imu, '/pendulum/imu/data', lambda _m: None,
+                                   QoSProfile(depth=10), raw=True)
+            op.wait_for('the writer to match the new reader', lambda: matched()[
+                '/pendulum/imu/data'] == before['/pendulum/imu/data'] + 1)
+            assert matched()['/sim/pendulum/state'] == before['/sim/pendulum/state']
+            ok, text = op.call_trigger('/gx1_imu/published_counts')
+            assert ok and json.loads(text) == {'/pendulum/imu/data': 0, '/sim/pendulum/state': 0}
+    finally:
+        group.stop_all()
