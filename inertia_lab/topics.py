@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ['SERVICES', 'TOPICS', 'Service', 'Topic', 'topic']
+__all__ = ['SERVICES', 'SIMULATORS', 'TOPICS', 'Service', 'Topic', 'topic']
 
 
 @dataclass(frozen=True)
@@ -184,6 +184,10 @@ TOPICS: tuple[Topic, ...] = (
           '(start, end, reason: low_acceleration | shift | not_finite) as JSON.'),
 )
 
+#: The nodes that publish sample streams (each offers ~/published_counts and
+#: ~/matched_subscriptions).
+SIMULATORS = ('rs38_encoder', 'gx1_imu', 'vehicle_dynamics')
+
 SERVICES: tuple[Service, ...] = (
     *(Service(f'/gear_select/engage_{gear}', 'std_srvs/srv/Trigger', 'gear_select',
               f'Command gear {gear}; refused with a reason while the sprocket turns.')
@@ -195,24 +199,16 @@ SERVICES: tuple[Service, ...] = (
             'Twist the platform to the initial angle and let it swing.'),
     Service('/gx1_imu/stop', 'std_srvs/srv/Trigger', 'gx1_imu',
             'Stop the platform (the engineer catches it).'),
-    Service('/rs38_encoder/published_counts', 'std_srvs/srv/Trigger', 'rs38_encoder',
-            'JSON map topic → messages published so far (the campaign checks the recorder '
-            'against it before it stops the node).'),
-    Service('/gx1_imu/published_counts', 'std_srvs/srv/Trigger', 'gx1_imu',
-            'JSON map topic → messages published so far (the campaign checks the recorder '
-            'against it before it stops the node).'),
-    Service('/vehicle_dynamics/published_counts', 'std_srvs/srv/Trigger', 'vehicle_dynamics',
-            'JSON map /vehicle/ sample topic → messages published so far (the campaign checks '
-            'the recorder against it before it stops the node).'),
-    Service('/rs38_encoder/matched_subscriptions', 'std_srvs/srv/Trigger', 'rs38_encoder',
-            'JSON map sample topic → subscriptions its writer has matched (the campaign '
-            'starts lab time only once they include every subscription in the graph).'),
-    Service('/gx1_imu/matched_subscriptions', 'std_srvs/srv/Trigger', 'gx1_imu',
-            'JSON map sample topic → subscriptions its writer has matched (the campaign '
-            'starts lab time only once they include every subscription in the graph).'),
-    Service('/vehicle_dynamics/matched_subscriptions', 'std_srvs/srv/Trigger', 'vehicle_dynamics',
-            'JSON map sample topic → subscriptions its writer has matched (the campaign '
-            'starts lab time only once they include every subscription in the graph).'),
+    # the two stream services of every simulator (inertia_lab/ros/stream_services.py)
+    *(Service(f'/{node}/published_counts', 'std_srvs/srv/Trigger', node,
+              'JSON map sample topic → messages published so far (the campaign checks the '
+              'recorder against it before it stops the node).')
+      for node in SIMULATORS),
+    *(Service(f'/{node}/matched_subscriptions', 'std_srvs/srv/Trigger', node,
+              'JSON map sample topic → subscriptions its writer has matched (the campaign '
+              "starts lab time only once they include every subscription of the campaign's "
+              'nodes).')
+      for node in SIMULATORS),
     Service('/lab_clock/start', 'std_srvs/srv/Trigger', 'lab_clock',
             'Start (or resume) advancing /clock.'),
     Service('/lab_clock/pause', 'std_srvs/srv/Trigger', 'lab_clock', 'Hold /clock.'),

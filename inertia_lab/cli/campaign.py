@@ -30,7 +30,7 @@ from inertia_lab.params import load_node_parameters, resolve
 from inertia_lab.params.yamlfile import dump_parameters, safe_load
 from inertia_lab.params.nodes import CAMPAIGN_SPECS, CLOCK_SPECS
 from inertia_lab.ros.env import ros_environment
-from inertia_lab.topics import TOPICS
+from inertia_lab.topics import SIMULATORS, TOPICS
 
 __all__ = ['CampaignResult', 'add_arguments', 'run_campaign']
 
@@ -712,7 +712,7 @@ def _wait_writers_matched(operator: Any, alive: set[str]) -> None:
     WRITER_MATCH_TIMEOUT_S (an incompatible subscriber never matches) lab time starts
     anyway; the summary shows any loss."""
     deadline = time.monotonic() + WRITER_MATCH_TIMEOUT_S
-    for node in ('rs38_encoder', 'gx1_imu', 'vehicle_dynamics'):
+    for node in SIMULATORS:
         if node not in alive:
             continue
         while time.monotonic() < deadline:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import select
@@ -65,6 +66,37 @@ def _wait_for_line(proc: subprocess.Popen[bytes], text: bytes, timeout: float) -
         if ready:
             seen += os.read(proc.stdout.fileno(), 4096)
     return seen
+
+
+@contextlib.contextmanager
+def _recorder(node: Node, args: list[str], publishers: list[Any]) -> Iterator[
+        subprocess.Popen[bytes]]:
+    """A recorder process with ``args``; on exit it is killed if still running and the test's
+    ``publishers`` are destroyed."""
+    proc = subprocess.Popen([*_recorder_cmd(), *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env=os.environ.copy())
+    try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+        for publisher in publishers:
+            node.destroy_publisher(publisher)
+
+
+def _wait_subscribed(proc: subprocess.Popen[bytes], ready: Any) -> None:
+    _wait_for_line(proc, b'recording ', 15.0)
+    deadline = time.monotonic() + 10.0
+    while not ready():
+        assert time.monotonic() < deadline, 'recorder never subscribed'
+        time.sleep(0.05)
+
+
+def _interrupt(proc: subprocess.Popen[bytes], timeout_s: float = 15.0) -> bytes:
+    """SIGINT, wait for the exit; the recorder's stderr."""
+    proc.send_signal(signal.SIGINT)
+    return proc.communicate(timeout=timeout_s)[1]
 
 
 def _joint_state(i: int) -> JointState:
@@ -146,31 +178,18 @@ def test_a_busy_recorder_keeps_every_latched_state_change(ros: tuple[Context, No
     gear = node.create_publisher(String, GEAR_TOPIC, LATCHED)
     joints = node.create_publisher(JointState, JS_TOPIC, SENSOR_STREAM)
     out = tmp_path / 'bag'
-    proc = subprocess.Popen([*_recorder_cmd(), '-o', str(out), '--ros-args', '-p',
-                             'use_sim_time:=false'], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, env=os.environ.copy())
     gears = ['N', 'I', 'II', 'III', 'IV'] * 4
-    try:
-        _wait_for_line(proc, b'recording ', 15.0)
-        deadline = time.monotonic() + 10.0
-        while not (recorder_subscribed(node, [JS_TOPIC, GEAR_TOPIC])
-                   and joints.get_subscription_count() > 0
-                   and gear.get_subscription_count() > 0):
-            assert time.monotonic() < deadline, 'recorder never subscribed'
-            time.sleep(0.05)
+    with _recorder(node, ['-o', str(out), '--ros-args', '-p', 'use_sim_time:=false'],
+                   [gear, joints]) as proc:
+        _wait_subscribed(proc, lambda: recorder_subscribed(node, [JS_TOPIC, GEAR_TOPIC])
+                         and joints.get_subscription_count() > 0
+                         and gear.get_subscription_count() > 0)
         for i, g in enumerate(gears):
             for k in range(100):
                 joints.publish(_joint_state(100 * i + k))
             gear.publish(String(data=g))
         time.sleep(1.0)
-        proc.send_signal(signal.SIGINT)
-        _, stderr = proc.communicate(timeout=15)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
-        node.destroy_publisher(gear)
-        node.destroy_publisher(joints)
+        stderr = _interrupt(proc)
     assert proc.returncode == 0, stderr.decode()[-2000:]
     store = default_typestore()
     recorded = [store.deserialize_cdr(m.data, m.msgtype).data for m in read_messages(out)
@@ -219,16 +238,11 @@ def test_on_sim_time_what_comes_before_the_first_clock_is_logged_at_the_first_la
     clock = node.create_publisher(Clock, '/clock', CLOCK)
     gear.publish(String(data='III'))  # latched, before the recorder exists and before /clock
     out = tmp_path / 'bag'
-    proc = subprocess.Popen([*_recorder_cmd(), '-o', str(out), '--topics', GEAR_TOPIC,
-                             '--use-sim-time'], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, env=os.environ.copy())
     lab_ns = 5_000 * 1_000_000_000
-    try:
-        _wait_for_line(proc, b'recording ', 15.0)
-        deadline = time.monotonic() + 10.0
-        while not (recorder_subscribed(node, [GEAR_TOPIC]) and clock.get_subscription_count()):
-            assert time.monotonic() < deadline, 'recorder never subscribed'
-            time.sleep(0.05)
+    with _recorder(node, ['-o', str(out), '--topics', GEAR_TOPIC, '--use-sim-time'],
+                   [gear, clock]) as proc:
+        _wait_subscribed(proc, lambda: recorder_subscribed(node, [GEAR_TOPIC])
+                         and clock.get_subscription_count())
         time.sleep(0.5)                          # the latched state arrives, at time 0
         for k in range(20):
             msg = Clock()
@@ -237,14 +251,7 @@ def test_on_sim_time_what_comes_before_the_first_clock_is_logged_at_the_first_la
             time.sleep(0.01)
         gear.publish(String(data='IV'))
         time.sleep(0.5)
-        proc.send_signal(signal.SIGINT)
-        _, stderr = proc.communicate(timeout=10)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
-        node.destroy_publisher(gear)
-        node.destroy_publisher(clock)
+        stderr = _interrupt(proc, 10.0)
     assert proc.returncode == 0, stderr.decode()[-2000:]
     got = [(store_string(m.data), m.log_time_ns) for m in read_messages(out)]
     assert [g for g, _ in got] == ['III', 'IV']
