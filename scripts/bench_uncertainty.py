@@ -7,8 +7,10 @@
    with a random count phase and a random sampling phase, fed to a
    :class:`GravitationalSession` (the live node's and analyze's code path). Per gear: bias and
    standard deviation of I by the paper's Eq. 22 (position fit, tail dropped) and by the joint
-   fit, the joint fit's Cramér–Rao bound of the quantisation (q²/12), the ratio std/CRB and
-   the coverage of its 95 % interval.
+   fit, the joint fit's Cramér–Rao bound of the quantisation (q²/12), the ratio std/CRB, the
+   coverage of the 95 % interval the fit reports and its mean coverage factor k95 = half-width
+   / u (1.96 for a normal error; lower for the light-tailed count error), and beside it the
+   coverage that +-1.96 u would have had.
 2. Pendulum (``--swings`` per item, default 200; with ``--only pendulum`` it is ``--runs``):
    the exact-geometry damped simulator with the GX1 gyro model, φ0 = 25°, one sample of 20
    oscillations per seeded noise draw; per item: bias of the total I by the paper's Eq. 35
@@ -41,9 +43,9 @@ from inertia_lab.physics.rig import DropTrajectory
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'scripts'))
 PARAMS = ROOT / 'config' / 'lab.yaml'
+Z95 = 1.959963984540054
 NS = 1_000_000_000
 T0_NS = 1_700_000_000 * NS
-Z95 = 1.959963984540054
 
 
 def _rig():  # type: ignore[no-untyped-def]
@@ -63,7 +65,7 @@ def gravitational(runs: int, seed: int) -> bool:
           f'{seed} ==')
     print(f'{"gear":>4} {"I true":>8} | {"paper bias %":>12} {"std %":>7} | '
           f'{"joint bias %":>12} {"std %":>7} {"CRB %":>7} {"std/CRB":>7} {"cover95":>7} '
-          f'{"u(I) %":>7} {"fails":>5}')
+          f'{"u(I) %":>7} {"k95":>5} {"1.96u":>6} {"fails":>5}')
     ok_all = True
     for gi, gear in enumerate(GEARS):
         rng = np.random.default_rng([seed, gi])
@@ -97,9 +99,14 @@ def gravitational(runs: int, seed: int) -> bool:
         est = np.array([j.inertia_kg_m2 if j.valid else np.nan for j in jf])
         se = np.array([j.se['I'] if j.valid else np.nan for j in jf])
         crb = np.array([j.crb_se['I'] if j.valid else np.nan for j in jf])
+        ci = np.array([j.ci95['I'] if j.valid else (np.nan, np.nan) for j in jf])
         good = np.isfinite(est)
         e = est[good]
-        cover = float(np.mean(np.abs(e - truth) <= Z95 * se[good]))
+        # the interval the estimator reports (from its propagated error distribution)
+        lo, hi = ci[good, 0], ci[good, 1]
+        cover = float(np.mean((lo <= truth) & (truth <= hi)))
+        k95 = float(np.mean((hi - lo) / 2 / se[good]))
+        normal = float(np.mean(np.abs(e - truth) <= Z95 * se[good]))   # +-1.96 u, side by side
         bias = (np.mean(e) - truth) / truth * 100
         std = np.std(e, ddof=1) / truth * 100
         crb_pct = float(np.mean(crb[good])) / truth * 100
@@ -108,7 +115,8 @@ def gravitational(runs: int, seed: int) -> bool:
         ratio = std / crb_pct
         print(f'{gear:>4} {truth:8.1f} | {pb:12.4f} {ps:7.4f} | {bias:12.5f} {std:7.4f} '
               f'{crb_pct:7.4f} {ratio:7.3f} {cover:7.3f} '
-              f'{float(np.mean(se[good])) / truth * 100:7.4f} {int(np.sum(~good)):5d}')
+              f'{float(np.mean(se[good])) / truth * 100:7.4f} {k95:5.2f} {normal:6.3f} '
+              f'{int(np.sum(~good)):5d}')
         ok = abs(bias) <= 0.05 and ratio <= 1.5 and 0.93 <= cover <= 0.97
         ok_all &= ok
     print('criteria (|bias| <= 0.05 %, std <= 1.5 CRB, coverage 93-97 %):',

@@ -23,10 +23,11 @@ Noise model: each position carries the count quantisation, white with variance q
 an optional extra position noise (``position_noise_rad``); the fit is weighted least squares
 (:func:`scipy.optimize.least_squares`, ``trf``, analytic Jacobian). The reported covariance
 propagates the actual quantisation sawtooth of the fitted trajectory through the linearised fit
-for 64 sub-count offsets (the count error is deterministic in the angle and averages better
+for 256 sub-count offsets (the count error is deterministic in the angle and averages better
 than white noise over a smooth motion), adds the white part and is scaled by the reduced
-chi-square when that exceeds 1. ``crb_*`` is the Cramér–Rao bound of white noise of variance
-q²/12 (+ extra noise): σ²(JᵀJ)⁻¹.
+chi-square when that exceeds 1. The 95 % intervals come from that propagated distribution
+(:func:`coverage_half_width`), which is lighter-tailed than a normal one. ``crb_*`` is the
+Cramér–Rao bound of white noise of variance q²/12 (+ extra noise): σ²(JᵀJ)⁻¹.
 
 Identifiability and failures are reported, never hidden (``valid`` False plus ``reason``):
 too few samples in a phase, a non-converged fit, a singular or ill-conditioned Jacobian, a
@@ -43,17 +44,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import least_squares
+from scipy.optimize import brentq, least_squares
+from scipy.special import ndtr
 
 from inertia_lab.errors import ConfigError
 
-__all__ = ['JointFitConfig', 'JointFitResult', 'RunData', 'drop_model', 'fit_runs',
-           'initial_guess', 'prepare_run']
+__all__ = ['JointFitConfig', 'JointFitResult', 'RunData', 'coverage_half_width', 'drop_model',
+           'fit_runs', 'initial_guess', 'prepare_run']
 
 _NS = 1_000_000_000
-_Z95 = 1.959963984540054
 _SMALL = 1e-2          # |x| below: series of the auxiliary functions
-_N_PHASE = 64          # sub-count offsets of the quantisation propagation
+_N_PHASE = 256         # sub-count offsets of the quantisation propagation
 
 F64 = NDArray[np.float64]
 
@@ -325,7 +326,9 @@ class JointFitResult:
     ``names``: the parameter names in ``cov`` order ('I', 'M_c', 'c', then 't0_k', 'tL_k',
     'b_k' per run k, times in s from that run's ``origin_ns``). ``se``: standard
     uncertainties (s²-scaled); ``crb_se``: the same with s² = 1 (quantisation bound);
-    ``ci95``: (low, high) of I, M_c, c; ``landing_ns``/``release_ns``: per run (stamps).
+    ``ci95``: (low, high) of I, M_c, c, the 95 % coverage interval of the propagated error
+    distribution (narrower than +-1.96 se when that is light-tailed);
+    ``landing_ns``/``release_ns``: per run (stamps).
     """
 
     valid: bool
@@ -394,6 +397,31 @@ def _residual_and_jac(x: F64, runs: Sequence[RunData], cfg: JointFitConfig,
     sigma = cfg.sigma_rad
     r_all = np.concatenate(res) / sigma
     return r_all, (big / sigma if big is not None else None)
+
+
+def coverage_half_width(samples: ArrayLike, white_var: float = 0.0, p: float = 0.95) -> float:
+    """Half-width h of the symmetric interval that holds the fraction ``p`` of the error
+    e = d + w, ``d`` equally likely among ``samples`` (zero-mean, e.g. the propagated count
+    errors of one parameter) and w ~ N(0, ``white_var``) independent of it: the root of
+    mean_j [Φ((h − d_j)/s) − Φ((−h − d_j)/s)] = p with s² = ``white_var`` (for s = 0 the
+    ``p``-quantile of |d|). A Gaussian d gives h ≈ 1.96 sd, a uniform one 0.95·√3 sd.
+
+    Reference: JCGM 101:2008 (GUM Supplement 1), 7.7, probabilistically symmetric coverage
+    interval from the distribution of the output quantity.
+    """
+    d = np.abs(np.asarray(samples, dtype=float).ravel())
+    if not (0 < p < 1) or not (math.isfinite(white_var) and white_var >= 0) or d.size == 0 \
+            or not np.all(np.isfinite(d)):
+        raise ConfigError('coverage_half_width needs finite samples, white_var >= 0 and '
+                          '0 < p < 1')
+    if white_var == 0:
+        return float(np.quantile(d, p))
+    sd = math.sqrt(white_var)
+
+    def held(h: float) -> float:
+        return float(np.mean(ndtr((h - d) / sd) - ndtr((-h - d) / sd))) - p
+
+    return float(brentq(held, 0.0, float(d.max()) + 10.0 * sd, xtol=1e-12 * (d.max() + sd)))
 
 
 def fit_runs(runs: Sequence[RunData], config: JointFitConfig | None = None) -> JointFitResult:
@@ -492,10 +520,17 @@ def fit_runs(runs: Sequence[RunData], config: JointFitConfig | None = None) -> J
         errs.append(np.floor(a / q) * q - a + 0.5 * q)
     e_all = np.concatenate(errs, axis=1) / cfg.sigma_rad          # (K, n), weighted units
     dx = ((e_all @ u) / sv) @ vt / cs                              # (K, p) linearised errors
-    cov_q = np.cov(dx, rowvar=False)
+    dx -= dx.mean(axis=0)
+    cov_q = dx.T @ dx / (dx.shape[0] - 1)
     white = crb * (cfg.position_noise_rad ** 2 / cfg.sigma_rad ** 2)
-    cov = (cov_q + white) * max(chi2, 1.0)
+    inflate = max(chi2, 1.0)
+    cov = (cov_q + white) * inflate
     se_all = np.sqrt(np.diag(cov))
+    # 95 % intervals from the propagated distribution itself (GUM Supplement 1, 7.7), not
+    # +-1.96 u: over a smooth motion the count error of I is light-tailed (kurtosis about 2,
+    # 95 % of it within about 1.8 u), so +-1.96 u covered the truth in up to 98 % of runs.
+    half = np.array([coverage_half_width(dx[:, i], float(white[i, i]))
+                     for i in range(3)]) * math.sqrt(inflate)
     crb_all = np.sqrt(np.diag(crb))
     corr = float(cov[1, 2] / (se_all[1] * se_all[2]))
     names = ['I', 'M_c', 'c']
@@ -512,8 +547,7 @@ def fit_runs(runs: Sequence[RunData], config: JointFitConfig | None = None) -> J
     for k in range(len(runs)):
         se[f'tL_{k}'] = float(se_all[4 + 3 * k])
         crb_se[f'tL_{k}'] = float(crb_all[4 + 3 * k])
-    ci = {nm: (float(x[i] - _Z95 * se_all[i]), float(x[i] + _Z95 * se_all[i]))
-          for i, nm in enumerate(names[:3])}
+    ci = {nm: (float(x[i] - half[i]), float(x[i] + half[i])) for i, nm in enumerate(names[:3])}
     landing = tuple(int(run.origin_ns + round(x[4 + 3 * k] * _NS)) for k, run in
                     enumerate(runs))
     release = tuple(int(run.origin_ns + round(x[3 + 3 * k] * _NS)) for k, run in

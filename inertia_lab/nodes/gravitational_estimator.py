@@ -331,8 +331,9 @@ class GravitationalEstimatorNode(Node):
             return
         j = s.joint_fits[-1]
         if j.valid:
+            lo, hi = j.ci95['I']
             text = (f'run {r.run_index} gear {r.gear}: I = {j.inertia_kg_m2:.2f} ± '
-                    f'{1.96 * j.se["I"]:.2f} kg·m² (95 %, joint fit)')
+                    f'{(hi - lo) / 2:.2f} kg·m² (95 %, joint fit)')
         else:
             text = f'run {r.run_index} gear {r.gear}: joint fit not valid ({j.reason}); ' \
                    'paper Eq. 22 fallback'

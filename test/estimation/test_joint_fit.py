@@ -6,7 +6,9 @@ import math
 
 import numpy as np
 import pytest
+from scipy.special import ndtri
 
+from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.gravitational_session import (
     JOINT_FIT_KEYS,
     GravitationalSession,
@@ -183,3 +185,30 @@ def test_fallback_values_are_labelled() -> None:
     v = joint_fit_values(j, 'II', 5800.0, 3)
     assert v['method'] == 'paper_eq22_fallback' and v['fallback_i_kg_m2'] == '5800.0'
     assert v['i_kg_m2'] == '' and v['u_i_kg_m2'] == '' and v['valid'] == 'false'
+
+
+def test_coverage_half_width_of_known_distributions() -> None:
+    from inertia_lab.estimation.joint_fit import coverage_half_width
+    # equally spaced quantiles: the sample is the distribution itself
+    p = (np.arange(20000) + 0.5) / 20000
+    gauss = ndtri(p)
+    assert coverage_half_width(gauss) == pytest.approx(1.959964, rel=2e-3)
+    uniform = (p - 0.5) * math.sqrt(12)                  # sd 1
+    assert coverage_half_width(uniform) == pytest.approx(0.95 * math.sqrt(3), rel=1e-3)
+    # all of it white: the normal 1.96 s; a normal sample plus white noise: 1.96 sqrt(sum)
+    assert coverage_half_width(np.zeros(5), 4.0) == pytest.approx(2 * 1.959963985, rel=1e-9)
+    assert coverage_half_width(gauss, 1.0) == pytest.approx(1.959964 * math.sqrt(2), rel=2e-3)
+    assert coverage_half_width(uniform, 1e-12) == pytest.approx(0.95 * math.sqrt(3), rel=1e-3)
+    for bad in (([np.nan], 0.0), ([1.0], -1.0), ([], 0.0)):
+        with pytest.raises(ConfigError):
+            coverage_half_width(*bad)
+
+
+def test_the_interval_of_i_is_the_propagated_one_not_1_96_se() -> None:
+    res = fit_runs([_samples(_traj('IV'), np.random.default_rng(11))])
+    assert res.valid
+    lo, hi = res.ci95['I']
+    assert lo < res.inertia_kg_m2 < hi
+    k = (hi - lo) / 2 / res.se['I']
+    # the count error of a smooth motion is lighter-tailed than a normal one
+    assert 1.5 < k < 1.96
