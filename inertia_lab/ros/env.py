@@ -5,6 +5,11 @@
   for a multi-host lab with ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`` (see README).
 - ``AMENT_PREFIX_PATH`` defaults to the interpreter's prefix so that ament_index_python finds
   the packages installed from PyPI wheels.
+- ``OPENBLAS_NUM_THREADS=1`` unless set: numpy/scipy's OpenBLAS runs one thread per process.
+  A lab runs ten processes on a few cores; OpenBLAS's spinning worker threads made the live
+  joint fit of ``gravitational_estimator`` several times slower at 60x lab time (the
+  gravitational session took 57 s instead of 36 s on 2 cores). It takes effect in a process
+  that applies it before numpy is imported, and in every node the campaign starts.
 """
 
 from __future__ import annotations
@@ -23,6 +28,8 @@ def ros_environment(env: MutableMapping[str, str] | None = None) -> MutableMappi
         env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     if not env.get('AMENT_PREFIX_PATH'):
         env['AMENT_PREFIX_PATH'] = sys.prefix
+    if not env.get('OPENBLAS_NUM_THREADS'):
+        env['OPENBLAS_NUM_THREADS'] = '1'
     return env
 
 

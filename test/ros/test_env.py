@@ -20,6 +20,11 @@ def test_a_range_the_user_chose_is_kept() -> None:
     assert env['AMENT_PREFIX_PATH'] == '/x'
 
 
+def test_openblas_runs_one_thread_per_process_unless_the_user_chose() -> None:
+    assert ros_environment({})['OPENBLAS_NUM_THREADS'] == '1'
+    assert ros_environment({'OPENBLAS_NUM_THREADS': '4'})['OPENBLAS_NUM_THREADS'] == '4'
+
+
 def test_the_legacy_localhost_only_setting_is_respected() -> None:
     env = ros_environment({'ROS_LOCALHOST_ONLY': '1'})
     assert 'ROS_AUTOMATIC_DISCOVERY_RANGE' not in env
