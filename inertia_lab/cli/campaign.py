@@ -30,7 +30,7 @@ from inertia_lab.params import load_node_parameters, resolve
 from inertia_lab.params.yamlfile import dump_parameters, safe_load
 from inertia_lab.params.nodes import CAMPAIGN_SPECS, CLOCK_SPECS
 from inertia_lab.ros.env import ros_environment
-from inertia_lab.topics import SIMULATORS, TOPICS
+from inertia_lab.topics import TOPICS
 
 __all__ = ['CampaignResult', 'add_arguments', 'run_campaign']
 
@@ -696,38 +696,13 @@ def _wait_ready(operator: Any, group: Any, sim_time: bool) -> None:
         # its simulation starts at its first lab instant: have it follow /clock from the start
         operator.wait_for('vehicle_dynamics to follow /clock',
                           lambda: not operator.unsubscribed('vehicle_dynamics', ['/clock']))
-    _wait_writers_matched(operator, alive)
+    operator.wait_writers_matched(alive, WRITER_MATCH_TIMEOUT_S)
     time.sleep(MATCH_SETTLE_S)
     if sim_time:
         ok, message = operator.call_trigger('/lab_clock/start')
         if not ok:
             raise InertiaLabError(f'lab clock did not start: {message}')
         operator.wait_for('lab time', lambda: operator.now_s() > 0)
-
-
-def _wait_writers_matched(operator: Any, alive: set[str]) -> None:
-    """Wait until each simulator's sample writers have matched every subscription that the
-    campaign's nodes have on their topics (``~/matched_subscriptions``): the recorder's
-    reader-side match alone does not mean the writer will deliver to it yet. After
-    WRITER_MATCH_TIMEOUT_S (an incompatible subscriber never matches) lab time starts
-    anyway; the summary shows any loss."""
-    deadline = time.monotonic() + WRITER_MATCH_TIMEOUT_S
-    for node in SIMULATORS:
-        if node not in alive:
-            continue
-        while time.monotonic() < deadline:
-            try:
-                ok, text = operator.call_trigger(f'/{node}/matched_subscriptions')
-            except InertiaLabError:
-                return
-            matched = json.loads(text) if ok else {}
-            # the subscriptions of this campaign's nodes (not those of a killed process that
-            # the graph still lists until its lease runs out)
-            if all(int(n) >= sum(i.node_name in alive
-                                 for i in operator.get_subscriptions_info_by_topic(topic))
-                   for topic, n in matched.items()):
-                break
-            time.sleep(0.02)
 
 
 def main_campaign(args: argparse.Namespace) -> int:

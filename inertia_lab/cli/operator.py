@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Collection, Iterator
 from contextlib import contextmanager
 from typing import Any
 
@@ -254,6 +254,32 @@ class LabOperator(Node):
         """Messages the recorder has received on ``topic`` so far."""
         ok, text = self.call_trigger('/recorder/received_counts')
         return int(json.loads(text).get(topic, 0)) if ok else 0
+
+    def wait_writers_matched(self, nodes: Collection[str], timeout_s: float = 10.0) -> None:
+        """Wait until the sample writers of each simulator among ``nodes`` (its
+        ``~/matched_subscriptions``) have matched every subscription that ``nodes`` have on
+        their topics (ROS node names; a ``#k`` suffix of a restarted process is dropped).
+
+        DDS matches the two sides of a topic independently: a recorder may count the
+        publisher (reader side) before the writer has matched the reader, and a reliable,
+        volatile sample written meanwhile never reaches it. Subscriptions of other nodes (e.g.
+        a killed process the graph still lists) are not waited for; after ``timeout_s`` (an
+        incompatible subscriber never matches) this returns anyway."""
+        from inertia_lab.topics import SIMULATORS
+        own = {n.split('#')[0] for n in nodes}
+        deadline = time.monotonic() + timeout_s
+        for node in sorted(own & set(SIMULATORS)):
+            while time.monotonic() < deadline:
+                try:
+                    ok, text = self.call_trigger(f'/{node}/matched_subscriptions')
+                except InertiaLabError:
+                    break
+                matched = json.loads(text) if ok else {}
+                if all(int(n) >= sum(i.node_name in own
+                                     for i in self.get_subscriptions_info_by_topic(topic))
+                       for topic, n in matched.items()):
+                    break
+                time.sleep(0.02)
 
     def unsubscribed(self, node: str, topics: list[str]) -> list[str]:
         """Topics among ``topics`` on which ``node`` has no visible subscription yet."""

@@ -218,6 +218,7 @@ class Lab:
                 if time.monotonic() > deadline:
                     raise TimeoutError('the recorder never matched ' + ', '.join(topics))
                 time.sleep(0.05)
+            op.wait_writers_matched([n for n, p in self.group.processes.items() if p.alive()])
             time.sleep(0.3)
         ok, why = op.call_trigger('/lab_clock/start')
         if not ok:
@@ -352,6 +353,21 @@ def _lab(workdir: Path, speed: float, record: bool) -> Iterator[Lab]:
 
 
 # -- 1. crashes --------------------------------------------------------------------------------
+
+def _one_run_then_a_falling_one(lab: Any) -> tuple[Any, Any, Any]:
+    """Engage GEAR, drop once to the end (its run and estimate), then release again and wait
+    until the estimator fits the second weight falling: (run 1, estimate 1, run 2)."""
+    lab.engage(GEAR)
+    lab.estimator_ready()
+    r1 = lab.release()
+    lab.run_complete(r1)
+    e1 = lab.estimate(1)
+    lab.estimator_ready()
+    r2 = lab.release()
+    lab.fitting(2, 'falling')
+    return r1, e1, r2
+
+
 def estimator_restart_mid_run(workdir: Path, speed: float = 25.0) -> list[Outcome]:
     """SIGKILL ``gravitational_estimator`` in the middle of run 2 and restart it with the same
     ``state_file``: run 2 must be published invalid ('estimator restarted mid-run: run 2 was in
@@ -374,14 +390,7 @@ def estimator_restart_mid_run(workdir: Path, speed: float = 25.0) -> list[Outcom
         lab.run_lab_time(['/drive_wheel/joint_states', '/rig/drop_mass', '/sim/rig/run',
                           '/estimates/gravitational/run'])
         lab_start = op.now_s()
-        lab.engage(GEAR)
-        lab.estimator_ready()
-        r1 = lab.release()
-        lab.run_complete(r1)
-        e1 = lab.estimate(1)
-        lab.estimator_ready()
-        r2 = lab.release()
-        lab.fitting(2, 'falling')
+        r1, e1, r2 = _one_run_then_a_falling_one(lab)
         killed_in = op.fit.get('phase')
         lab.kill('gravitational_estimator')
         lab.start_node('gravitational_estimator#2', 'gravitational_estimator',
@@ -453,14 +462,7 @@ def simulator_restart_mid_run(workdir: Path, speed: float = 25.0) -> list[Outcom
         lab.start_node('gravitational_estimator', 'gravitational_estimator')
         lab.run_lab_time(['/drive_wheel/joint_states', '/rig/drop_mass', '/sim/rig/run',
                           '/estimates/gravitational/run'])
-        lab.engage(GEAR)
-        lab.estimator_ready()
-        r1 = lab.release()
-        lab.run_complete(r1)
-        e1 = lab.estimate(1)
-        lab.estimator_ready()
-        r2 = lab.release()
-        lab.fitting(2, 'falling')
+        r1, e1, r2 = _one_run_then_a_falling_one(lab)
         lab.kill('rs38_encoder')
         lab.start_node('rs38_encoder#2', 'rs38_encoder', f'state_file:={state}')
         op.watch_samples()
