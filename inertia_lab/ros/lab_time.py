@@ -106,12 +106,18 @@ class LabTimeWatch:
         self.stalled_s = wall - self._progress_wall
         if not now or self.stalled_s < self.stall_timeout_s:
             return                  # no lab time yet (held at the start): not a stall
-        self.samples_during_stall = self._samples() - self._samples0
         if not self.stalled:
+            # counted from the detection on: what was published before the clock stopped has
+            # had stall_timeout_s of wall time to arrive (a burst still in flight at the last
+            # progress was once counted as 75 samples 'during' the stall, at 25x on a loaded CI)
+            self._samples0 = self._samples()
+            self.samples_during_stall = 0
             self.stalled = True
             self.stalls += 1
-        elif wall - self._reported_wall < STALL_REPORT_S:
-            return
+        else:
+            self.samples_during_stall = self._samples() - self._samples0
+            if wall - self._reported_wall < STALL_REPORT_S:
+                return
         self._reported_wall = wall
         self._on_stall_cb(True)
 

@@ -529,6 +529,7 @@ def clock_stall_and_jump_back(workdir: Path, speed: float = 25.0) -> list[Outcom
         lab.fitting(1, 'falling')
         lab.kill('lab_clock')
         lab.wait('the stall reported', lambda: op.estimator('clock_stalled') == 'true')
+        time.sleep(1.5)           # a later report: samples still arriving would show there
         level, message = op.levels['gravitational_estimator']
         stall = {'level': level, 'message': message,
                  'clock_stalled': op.estimator('clock_stalled'),

@@ -52,7 +52,7 @@ def results(graph):
                   '--csv', '--duration', '20'),
         'hz': ('topic', 'hz', '/tools_test/stream', '--count', '100', '--duration', '20'),
         'bw': ('topic', 'bw', '/tools_test/stream', '--count', '60', '--duration', '20'),
-        'info': ('topic', 'info', '/tools_test/mismatch', '-v', '--spin-time', '3'),
+        'info': ('topic', 'info', '/tools_test/mismatch', '-v', '--spin-time', '8'),
         'list': ('topic', 'list', '-t', '--spin-time', '8'),
     }
     procs = {key: start(*args) for key, args in commands.items()}
