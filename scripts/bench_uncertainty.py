@@ -10,7 +10,7 @@
    fit, the joint fit's Cramér–Rao bound of the quantisation (q²/12), the ratio std/CRB, the
    coverage of the 95 % interval the fit reports and its mean coverage factor k95 = half-width
    / u (1.96 for a normal error; lower for the light-tailed count error), and beside it the
-   coverage that +-1.96 u would have had.
+   coverage that +-1.96 u would have had and the kurtosis of (I - truth)/u (3 if normal).
 2. Pendulum (``--swings`` per item, default 200; with ``--only pendulum`` it is ``--runs``):
    the exact-geometry damped simulator with the GX1 gyro model, φ0 = 25°, one sample of 20
    oscillations per seeded noise draw; per item: bias of the total I by the paper's Eq. 35
@@ -65,7 +65,7 @@ def gravitational(runs: int, seed: int) -> bool:
           f'{seed} ==')
     print(f'{"gear":>4} {"I true":>8} | {"paper bias %":>12} {"std %":>7} | '
           f'{"joint bias %":>12} {"std %":>7} {"CRB %":>7} {"std/CRB":>7} {"cover95":>7} '
-          f'{"u(I) %":>7} {"k95":>5} {"1.96u":>6} {"fails":>5}')
+          f'{"u(I) %":>7} {"k95":>5} {"1.96u":>6} {"kurt":>5} {"fails":>5}')
     ok_all = True
     for gi, gear in enumerate(GEARS):
         rng = np.random.default_rng([seed, gi])
@@ -107,6 +107,8 @@ def gravitational(runs: int, seed: int) -> bool:
         cover = float(np.mean((lo <= truth) & (truth <= hi)))
         k95 = float(np.mean((hi - lo) / 2 / se[good]))
         normal = float(np.mean(np.abs(e - truth) <= Z95 * se[good]))   # +-1.96 u, side by side
+        z = (e - truth) / se[good]
+        kurt = float(np.mean(z ** 4) / np.mean(z ** 2) ** 2)   # 3 for a normal error
         bias = (np.mean(e) - truth) / truth * 100
         std = np.std(e, ddof=1) / truth * 100
         crb_pct = float(np.mean(crb[good])) / truth * 100
@@ -116,7 +118,7 @@ def gravitational(runs: int, seed: int) -> bool:
         print(f'{gear:>4} {truth:8.1f} | {pb:12.4f} {ps:7.4f} | {bias:12.5f} {std:7.4f} '
               f'{crb_pct:7.4f} {ratio:7.3f} {cover:7.3f} '
               f'{float(np.mean(se[good])) / truth * 100:7.4f} {k95:5.2f} {normal:6.3f} '
-              f'{int(np.sum(~good)):5d}')
+              f'{kurt:5.2f} {int(np.sum(~good)):5d}')
         ok = abs(bias) <= 0.05 and ratio <= 1.5 and 0.93 <= cover <= 0.97
         ok_all &= ok
     print('criteria (|bias| <= 0.05 %, std <= 1.5 CRB, coverage 93-97 %):',

@@ -45,7 +45,7 @@ QUIESCENCE_TIMEOUT_S = 20.0
 RECORDED_TIMEOUT_S = 15.0
 #: Wall time (s) after the recorder's subscriptions are visible, for DDS matching to settle.
 MATCH_SETTLE_S = 0.3
-#: Longest wait for the simulators' writers to match the graph's subscriptions (s).
+#: Longest wait (s) for the simulators' writers to match the campaign's subscriptions.
 WRITER_MATCH_TIMEOUT_S = 10.0
 
 

@@ -92,12 +92,7 @@ class ProcessGroup:
                 time.sleep(0.02)
         return {n: p.popen.poll() for n, p in procs.items()}
 
-    def stop_all(self, order: Sequence[str | Sequence[str]] = ()) -> None:
-        """Stop the nodes in ``order`` stage by stage (a stage is one name, or several names
-        stopped together), then every other node together. Stop publishers a stage before
-        their subscribers, so that these still process what was sent last."""
-        stages = [[item] if isinstance(item, str) else list(item) for item in order]
-        for stage in stages:
-            self.stop_many(stage)
-        named = {name for stage in stages for name in stage}
-        self.stop_many([n for n in self.processes if n not in named])
+    def stop_all(self, order: Sequence[str] = ()) -> None:
+        """Stop the nodes named in ``order`` (together), then every other one (together)."""
+        self.stop_many([n for n in order if n in self.processes])
+        self.stop_many([n for n in self.processes if n not in order])

@@ -98,7 +98,6 @@ class LabTimeWatch:
         if now != self._last_lab:
             self._last_lab = now
             self._progress_wall = wall
-            self._samples0 = self._samples()
             if self.stalled:
                 self.stalled = False
                 self._on_stall_cb(False)

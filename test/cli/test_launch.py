@@ -54,15 +54,13 @@ def test_stop_many_signals_every_node_before_waiting_for_any(tmp_path: Path) -> 
     assert group.failed() == []
 
 
-def test_stop_all_stops_one_stage_after_the_other(tmp_path: Path) -> None:
+def test_stop_all_stops_the_named_nodes_before_the_others(tmp_path: Path) -> None:
     group = _group(tmp_path)
     _start(group, tmp_path, 'sim', [])
     # the estimator exits 0 only if it is signalled after the simulator was
     _start(group, tmp_path, 'est', ['sim'])
-    _start(group, tmp_path, 'other', ['est'])
-    group.stop_all([('sim',), 'est'])
-    assert {n: p.popen.poll() for n, p in group.processes.items()} == \
-        {'sim': 0, 'est': 0, 'other': 0}
+    group.stop_all(['sim'])
+    assert {n: p.popen.poll() for n, p in group.processes.items()} == {'sim': 0, 'est': 0}
 
 
 def test_a_node_that_ignores_sigint_is_terminated(tmp_path: Path) -> None:
