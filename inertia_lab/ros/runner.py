@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 import threading
 from collections.abc import Callable, Iterator
@@ -31,7 +32,13 @@ def run_node(factory: Callable[[], object], args: list[str] | None = None,
     except ConfigError as err:
         print(f'ERROR: [{name}] {err}', file=sys.stderr)
         return 2
-    # rclpy's default signal handlers turn SIGINT and SIGTERM into a clean shutdown.
+    # rclpy's default signal handlers turn SIGINT and SIGTERM into a clean shutdown: they shut
+    # the context down (a publish after that raises, spin() ends) and chain to Python's own
+    # handler. Python's default would also raise KeyboardInterrupt wherever the main thread
+    # is, e.g. right after a publish that went out and before the node counted it (a message
+    # 'recorded but never published' in the loss check), so SIGINT here only notes itself.
+    interrupted: list[int] = []
+    signal.signal(signal.SIGINT, lambda signum, _frame: interrupted.append(signum))
     try:
         rclpy.init(args=args)
     except Exception as err:  # rcl's argument/parameter parsing (RCLError)
@@ -39,6 +46,8 @@ def run_node(factory: Callable[[], object], args: list[str] | None = None,
         return 2
     node = None
     try:
+        if interrupted:                   # SIGINT before rclpy's handler was in place
+            return 0
         try:
             node = factory()
         except ConfigError as err:
