@@ -502,19 +502,24 @@ def simulator_restart_mid_run(workdir: Path, speed: float = 25.0) -> list[Outcom
 
 
 # -- 4. time -----------------------------------------------------------------------------------
+#: How far behind lab time (s) the clock is restarted in :func:`clock_stall_and_jump_back`.
+CLOCK_BEHIND_S = 3600.0
+
+
 def clock_stall_and_jump_back(workdir: Path, speed: float = 25.0) -> list[Outcome]:
     """``lab_clock`` SIGKILLed in the middle of run 1: lab time stalls; the estimator
     (``clock_stall_timeout_s`` 1 s) must report it on /diagnostics (WARN, ``clock_stalled``
     true, from its wall-clock timer) and not publish anything wrong; ``lab_clock`` restarted
     where lab time stopped (``start_time_s``): the WARN clears and run 1 is measured as if
-    nothing happened. Then SIGKILLed in run 2 and restarted on wall time (``start_time_s``
-    -1, far behind lab time): /clock jumps back, the simulator falls silent (its samples are
-    due only when lab time comes back), and the estimator must abort run 2 (invalid, 'time
-    jumped back (/clock ...)') after waiting 1 s of wall time for the samples to follow.
+    nothing happened. Then SIGKILLed in run 2 and restarted an hour behind lab time (a wrong
+    ``start_time_s``): /clock jumps back, the simulator falls silent (its samples are due only
+    when lab time comes back), and the estimator must abort run 2 (invalid, 'time jumped back
+    (/clock ...)') after waiting 1 s of wall time for the samples to follow.
 
     details: ``stall_diagnostics`` (level, message, clock_stalled, samples_during_stall),
     ``after_resume`` (level, clock_stalled, clock_stalls), ``estimate_1``, ``estimate_2``,
-    ``jump_s`` (the /clock jump of the second restart), ``truth_kg_m2``."""
+    ``jump_s`` (the /clock jump of the second restart), ``killed_at_s`` / ``killed_in_phase``
+    (lab time and fit phase at the second kill), ``truth_kg_m2``."""
     workdir = Path(workdir)
     with _lab(workdir, speed, record=False) as lab:
         op = lab.op
@@ -545,9 +550,12 @@ def clock_stall_and_jump_back(workdir: Path, speed: float = 25.0) -> list[Outcom
         lab.estimator_ready()
         r2 = lab.release()
         lab.fitting(2, 'falling', 'rundown')
-        before = op.now_s()
+        before, killed_in = op.now_s(), op.fit.get('phase')
         lab.kill('lab_clock#2')
-        lab.start_clock('lab_clock#3', start_time_s=-1.0)
+        # an hour behind, not wall time: the lab then runs far enough ahead of wall time
+        # (about 75 s at 25x) that it caught up within 3 s, before the estimator's first
+        # /clock of the new process (DDS matching after a SIGKILL) showed any jump (CI)
+        lab.start_clock('lab_clock#3', start_time_s=before - CLOCK_BEHIND_S)
         lab.wait('lab time to jump back', lambda: op.now_s() < before - 10.0)
         jump = op.now_s() - before
         lab.wait('run 2 aborted', lambda: 2 in op.estimates, 30.0)
@@ -557,7 +565,7 @@ def clock_stall_and_jump_back(workdir: Path, speed: float = 25.0) -> list[Outcom
     details = {'stall_diagnostics': stall, 'after_resume': resumed, 'rig_runs': [r1, r2],
                'estimate_1': {k: e1.get(k, '') for k in keys},
                'estimate_2': {k: e2.get(k, '') for k in keys}, 'jump_s': jump,
-               'truth_kg_m2': TRUTH_IV_KG_M2}
+               'killed_at_s': before, 'killed_in_phase': killed_in, 'truth_kg_m2': TRUTH_IV_KG_M2}
     ok1 = e1.get('valid') == 'true' and \
         abs(float(e1['i_echiv_kg_m2']) / TRUTH_IV_KG_M2 - 1) < 0.01
     jumped = e2.get('valid') == 'false' and e2.get('reason', '').startswith(TIME_BACK_REASON)
