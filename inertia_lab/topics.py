@@ -186,7 +186,7 @@ TOPICS: tuple[Topic, ...] = (
 
 #: The nodes that publish sample streams (each offers ~/published_counts and
 #: ~/matched_subscriptions).
-SIMULATORS = ('rs38_encoder', 'gx1_imu', 'vehicle_dynamics')
+SIMULATORS = ('gear_select', 'rs38_encoder', 'gx1_imu', 'vehicle_dynamics')
 
 SERVICES: tuple[Service, ...] = (
     *(Service(f'/gear_select/engage_{gear}', 'std_srvs/srv/Trigger', 'gear_select',

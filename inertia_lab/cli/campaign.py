@@ -30,7 +30,7 @@ from inertia_lab.params import load_node_parameters, resolve
 from inertia_lab.params.yamlfile import dump_parameters, safe_load
 from inertia_lab.params.nodes import CAMPAIGN_SPECS, CLOCK_SPECS
 from inertia_lab.ros.env import ros_environment
-from inertia_lab.topics import TOPICS
+from inertia_lab.topics import SIMULATORS, TOPICS
 
 __all__ = ['CampaignResult', 'add_arguments', 'run_campaign']
 
@@ -207,7 +207,8 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
                 else 'gravitational tests (real time)')
             _gravitational(plan, drops, speed, say, group, operator, result)
             _hold_lab_time(operator, group, sim_time)
-            _wait_recorded(operator, 'rs38_encoder')
+            operator.wait_recorded('rs38_encoder', RECORDED_TIMEOUT_S)
+            operator.wait_recorded('gear_select', RECORDED_TIMEOUT_S)
             group.stop_many(['rs38_encoder', 'gear_select'])
         if plan['pendulum_items']:
             group.start('gx1_imu', 'inertia_lab.nodes.gx1_imu', ros)
@@ -223,7 +224,7 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
         _report_delta(plan, say, operator)
         if plan['starting_run']:
             _hold_lab_time(operator, group, sim_time)
-            _wait_recorded(operator, 'gx1_imu')
+            operator.wait_recorded('gx1_imu', RECORDED_TIMEOUT_S)
             group.stop('gx1_imu')           # nothing swings any more
             lab0 = _starting_run(plan, params_file, sim_time, say, group, ros, operator,
                                  result, lab0)
@@ -233,9 +234,9 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
         result.wall_s = time.monotonic() - wall0
         with deferred():                # a second Ctrl-C must not leave nodes or the bag open
             _hold_lab_time(operator, group, sim_time)
-            for node in ('rs38_encoder', 'gx1_imu', 'vehicle_dynamics'):
+            for node in SIMULATORS:
                 if _alive(group, node) and _alive(group, 'recorder'):
-                    _wait_recorded(operator, node)
+                    operator.wait_recorded(node, RECORDED_TIMEOUT_S)
             # simulators, then the estimators (which still take what was sent last), then
             # the clock; the recorder last of all
             group.stop_many(['rs38_encoder', 'gear_select', 'gx1_imu', 'vehicle_dynamics'])
@@ -471,7 +472,7 @@ def _starting_run(plan: dict[str, Any], params_file: Path, sim_time: bool, say: 
             f'{target:g} m/s' + (', lock-up' if lockup else ''))
     operator.sleep_lab(float(plan['starting_settle_s']))
     _hold_lab_time(operator, group, sim_time)
-    _wait_recorded(operator, 'vehicle_dynamics')
+    operator.wait_recorded('vehicle_dynamics', RECORDED_TIMEOUT_S)
     status = dict(operator.indirect_delta)
     result.starting.update(performance=dict(perf()), indirect_delta=status,
                            wall_s=time.monotonic() - wall0)
@@ -626,28 +627,6 @@ def _hold_lab_time(operator: Any, group: Any, sim_time: bool) -> None:
         if ok and counts == last:
             return
         last = counts
-        time.sleep(QUIESCENCE_POLL_S)
-
-
-def _wait_recorded(operator: Any, node: str, timeout_s: float = RECORDED_TIMEOUT_S) -> None:
-    """Wait until the recorder has received every message ``node`` says it has published
-    (its ``~/published_counts``). The quiescence wait alone is not enough for a fast burst: a
-    reliable sample lost on the wire is resent only at the writer's next heartbeat (seconds
-    later, while the counts look settled). After ``timeout_s`` the summary shows what is lost."""
-    try:
-        ok, text = operator.call_trigger(f'/{node}/published_counts')
-    except InertiaLabError:         # the node is gone or does not answer: nothing to wait for
-        return
-    published = json.loads(text) if ok else {}
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        try:
-            ok, text = operator.call_trigger('/recorder/received_counts')
-        except InertiaLabError:
-            return
-        received = json.loads(text) if ok else {}
-        if all(int(received.get(t, 0)) >= int(n) for t, n in published.items()):
-            return
         time.sleep(QUIESCENCE_POLL_S)
 
 

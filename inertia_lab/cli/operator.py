@@ -255,6 +255,29 @@ class LabOperator(Node):
         ok, text = self.call_trigger('/recorder/received_counts')
         return int(json.loads(text).get(topic, 0)) if ok else 0
 
+    def wait_recorded(self, node: str, timeout_s: float = 15.0, poll_s: float = 0.25) -> None:
+        """Wait until the recorder has received every message the simulator ``node`` says it
+        has published (its ``~/published_counts``). A quiescence wait alone is not enough for a
+        fast burst: a reliable sample lost on the wire is resent only at the writer's next
+        heartbeat (seconds later, while the counts look settled). Returns after ``timeout_s``
+        anyway (the caller's loss check shows what is missing), or at once when ``node`` or
+        the recorder does not answer."""
+        try:
+            ok, text = self.call_trigger(f'/{node}/published_counts')
+        except InertiaLabError:         # the node is gone or does not answer
+            return
+        published = json.loads(text) if ok else {}
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            try:
+                ok, text = self.call_trigger('/recorder/received_counts')
+            except InertiaLabError:
+                return
+            received = json.loads(text) if ok else {}
+            if all(int(received.get(t, 0)) >= int(n) for t, n in published.items()):
+                return
+            time.sleep(poll_s)
+
     def wait_writers_matched(self, nodes: Collection[str], timeout_s: float = 10.0) -> None:
         """Wait until the sample writers of each simulator among ``nodes`` (its
         ``~/matched_subscriptions``) have matched every subscription that ``nodes`` have on

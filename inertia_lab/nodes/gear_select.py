@@ -4,7 +4,8 @@ Topics: publishes /transmission/gear (String, latched), /transmission/shift_in_p
 latched), /transmission/control_pressure (FluidPressure, absolute Pa), /transmission/
 gear_command_result (String), /diagnostics; subscribes /transmission/gear_command (String) and
 /drive_wheel/joint_states (to refuse a shift while the sprocket turns). Services
-~/engage_N … ~/engage_IV (std_srvs/Trigger).
+~/engage_N … ~/engage_IV (std_srvs/Trigger); ~/published_counts and ~/matched_subscriptions
+for a launcher (ros/stream_services).
 """
 
 from __future__ import annotations
@@ -29,8 +30,11 @@ from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.qos import LATCHED, LATEST_ONLY, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.stamps import ns_to_stamp
+from inertia_lab.ros.stream_services import add_stream_services
 
 __all__ = ['GearSelectNode', 'main']
+
+PRESSURE_TOPIC = '/transmission/control_pressure'
 
 
 class GearSelectNode(Node):
@@ -45,18 +49,18 @@ class GearSelectNode(Node):
         self._turning_threshold = float(p['turning_threshold_rad_s'])
         self._sprocket_speed = 0.0
         self._grid = SampleGrid(self._period_ns)
-        self._published = 0
+        self._published = {PRESSURE_TOPIC: 0}
         self._last: tuple[str, bool] | None = None
         self._gear_pub = self.create_publisher(String, '/transmission/gear', LATCHED)
         self._shift_pub = self.create_publisher(Bool, '/transmission/shift_in_progress', LATCHED)
-        self._pressure_pub = self.create_publisher(
-            FluidPressure, '/transmission/control_pressure', SENSOR_STREAM)
+        self._pressure_pub = self.create_publisher(FluidPressure, PRESSURE_TOPIC, SENSOR_STREAM)
         self._result_pub = self.create_publisher(
             String, '/transmission/gear_command_result', STATUS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
         self.create_subscription(String, '/transmission/gear_command', self._on_command, STATUS)
         self.create_subscription(JointState, '/drive_wheel/joint_states', self._on_joint,
                                  LATEST_ONLY)
+        add_stream_services(self, self._published, {PRESSURE_TOPIC: self._pressure_pub})
         for gear in GEARS:
             self.create_service(Trigger, f'~/engage_{gear}',
                                 lambda req, res, g=gear: self._on_engage(g, res))
@@ -104,13 +108,12 @@ class GearSelectNode(Node):
             msg.header.stamp = ns_to_stamp(stamp_ns)
             msg.header.frame_id = 'gear_select'
             self._pressure_pub.publish(msg)
-            self._published += 1
+            self._published[PRESSURE_TOPIC] += 1
             self._publish_state(state)
 
     def close(self) -> None:
         """Log the per-topic publication counts (read by the campaign's loss check)."""
-        print(PUBLISHED_TAG + json.dumps({'/transmission/control_pressure': self._published}),
-              flush=True)
+        print(PUBLISHED_TAG + json.dumps(self._published), flush=True)
 
     def _diagnostics(self) -> None:
         state = self._selector.update(self._now_s())
@@ -120,7 +123,7 @@ class GearSelectNode(Node):
                    f'engaged {state.engaged}' + (' (shifting)' if state.shifting else ''),
                    {'engaged': state.engaged, 'commanded': state.commanded,
                     'pressure_gauge_pa': f'{state.pressure_pa:.0f}',
-                    'pressure_messages_published': self._published})))
+                    'pressure_messages_published': self._published[PRESSURE_TOPIC]})))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -77,7 +77,7 @@ def _watcher_class() -> type:
     from sensor_msgs.msg import JointState
 
     from inertia_lab.cli.operator import LabOperator
-    from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
+    from inertia_lab.ros.qos import LATCHED_EVERY_CHANGE, SENSOR_STREAM, STATUS
 
     class Watcher(LabOperator):
         """The campaign's operator, plus: /diagnostics levels and messages, every
@@ -91,7 +91,8 @@ def _watcher_class() -> type:
             self._sample_sub: Any = None
             self.create_subscription(DiagnosticArray, '/diagnostics', self._on_levels, STATUS)
             self.run_sub = self.create_subscription(
-                DiagnosticStatus, '/estimates/gravitational/run', self._on_run_log, LATCHED)
+                DiagnosticStatus, '/estimates/gravitational/run', self._on_run_log,
+                LATCHED_EVERY_CHANGE)
             self.fit: dict[str, str] = {}
             self.create_subscription(DiagnosticStatus, '/estimates/gravitational/fit',
                                      self._on_fit, STATUS)
@@ -297,6 +298,12 @@ class Lab:
                 still = still + 1 if ok and counts == last else 0
                 last = counts
                 time.sleep(0.25)
+            # and until it holds what each simulator says it published (a sample lost on the
+            # wire is resent only at the writer's next heartbeat, while the counts stand still)
+            from inertia_lab.topics import SIMULATORS
+            for name, process in self.group.processes.items():
+                if name.split('#')[0] in SIMULATORS and process.alive():
+                    op.wait_recorded(name.split('#')[0])
         self.stop_parallel([n for n in self.group.processes if n != 'recorder'])
         if self.bag is None:
             return {}
@@ -391,10 +398,14 @@ def estimator_restart_mid_run(workdir: Path, speed: float = 25.0) -> list[Outcom
                           '/estimates/gravitational/run'])
         lab_start = op.now_s()
         r1, e1, r2 = _one_run_then_a_falling_one(lab)
+        # the fall lasts about 0.2 s of wall time at 25x: lab time held for the kill, so that
+        # the estimator is still where the scenario saw it
+        op.call_trigger('/lab_clock/pause')
         killed_in = op.fit.get('phase')
         lab.kill('gravitational_estimator')
         lab.start_node('gravitational_estimator#2', 'gravitational_estimator',
                        f'state_file:={state}')
+        op.call_trigger('/lab_clock/start')
         lab.wait('run 2 published invalid', lambda: op.estimates.get(2, {}).get('valid')
                  == 'false')
         lab.run_complete(r2)
@@ -467,7 +478,9 @@ def simulator_restart_mid_run(workdir: Path, speed: float = 25.0) -> list[Outcom
         lab.start_node('rs38_encoder#2', 'rs38_encoder', f'state_file:={state}')
         op.watch_samples()
         lab.wait('run 2 reported lost', lambda: op.runs.get(r2, {}).get('lost') == 'True')
-        lab.wait('the rig diagnostics', lambda: 'rs38_encoder' in op.levels)
+        # a status of the restarted rig (the killed one's last may still be in our queue)
+        lab.wait('the rig diagnostics after the restart', lambda: 'lost at a restart' in
+                 op.levels.get('rs38_encoder', (0, ''))[1])
         diag = op.levels['rs38_encoder']
         lab.wait('encoder samples of the restarted rig', lambda: len(op.samples) >= 100)
         # the estimator closes run 2 (a dropout, then a count reset to 0): never valid
@@ -541,7 +554,10 @@ def clock_stall_and_jump_back(workdir: Path, speed: float = 25.0) -> list[Outcom
                  'samples_during_stall': op.estimator('samples_during_stall'),
                  'estimates_meanwhile': len(op.estimates)}
         lab.start_clock('lab_clock#2', start_time_s=op.now_s())
-        lab.wait('lab time again', lambda: op.estimator('clock_stalled') == 'false')
+        # both subscriptions past the stall (the levels come from the watcher's own)
+        lab.wait('lab time again', lambda: op.estimator('clock_stalled') == 'false' and
+                 'lab time stalled' not in op.levels.get('gravitational_estimator',
+                                                         (0, 'lab time stalled'))[1])
         resumed = {'level': op.levels['gravitational_estimator'][0],
                    'clock_stalled': op.estimator('clock_stalled'),
                    'clock_stalls': op.estimator('clock_stalls')}

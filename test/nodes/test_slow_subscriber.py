@@ -4,14 +4,16 @@ on its own side: reliable, depth 10)."""
 
 from __future__ import annotations
 
+import json
 import os
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import Imu, JointState
+from sensor_msgs.msg import FluidPressure, Imu, JointState
 
 from inertia_lab.cli.launch import ProcessGroup
 from inertia_lab.cli.operator import operator_session
@@ -52,7 +54,11 @@ def test_a_slow_subscriber_does_not_slow_the_simulator(tmp_path: Path, simulator
                 op.get_publishers_info_by_topic(topic)))
             time.sleep(1.0)
             assert op.call_trigger('/lab_clock/start')[0]
-            t0 = op.now_s()
+            # counted from the simulator's first samples on: its /clock reader (or ours) may
+            # match later than the sample topic did
+            op.wait_for('the simulator to follow lab time',
+                        lambda: _published(op, simulator, topic) > 0)
+            p0, t0 = _published(op, simulator, topic), op.now_s()
             while op.now_s() - t0 < LAB_S:
                 time.sleep(0.05)
             op.call_trigger('/lab_clock/pause')
@@ -62,37 +68,45 @@ def test_a_slow_subscriber_does_not_slow_the_simulator(tmp_path: Path, simulator
             assert not group.failed()
     finally:
         group.stop_all([simulator, 'lab_clock'])
-    published = published_counts(tmp_path).get(topic, 0)
+    published = published_counts(tmp_path).get(topic, 0) - p0
     expected = rate * lab_s
     assert published == pytest.approx(expected, rel=0.03, abs=3)   # every sample due
     with lock:
         assert got[0] < 0.5 * published          # the subscriber really was too slow
 
 
-def test_a_simulator_reports_its_writers_matched_subscriptions(tmp_path: Path) -> None:
+def _published(op: Any, simulator: str, topic: str) -> int:
+    """Messages ``simulator`` has published on ``topic`` so far (its ~/published_counts)."""
+    ok, text = op.call_trigger(f'/{simulator}/published_counts')
+    return int(json.loads(text)[topic]) if ok else 0
+
+
+@pytest.mark.parametrize(('simulator', 'topic', 'cls', 'others'), [
+    ('gx1_imu', '/pendulum/imu/data', Imu, ['/sim/pendulum/state']),
+    ('gear_select', '/transmission/control_pressure', FluidPressure, []),
+])
+def test_a_simulator_reports_its_writers_matched_subscriptions(
+        tmp_path: Path, simulator: str, topic: str, cls: type, others: list[str]) -> None:
     # what the campaign waits for before it starts lab time (ros/stream_services)
-    import json
     group = ProcessGroup(tmp_path, os.environ)
     try:
-        group.start('gx1_imu', 'inertia_lab.nodes.gx1_imu',
+        group.start(simulator, f'inertia_lab.nodes.{simulator}',
                     ['--ros-args', '--params-file', str(PARAMS), '-p', 'use_sim_time:=true'])
         with operator_session(use_sim_time=True, wall_timeout_s=30.0) as op:
-            op.wait_for('gx1_imu', lambda: bool(
-                op.get_publishers_info_by_topic('/pendulum/imu/data')))
+            op.wait_for(simulator, lambda: bool(op.get_publishers_info_by_topic(topic)))
 
             def matched() -> dict[str, int]:
-                ok, text = op.call_trigger('/gx1_imu/matched_subscriptions')
+                ok, text = op.call_trigger(f'/{simulator}/matched_subscriptions')
                 assert ok
                 return json.loads(text)
 
             before = matched()
-            assert set(before) == {'/pendulum/imu/data', '/sim/pendulum/state'}
-            op.create_subscription(Imu, '/pendulum/imu/data', lambda _m: None,
-                                   QoSProfile(depth=10), raw=True)
+            assert set(before) == {topic, *others}
+            op.create_subscription(cls, topic, lambda _m: None, QoSProfile(depth=10), raw=True)
             op.wait_for('the writer to match the new reader', lambda: matched()[
-                '/pendulum/imu/data'] == before['/pendulum/imu/data'] + 1)
-            assert matched()['/sim/pendulum/state'] == before['/sim/pendulum/state']
-            ok, text = op.call_trigger('/gx1_imu/published_counts')
-            assert ok and json.loads(text) == {'/pendulum/imu/data': 0, '/sim/pendulum/state': 0}
+                topic] == before[topic] + 1)
+            assert all(matched()[t] == before[t] for t in others)
+            ok, text = op.call_trigger(f'/{simulator}/published_counts')
+            assert ok and json.loads(text) == dict.fromkeys([topic, *others], 0)
     finally:
         group.stop_all()
