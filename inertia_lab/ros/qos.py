@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 
-__all__ = ['CLOCK', 'LATCHED', 'LATEST_ONLY', 'PROFILES', 'SENSOR_STREAM', 'STATUS', 'describe']
+__all__ = ['CLOCK', 'LATCHED', 'LATCHED_EVERY_CHANGE', 'LATEST_ONLY', 'PROFILES', 'SENSOR_STREAM',
+           'STATUS', 'describe']
 
 #: Instrument streams (encoder, IMU, pressure): reliable so that recording is lossless, with a
 #: deep queue for the bursts of a faster-than-real-time session.
@@ -16,6 +17,13 @@ SENSOR_STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50000,
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+#: A subscriber to a latched topic that must see every change, not only the newest (a
+#: watcher that logs gear changes or runs while its executor may lag behind): compatible with
+#: LATCHED publishers, with a queue deep enough for a burst of changes.
+LATCHED_EVERY_CHANGE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                                  reliability=ReliabilityPolicy.RELIABLE,
+                                  durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 #: Status streams (results per run, command results): reliable, volatile, moderate depth.
 STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,

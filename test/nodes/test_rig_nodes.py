@@ -55,6 +55,10 @@ def test_release_is_refused_while_no_gear_is_engaged(lab: Lab) -> None:
 def test_release_and_weight_change_are_refused_during_a_run(lab: Lab) -> None:
     _, operator = lab
     publish_gear(operator, 'I')
+    # at rest the same change is accepted (and the parameter service is found before the
+    # run, which lasts only about 2 s of wall time here)
+    changed, reason = operator.set_double('rs38_encoder', 'drop_mass_kg', 600.0)
+    assert changed, reason
     ok, message = operator.call_trigger('/rs38_encoder/release')
     assert ok, message
     again, why = operator.call_trigger('/rs38_encoder/release')

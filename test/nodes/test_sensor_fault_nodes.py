@@ -98,9 +98,10 @@ def test_gyro_saturation_is_in_diagnostics_and_the_sample_is_invalid(group) -> N
                 ['--ros-args', *LAB, '-p', 'samples_per_series:=1'])
     with operator_session(use_sim_time=True, wall_timeout_s=60.0) as op:
         diag = DiagLog(op, 'pendulum_estimator')
-        op.wait_for('the estimator receiving the IMU with the platform on',
-                    lambda: int(op.diagnostic('pendulum_estimator', 'imu_messages') or 0) > 0
-                    and op.diagnostic('pendulum_estimator', 'item') == 'platform')
+        # (the log's own subscription: the operator's may be a message ahead of it)
+        op.wait_for('the estimator receiving the IMU with the platform on', lambda: any(
+            int(s[2].get('imu_messages') or 0) > 0 and s[2].get('item') == 'platform'
+            for s in diag.seen))
         before = [s for s in diag.seen]
         ok, message = op.call_trigger('/gx1_imu/swing')
         assert ok, message

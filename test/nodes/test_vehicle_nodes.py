@@ -18,7 +18,7 @@ from inertia_lab.params.spec import resolve
 from inertia_lab.params.vehicle import VEHICLE_SPECS, vehicle_model_from
 from inertia_lab.params.yamlfile import load_node_parameters
 from inertia_lab.cli.operator import operator_session
-from inertia_lab.ros.qos import LATCHED, STATUS
+from inertia_lab.ros.qos import LATCHED, LATCHED_EVERY_CHANGE, STATUS
 
 ROOT = Path(__file__).resolve().parents[2]
 ROS = ['--ros-args', '--params-file', str(ROOT / 'config' / 'lab.yaml'),
@@ -39,7 +39,7 @@ def test_a_start_publishes_delta_and_the_starting_performance(tmp_path: Path) ->
             op.create_subscription(Float64, '/estimates/indirect_delta/delta',
                                    lambda m: deltas.append(m.data), STATUS)
             op.create_subscription(String, '/vehicle/gear', lambda m: gears.append(m.data),
-                                   LATCHED)
+                                   LATCHED_EVERY_CHANGE)
             for topic in ('/estimates/indirect_delta/status', '/vehicle/starting_performance'):
                 op.create_subscription(DiagnosticStatus, topic,
                                        lambda m, t=topic: got.__setitem__(t, m), LATCHED)

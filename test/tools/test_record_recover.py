@@ -41,6 +41,15 @@ def _wait_subscribed(node, topic: str, timeout: float = 15.0) -> None:
     raise AssertionError(f'recorder never subscribed {topic}')
 
 
+def _wait_matched(*publishers, timeout: float = 15.0) -> None:
+    """Until each writer has matched the recorder's reader: DDS matches the two sides apart,
+    and a sample written before the writer side matched never reaches the recorder."""
+    deadline = time.monotonic() + timeout
+    while not all(p.get_subscription_count() >= 1 for p in publishers):
+        assert time.monotonic() < deadline, 'a writer never matched the recorder'
+        time.sleep(0.02)
+
+
 def test_record_then_info_shows_received_written_and_stamp_gaps_and_recover_after_sigkill(
         ros_node, tmp_path):
     node = ros_node
@@ -57,7 +66,7 @@ def test_record_then_info_shows_received_written_and_stamp_gaps_and_recover_afte
         _wait_line(killed, 'recording')
         _wait_subscribed(node, '/rec/js')
         _wait_subscribed(node, '/rec/big')
-        time.sleep(0.3)
+        _wait_matched(js_pub, big_pub)
         sent = 0
         for i in range(100):
             if i in SKIPPED:
@@ -121,7 +130,7 @@ def test_record_splits_by_duration_compresses_and_keeps_metadata_current(ros_nod
         _wait_line(recording, 'recording')
         _wait_subscribed(ros_node, '/rec/split')
         assert (out_dir / 'metadata.yaml').is_file()          # written at open
-        time.sleep(0.3)
+        _wait_matched(pub)
         for i in range(40):
             pub.publish(String(data=f'{i:03d}' + 'z' * 2000))
             time.sleep(0.04)
