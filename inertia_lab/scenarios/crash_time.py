@@ -568,9 +568,9 @@ def clock_stall_and_jump_back(workdir: Path, speed: float = 25.0) -> list[Outcom
         lab.fitting(2, 'falling', 'rundown')
         before, killed_in = op.now_s(), op.fit.get('phase')
         lab.kill('lab_clock#2')
-        # an hour behind, not wall time: the lab then runs far enough ahead of wall time
-        # (about 75 s at 25x) that it caught up within 3 s, before the estimator's first
-        # /clock of the new process (DDS matching after a SIGKILL) showed any jump (CI)
+        # an hour behind, not on wall time: the lab, only about 75 s ahead of wall time at
+        # 25x, caught up within 3 s, sometimes before the estimator's first /clock from the
+        # new process (DDS matching after a SIGKILL) could show it any jump
         lab.start_clock('lab_clock#3', start_time_s=before - CLOCK_BEHIND_S)
         lab.wait('lab time to jump back', lambda: op.now_s() < before - 10.0)
         jump = op.now_s() - before
