@@ -32,6 +32,7 @@ from inertia_lab.instruments.sampling import SampleGrid
 from inertia_lab.params.faults import encoder_faults_from
 from inertia_lab.params.nodes import RIG_SPECS, drop_from, encoder_from, gear_loads_from
 from inertia_lab.physics.rig import DropTrajectory, RigPhase
+from inertia_lab.ros.cdr import encode_joint_states
 from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
@@ -42,6 +43,8 @@ from inertia_lab.ros.state_file import StateFile
 __all__ = ['RS38EncoderNode', 'main']
 
 JOINT = 'drive_sprocket'
+#: The published effort: NaN, "not measured" (see :func:`_joint`).
+EFFORT = math.nan
 #: Longest wall time (s) a restarted rig waits for its subscribers before it samples.
 RESTART_HOLD_S = 10.0
 
@@ -74,8 +77,8 @@ class RS38EncoderNode(Node):
         self._published = {'/drive_wheel/joint_states': 0, '/sim/rig/joint_states': 0}
         self._run_samples = 0
         self._truth_every = int(self._params['truth_decimation'])
-        # One message object each, refilled per sample (publish() serializes at once).
-        self._msg = _joint(0.0, 0.0)
+        # The truth message is refilled per sample (publish() serializes at once); the
+        # measured stream goes out as bytes (inertia_lab.ros.cdr.encode_joint_states).
         self._truth_msg = _joint(0.0, 0.0)
         self._pub = self.create_publisher(JointState, '/drive_wheel/joint_states', SENSOR_STREAM)
         self._truth_pub = self.create_publisher(JointState, '/sim/rig/joint_states',
@@ -189,15 +192,18 @@ class RS38EncoderNode(Node):
                 self._encoder.sample(stamps, self._faults.angles(stamps, angle, origin)),
                 origin)
         stop_ns = self._stop_ns()
-        msg, truth = self._msg, self._truth_msg
+        # serialized in one numpy pass and published as bytes: filling a JointState per
+        # sample and letting rclpy serialize it kept a slow machine's core busy in publish()
+        n = len(samples)
+        raws = encode_joint_states(
+            JOINT, np.fromiter((s.stamp_ns for s in samples), np.int64, n),
+            np.fromiter((s.position_rad for s in samples), np.float64, n),
+            np.fromiter((s.velocity_rad_s for s in samples), np.float64, n), EFFORT)
+        publish, truth = self._pub.publish, self._truth_msg
         sent = 0
         try:
-            for sample in samples:
-                stamp = msg.header.stamp
-                stamp.sec, stamp.nanosec = divmod(sample.stamp_ns, 1_000_000_000)
-                msg.position[0] = sample.position_rad
-                msg.velocity[0] = sample.velocity_rad_s
-                self._pub.publish(msg)
+            for sample, raw in zip(samples, raws):
+                publish(raw)
                 sent += 1
                 if self._release_ns <= sample.stamp_ns <= stop_ns:
                     self._run_samples += 1
@@ -346,7 +352,7 @@ def _joint(position: float, velocity: float) -> JointState:
     msg.velocity = [velocity]
     # NaN, not []: rclpy pads an empty trailing array in a way rosbags' strict CDR reader
     # rejects; the RS-38 measures no effort, and NaN says "not measured".
-    msg.effort = [math.nan]
+    msg.effort = [EFFORT]
     return msg
 
 

@@ -1,4 +1,5 @@
-"""sensor_msgs/Imu in little-endian CDR (XCDR1, as rmw_fastrtps writes it), without rclpy.
+"""sensor_msgs/Imu and single-joint sensor_msgs/JointState in little-endian CDR (XCDR1, as
+rmw_fastrtps writes it), without rclpy.
 
 The IMU stream is the lab's busiest topic (100 Hz of lab time, 9000 messages per wall second
 at the pendulum's 90x). Filling an rclpy ``Imu`` and letting rclpy serialize it costs about
@@ -16,7 +17,24 @@ start of the buffer; CDR aligns each primitive to its size relative to the body 
         [9], angular_velocity x y z, angular_velocity_covariance [9], linear_acceleration
         x y z, linear_acceleration_covariance [9]
 
-Reference: OMG DDS-XTypes 1.3, 7.4.3 (XCDR1 encoding); ROS 2 sensor_msgs/msg/Imu.
+The encoder stream (sensor_msgs/JointState, one joint, at the encoder's sampling rate) is
+written the same way, a batch at once, one ``bytes`` per message. Layout of a JointState with
+name = [name] and one value in position, velocity and effort (a = ceil4(16 + len(frame_id) +
+1) is where the name sequence starts, p = ceil4(a + 8 + len(name) + 1), d = 4 + ceil8(p)):
+
+    4   int32   header.stamp.sec
+    8   uint32  header.stamp.nanosec
+    12  uint32  len(frame_id) + 1, then frame_id bytes and a NUL
+    a   uint32  1 (name count), uint32 len(name) + 1, then name bytes and a NUL
+    p   uint32  1 (position count); d: float64 position
+    d+8   uint32 1, 4 padding bytes, d+16 float64 velocity
+    d+24  uint32 1, 4 padding bytes, d+32 float64 effort; d+40 is the end
+
+rclpy leaves whatever its buffer held in the alignment padding; this module writes zeros
+there (the bytes differ from rclpy's only in padding, which no reader looks at).
+
+Reference: OMG DDS-XTypes 1.3, 7.4.3 (XCDR1 encoding); ROS 2 sensor_msgs/msg/Imu and
+sensor_msgs/msg/JointState.
 """
 
 from __future__ import annotations
@@ -28,7 +46,9 @@ from numpy.typing import ArrayLike
 
 from inertia_lab.errors import InertiaLabError
 
-__all__ = ['ImuCdrError', 'decode_imu_rate', 'encode_imus', 'imu_size']
+__all__ = ['CdrError', 'ImuCdrError', 'JointStateCdrError', 'decode_imu_rate',
+           'decode_joint_state', 'encode_imus', 'encode_joint_states', 'imu_size',
+           'joint_state_size']
 
 _CDR_LE = b'\x00\x01\x00\x00'
 _DOUBLES = 37
@@ -38,9 +58,17 @@ _HEAD = struct.Struct('<iII')
 _DOUBLE = struct.Struct('<d')
 
 
-class ImuCdrError(InertiaLabError, ValueError):
-    """Bytes that are not a little-endian CDR sensor_msgs/Imu, or a batch that cannot be
+class CdrError(InertiaLabError, ValueError):
+    """Bytes that are not the expected little-endian CDR message, or a batch that cannot be
     encoded (the message says which input is wrong)."""
+
+
+class ImuCdrError(CdrError):
+    """:class:`CdrError` of a sensor_msgs/Imu."""
+
+
+class JointStateCdrError(CdrError):
+    """:class:`CdrError` of a single-joint sensor_msgs/JointState."""
 
 
 def _first_double(frame_len: int) -> int:
@@ -124,3 +152,107 @@ def decode_imu_rate(raw: bytes | memoryview) -> tuple[int, float]:
     if strlen < 1 or offset + 8 > len(data):
         raise ImuCdrError('truncated sensor_msgs/Imu message')
     return sec * _NS + nanosec, _DOUBLE.unpack_from(data, offset)[0]
+
+
+# -- sensor_msgs/JointState, one joint --------------------------------------------------------
+_I32_RANGE_NS = (-2 ** 31 * _NS, 2 ** 31 * _NS)   # builtin_interfaces/Time.sec is an int32
+_COUNTS = struct.Struct('<II')
+_U32 = struct.Struct('<I')
+_JS_TAIL = struct.Struct('<dI4xdI4xd')    # from the position: v count, v, e count, e
+
+
+def _ceil(offset: int, size: int) -> int:
+    return (offset + size - 1) & ~(size - 1)
+
+
+def _joint_offsets(frame_len: int, name_len: int) -> tuple[int, int, int]:
+    """Offsets (bytes, from the buffer start) of the name sequence, the position count and the
+    position double, for ``frame_id`` and ``name`` of these byte lengths (without NUL)."""
+    a = 4 + _ceil(12 + frame_len + 1, 4)
+    p = 4 + _ceil(a - 4 + 8 + name_len + 1, 4)
+    return a, p, 4 + _ceil(p - 4 + 4, 8)
+
+
+def joint_state_size(name: str, frame_id: str = '') -> int:
+    """Serialized size (bytes) of a JointState with one joint ``name`` and ``frame_id``."""
+    return _joint_offsets(len(frame_id.encode()), len(name.encode()))[2] + 40
+
+
+def encode_joint_states(name: str, stamps_ns: ArrayLike, position: ArrayLike,
+                        velocity: ArrayLike, effort: ArrayLike,
+                        frame_id: str = '') -> list[bytes]:
+    """Serialize ``n`` sensor_msgs/JointState messages of one joint (name = [name],
+    position = [p], velocity = [v], effort = [e]), one ``bytes`` each.
+
+    Args:
+        name: the joint's name (UTF-8, no NUL).
+        stamps_ns: (n,) header stamps, int ns in [-2^31 s, 2^31 s) (sec = ns // 1e9, nanosec
+            = ns % 1e9, as ``divmod``).
+        position, velocity, effort: (n,) or one value for every message (NaN passes through).
+        frame_id: header.frame_id of every message (no NUL).
+
+    Raises:
+        JointStateCdrError: wrong shapes, a stamp out of range or a NUL in a string.
+    """
+    strings = {'name': name.encode(), 'frame_id': frame_id.encode()}
+    for arg, value in strings.items():
+        if b'\x00' in value:
+            raise JointStateCdrError(f'{arg} must not contain a NUL character')
+    joint, frame = strings['name'], strings['frame_id']
+    stamps = np.asarray(stamps_ns, dtype=np.int64)
+    if stamps.ndim != 1:
+        raise JointStateCdrError(f'stamps_ns must have shape (n,), not {stamps.shape}')
+    n = stamps.size
+    lo, hi = _I32_RANGE_NS
+    if n and (stamps.min() < lo or stamps.max() >= hi):
+        raise JointStateCdrError('stamps_ns must be in [-2^31 s, 2^31 s) as int ns')
+    a, p, d = _joint_offsets(len(frame), len(joint))
+    layout = np.dtype({
+        'names': ['head', 'sec', 'nanosec', 'flen', 'frame', 'names', 'nlen', 'name', 'pcount',
+                  'position', 'vcount', 'velocity', 'ecount', 'effort'],
+        'formats': [('u1', (4,)), '<i4', '<u4', '<u4', f'S{len(frame) + 1}', '<u4', '<u4',
+                    f'S{len(joint) + 1}', '<u4', '<f8', '<u4', '<f8', '<u4', '<f8'],
+        'offsets': [0, 4, 8, 12, 16, a, a + 4, a + 8, p, d, d + 8, d + 16, d + 24, d + 32],
+        'itemsize': d + 40})
+    out = np.zeros(n, layout)
+    out['head'] = np.frombuffer(_CDR_LE, np.uint8)
+    out['sec'] = stamps // _NS
+    out['nanosec'] = stamps % _NS
+    out['flen'] = len(frame) + 1
+    out['frame'] = frame                   # numpy pads the S fields with the NUL
+    out['nlen'] = len(joint) + 1
+    out['name'] = joint
+    for field in ('names', 'pcount', 'vcount', 'ecount'):
+        out[field] = 1
+    for arg, values in (('position', position), ('velocity', velocity), ('effort', effort)):
+        v = np.asarray(values, dtype=np.float64)
+        if v.shape not in ((n,), ()):
+            raise JointStateCdrError(f'{arg} must have shape ({n},) or be one value, '
+                                     f'not {v.shape}')
+        out[arg] = v
+    raw = out.tobytes()
+    size = layout.itemsize
+    return [raw[i:i + size] for i in range(0, n * size, size)]
+
+
+def decode_joint_state(raw: bytes | memoryview) -> tuple[int, float, float]:
+    """(header stamp in ns, position, velocity) of a serialized single-joint JointState.
+
+    Raises:
+        JointStateCdrError: not little-endian CDR, or not one name, position, velocity and
+            effort.
+    """
+    data = raw if type(raw) is bytes else bytes(raw)
+    if len(data) < 16 or data[1] != 1:
+        raise JointStateCdrError('not a little-endian CDR sensor_msgs/JointState message')
+    try:
+        sec, nanosec, frame_len = _HEAD.unpack_from(data, 4)
+        names, name_len = _COUNTS.unpack_from(data, 4 + _ceil(12 + frame_len, 4))
+        _, p, d = _joint_offsets(frame_len - 1, name_len - 1)
+        if frame_len and names == 1 and name_len and _U32.unpack_from(data, p)[0] == 1:
+            position, vcount, velocity, ecount, _ = _JS_TAIL.unpack_from(data, d)
+            if vcount == ecount == 1 and len(data) == d + 40:
+                return sec * _NS + nanosec, position, velocity
+    except struct.error:
+        raise JointStateCdrError('truncated sensor_msgs/JointState message') from None
+    raise JointStateCdrError('not a single-joint sensor_msgs/JointState message')

@@ -1,16 +1,20 @@
-"""sensor_msgs/Imu CDR: the lab's batch encoder writes exactly rclpy's bytes, and the fast
-reader returns exactly what rclpy and rosbags read."""
+"""sensor_msgs/Imu and single-joint JointState CDR: the lab's batch encoders write exactly
+rclpy's bytes, and the fast readers return exactly what rclpy and rosbags read."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
 
 from inertia_lab.bag.reader import decode
-from inertia_lab.ros.cdr import ImuCdrError, decode_imu_rate, encode_imus, imu_size
+from inertia_lab.ros.cdr import (CdrError, ImuCdrError, JointStateCdrError, decode_imu_rate,
+                                 decode_joint_state, encode_imus, encode_joint_states,
+                                 imu_size, joint_state_size)
 
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
-from sensor_msgs.msg import Imu  # noqa: E402
+from sensor_msgs.msg import Imu, JointState  # noqa: E402
 
 
 def _batch(n: int, seed: int = 0) -> dict[str, np.ndarray]:
@@ -110,3 +114,136 @@ def test_the_encoder_names_a_bad_input() -> None:
         encode_imus('gx1', **{**b, 'orientation_covariance': np.zeros(8)})
     with pytest.raises(ImuCdrError, match='stamps_ns'):
         encode_imus('gx1', **{**b, 'stamps_ns': np.array([-1, 0, 1, 2])})
+
+
+# -- sensor_msgs/JointState, one joint -------------------------------------------------------
+_TOP_NS = 2 ** 31 * 10 ** 9 - 1                     # the last ns of an int32 sec
+
+
+def _joints(n: int, seed: int = 0) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    stamps = rng.integers(-2 ** 31 * 10 ** 9, _TOP_NS, n)
+    stamps[:4] = [0, 1, _TOP_NS, -1][:n]
+    return {'stamps_ns': stamps, 'position': rng.normal(size=n) * 100,
+            'velocity': rng.normal(size=n) * 10, 'effort': np.full(n, math.nan)}
+
+
+def _rclpy_joint(name: str, frame: str, b: dict[str, np.ndarray], i: int) -> JointState:
+    m = JointState()
+    m.header.frame_id = frame
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(b['stamps_ns'][i]), 10 ** 9)
+    m.name = [name]
+    m.position = [float(b['position'][i])]
+    m.velocity = [float(b['velocity'][i])]
+    m.effort = [float(b['effort'][i])]
+    return m
+
+
+def _padding(name: str, frame: str) -> list[slice]:
+    """The alignment padding of a single-joint JointState (rclpy leaves stale bytes there)."""
+    f, j = len(frame.encode()) + 1, len(name.encode()) + 1
+    a = (16 + f + 3) & ~3
+    p = (a + 8 + j + 3) & ~3
+    d = joint_state_size(name, frame) - 40
+    return [slice(16 + f, a), slice(a + 8 + j, p), slice(p + 4, d), slice(d + 12, d + 16),
+            slice(d + 28, d + 32)]
+
+
+@pytest.mark.parametrize('name', ['', 'x', 'joint', 'drive_sprocket', 'drïve'])
+@pytest.mark.parametrize('frame', ['', 'a', 'ab', 'abc', 'base_link'])
+def test_the_joint_batch_is_byte_for_byte_what_rclpy_serializes(name: str, frame: str) -> None:
+    # every name and frame_id length modulo 4 (and 8) moves the padding
+    b = _joints(12)
+    raws = encode_joint_states(name, frame_id=frame, **b)
+    assert len(raws) == 12
+    for i, raw in enumerate(raws):
+        ref = bytearray(serialize_message(_rclpy_joint(name, frame, b, i)))
+        assert len(raw) == len(ref) == joint_state_size(name, frame)
+        for pad in _padding(name, frame):
+            assert raw[pad] == bytes(pad.stop - pad.start)
+            ref[pad] = raw[pad]
+        assert raw == bytes(ref)
+
+
+def test_rclpy_rosbags_and_the_fast_reader_read_the_joint_batch_back() -> None:
+    b = _joints(8, seed=5)
+    b['velocity'][5] = math.nan
+    for i, raw in enumerate(encode_joint_states('drive_sprocket', **b)):
+        ns = int(b['stamps_ns'][i])
+        pos, vel = float(b['position'][i]), float(b['velocity'][i])
+        m = deserialize_message(raw, JointState)
+        r = decode('sensor_msgs/msg/JointState', raw)
+        for msg in (m, r):
+            assert msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec == ns
+            assert msg.header.frame_id == ''
+            assert list(msg.name) == ['drive_sprocket']
+            assert list(msg.position) == [pos]
+            assert len(msg.velocity) == len(msg.effort) == 1
+            assert msg.velocity[0] == vel or (math.isnan(vel) and math.isnan(msg.velocity[0]))
+            assert math.isnan(msg.effort[0])
+        stamp, p, v = decode_joint_state(raw)
+        assert (stamp, p) == (ns, pos) and (v == vel or math.isnan(v) and math.isnan(vel))
+        assert repr(decode_joint_state(memoryview(raw))) == repr((stamp, p, v))
+
+
+def test_the_stamps_at_the_ends_of_an_int32_second() -> None:
+    raws = encode_joint_states('j', [0, _TOP_NS, -2 ** 31 * 10 ** 9], 1.0, 2.0, math.nan)
+    stamps = [deserialize_message(r, JointState).header.stamp for r in raws]
+    assert [(s.sec, s.nanosec) for s in stamps] == [(0, 0), (2 ** 31 - 1, 10 ** 9 - 1),
+                                                    (-2 ** 31, 0)]
+    assert [decode_joint_state(r)[0] for r in raws] == [0, _TOP_NS, -2 ** 31 * 10 ** 9]
+
+
+def test_the_fast_joint_reader_reads_rclpy_bytes_and_an_empty_batch_is_empty() -> None:
+    b = _joints(4, seed=2)
+    for i in range(4):
+        raw = serialize_message(_rclpy_joint('drive_sprocket', 'frame', b, i))
+        assert decode_joint_state(raw) == (int(b['stamps_ns'][i]), float(b['position'][i]),
+                                           float(b['velocity'][i]))
+    assert encode_joint_states('j', [], [], [], math.nan) == []
+
+
+def _two_joints() -> bytes:
+    m = JointState()
+    m.name, m.position, m.velocity, m.effort = ['a', 'b'], [1.0, 2.0], [3.0, 4.0], [0.0, 0.0]
+    return serialize_message(m)
+
+
+@pytest.mark.parametrize('raw, why', [
+    (b'', 'not a little-endian'),
+    (b'\x00\x00\x00\x00' + bytes(80), 'not a little-endian'),         # big-endian CDR
+    (serialize_message(_rclpy_joint('j', '', _joints(1), 0))[:-1], 'truncated'),
+    (serialize_message(_rclpy_joint('j', '', _joints(1), 0)) + bytes(8), 'not a single-joint'),
+    (serialize_message(JointState()), 'not a single-joint'),            # no joint at all
+    (_two_joints(), 'not a single-joint'),
+    (serialize_message(Imu()), 'JointState'),
+])
+def test_the_fast_joint_reader_refuses_what_is_not_a_single_joint_state(raw: bytes,
+                                                                        why: str) -> None:
+    with pytest.raises(JointStateCdrError, match=why):
+        decode_joint_state(raw)
+
+
+def test_the_joint_encoder_names_a_bad_input() -> None:
+    b = _joints(3)
+    with pytest.raises(JointStateCdrError, match='name must not contain a NUL'):
+        encode_joint_states('j\x00', **b)
+    with pytest.raises(JointStateCdrError, match='frame_id must not contain a NUL'):
+        encode_joint_states('j', frame_id='f\x00', **b)
+    with pytest.raises(JointStateCdrError, match=r'position must have shape \(3,\)'):
+        encode_joint_states('j', **{**b, 'position': np.zeros(2)})
+    with pytest.raises(JointStateCdrError, match=r'velocity must have shape \(3,\)'):
+        encode_joint_states('j', **{**b, 'velocity': np.zeros((3, 1))})
+    with pytest.raises(JointStateCdrError, match='effort must have shape'):
+        encode_joint_states('j', **{**b, 'effort': [1.0, 2.0]})
+    with pytest.raises(JointStateCdrError, match=r'stamps_ns must have shape \(n,\)'):
+        encode_joint_states('j', **{**b, 'stamps_ns': 5})
+    with pytest.raises(JointStateCdrError, match='stamps_ns must be in'):
+        encode_joint_states('j', **{**b, 'stamps_ns': np.array([0, 1, _TOP_NS + 1])})
+    with pytest.raises(JointStateCdrError, match='stamps_ns must be in'):
+        encode_joint_states('j', **{**b, 'stamps_ns': np.array([0, -2 ** 31 * 10 ** 9 - 1, 2])})
+
+
+def test_both_error_classes_share_the_module_base() -> None:
+    assert issubclass(ImuCdrError, CdrError) and issubclass(JointStateCdrError, CdrError)
+    assert issubclass(CdrError, ValueError)
