@@ -6,6 +6,15 @@ gear_command_result (String), /diagnostics; subscribes /transmission/gear_comman
 /drive_wheel/joint_states (to refuse a shift while the sprocket turns). Services
 ~/engage_N … ~/engage_IV (std_srvs/Trigger); ~/published_counts and ~/matched_subscriptions
 for a launcher (ros/stream_services).
+
+The interlock does not take every encoder sample (thousands per wall second in a
+faster-than-real-time session): its subscription (LATEST_ONLY: best effort, depth 1) sits on a
+second node, ``gear_select_interlock``, that no executor spins, so DDS keeps only the newest
+sample and nothing runs per sample. A gear command (service or topic) takes that sample
+(``take_message``, as ``rclpy.wait_for_message`` does), and so does the diagnostics timer
+(1 s of lab time), so that a valid sample followed only by ignored ones is not lost. A sample
+with a NaN velocity or without 'drive_sprocket' is ignored; the speed is the last valid one
+taken, 0 (at rest) before any.
 """
 
 from __future__ import annotations
@@ -35,6 +44,7 @@ from inertia_lab.ros.stream_services import add_stream_services
 __all__ = ['GearSelectNode', 'main']
 
 PRESSURE_TOPIC = '/transmission/control_pressure'
+JOINT_TOPIC = '/drive_wheel/joint_states'
 
 
 class GearSelectNode(Node):
@@ -58,8 +68,14 @@ class GearSelectNode(Node):
             String, '/transmission/gear_command_result', STATUS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
         self.create_subscription(String, '/transmission/gear_command', self._on_command, STATUS)
-        self.create_subscription(JointState, '/drive_wheel/joint_states', self._on_joint,
-                                 LATEST_ONLY)
+        # Not spun: read on demand by _read_sprocket(). The name is resolved here so that a
+        # remapping given to gear_select still applies; the reader ignores the process-wide
+        # arguments (no second node named by __node:=, no /clock subscription of its own).
+        self._reader = Node(f'{self.get_name()}_interlock', namespace=self.get_namespace(),
+                            context=self.context, use_global_arguments=False,
+                            enable_rosout=False, start_parameter_services=False)
+        self._joint_sub = self._reader.create_subscription(
+            JointState, self.resolve_topic_name(JOINT_TOPIC), lambda _msg: None, LATEST_ONLY)
         add_stream_services(self, self._published, {PRESSURE_TOPIC: self._pressure_pub})
         for gear in GEARS:
             self.create_service(Trigger, f'~/engage_{gear}',
@@ -71,14 +87,21 @@ class GearSelectNode(Node):
     def _now_s(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _on_joint(self, msg: JointState) -> None:
-        if 'drive_sprocket' in msg.name:
-            speed = msg.velocity[msg.name.index('drive_sprocket')]
-            if math.isfinite(speed):
-                self._sprocket_speed = speed
+    def _read_sprocket(self) -> float:
+        """The sprocket speed of the newest encoder sample (rad/s); the last valid one if that
+        sample is invalid or there is no new sample."""
+        taken = self._joint_sub.handle.take_message(self._joint_sub.msg_type,
+                                                    self._joint_sub.raw)
+        if taken is not None:
+            msg = taken[0]
+            if 'drive_sprocket' in msg.name:
+                i = msg.name.index('drive_sprocket')
+                if i < len(msg.velocity) and math.isfinite(msg.velocity[i]):
+                    self._sprocket_speed = msg.velocity[i]
+        return self._sprocket_speed
 
     def _command(self, gear: str) -> tuple[bool, str]:
-        turning = abs(self._sprocket_speed) > self._turning_threshold
+        turning = abs(self._read_sprocket()) > self._turning_threshold
         result = self._selector.command(gear, self._now_s(), turning)
         text = ('accepted: ' if result.accepted else 'refused: ') + result.message
         self._result_pub.publish(String(data=text))
@@ -115,7 +138,12 @@ class GearSelectNode(Node):
         """Log the per-topic publication counts (read by the campaign's loss check)."""
         print(PUBLISHED_TAG + json.dumps(self._published), flush=True)
 
+    def destroy_node(self) -> None:
+        self._reader.destroy_node()
+        super().destroy_node()
+
     def _diagnostics(self) -> None:
+        self._read_sprocket()
         state = self._selector.update(self._now_s())
         self._diag_pub.publish(diagnostic_array(
             self.get_clock().now().to_msg(),

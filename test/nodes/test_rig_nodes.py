@@ -108,3 +108,51 @@ def test_gear_select_refuses_a_shift_while_the_sprocket_turns(tmp_path: Path) ->
             operator.wait_for('gear II', lambda: operator.gear == 'II')
     finally:
         group.stop_all()
+
+
+def test_gear_select_reads_the_sprocket_only_when_a_gear_is_commanded() -> None:
+    """The interlock takes the newest encoder sample on a command instead of a callback per
+    sample: none of the subscriptions an executor spins is on the encoder stream. No sample
+    yet means at rest; a NaN or foreign sample leaves the speed last read."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    from inertia_lab.nodes.gear_select import JOINT_TOPIC, GearSelectNode
+    from inertia_lab.ros.runner import spin_in_thread
+
+    with operator_session(use_sim_time=False, wall_timeout_s=30.0) as operator:
+        node = GearSelectNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        spun = [sub.topic_name for n in executor.get_nodes() for sub in n.subscriptions]
+        assert '/transmission/gear_command' in spun and JOINT_TOPIC not in spun
+        joint = operator.create_publisher(JointState, JOINT_TOPIC, SENSOR_STREAM)
+
+        def publish(name: str, velocity: float) -> None:
+            msg = JointState(name=[name], position=[0.0], velocity=[velocity],
+                             effort=[float('nan')])
+            for _ in range(5):
+                joint.publish(msg)
+                time.sleep(0.05)
+
+        try:
+            with spin_in_thread(executor):
+                ok, message = operator.call_trigger('/gear_select/engage_I')
+                assert ok, message
+                operator.wait_for('gear_select to listen',
+                                  lambda: joint.get_subscription_count())
+                publish('drive_sprocket', 1.5)
+                ok, message = operator.call_trigger('/gear_select/engage_II')
+                assert not ok and 'turns' in message
+                publish('drive_sprocket', float('nan'))
+                ok, message = operator.call_trigger('/gear_select/engage_II')
+                assert not ok and 'turns' in message
+                publish('idler', 0.0)
+                ok, message = operator.call_trigger('/gear_select/engage_II')
+                assert not ok and 'turns' in message
+                publish('drive_sprocket', 0.0)
+                ok, message = operator.call_trigger('/gear_select/engage_II')
+                assert ok, message
+        finally:
+            node.destroy_node()
+        operator.wait_for('the interlock to leave the graph',
+                          lambda: operator.count_subscribers(JOINT_TOPIC) == 0)
