@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ['BagError', 'ConfigError', 'InertiaLabError']
+__all__ = ['BagError', 'ConfigError', 'InertiaLabError', 'LabTimeoutError', 'OperatorError']
 
 
 class InertiaLabError(Exception):
@@ -15,3 +15,12 @@ class ConfigError(InertiaLabError, ValueError):
 
 class BagError(InertiaLabError, ValueError):
     """A bag cannot be opened, read or written."""
+
+
+class OperatorError(InertiaLabError):
+    """The lab did not do what the campaign's operator asked: a node died, stopped or holds
+    lab time without progress, or a command was refused."""
+
+
+class LabTimeoutError(OperatorError):
+    """What the operator waited for did not happen within the lab time allowed for it."""

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from inertia_lab.errors import ConfigError, InertiaLabError
+from inertia_lab.errors import ConfigError, InertiaLabError, LabTimeoutError, OperatorError
 from inertia_lab.cli.analyze import BAG_PARAMS_NAME
 from inertia_lab.cli.signals import deferred, interruptible
 from inertia_lab.params import load_node_parameters, resolve
@@ -47,6 +47,8 @@ RECORDED_TIMEOUT_S = 15.0
 MATCH_SETTLE_S = 0.3
 #: Longest wait (s) for the simulators' writers to match the campaign's subscriptions.
 WRITER_MATCH_TIMEOUT_S = 10.0
+#: Wall seconds after which a wait for a state that a live node never shows fails anyway.
+WALL_BACKSTOP_S = 120.0
 
 
 @dataclass
@@ -72,8 +74,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='parameter file of every node (default: config/lab.yaml)')
     parser.add_argument('-o', '--output', type=Path, default=None,
                         help='bag directory to create (default: bags/campaign_<date>)')
-    parser.add_argument('--speed', type=float, default=None,
-                        help='lab seconds per wall second (default: lab_clock.speed_factor)')
+    parser.add_argument('--speed', type=_speed, default=None,
+                        help="ceiling of lab seconds per wall second, or 'max': as fast as "
+                             'the lab can go (default: lab_clock.speed_factor)')
     parser.add_argument('--real-time', action='store_true',
                         help='lab time runs at 1x (the same as --speed 1)')
     parser.add_argument('--wall-clock', action='store_true',
@@ -93,6 +96,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='override campaign.starting_run (--no-starting-run: no simulated '
                              'start, no δ(t) by Eq. 15)')
     parser.add_argument('--quiet', action='store_true', help='print only the summary')
+
+
+def _speed(text: str) -> float:
+    """``--speed``: a positive number, or 'max' (0.0, lab_clock's 'no ceiling')."""
+    if text.strip().lower() == 'max':
+        return 0.0
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number > 0 or 'max', got {text!r}") \
+            from None
+    if not value > 0 or not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a number > 0 or 'max', got {text!r}")
+    return value
 
 
 def _default_params() -> Path:
@@ -127,8 +144,8 @@ def run_campaign(args: argparse.Namespace) -> CampaignResult:
     wall_clock = bool(getattr(args, 'wall_clock', False))
     speed = 1.0 if args.real_time or wall_clock else float(
         args.speed if args.speed is not None else clock.get('speed_factor', _DEFAULT_SPEED))
-    if not speed > 0:
-        raise ConfigError(f"--speed must be > 0, got {speed!r}")
+    if not speed >= 0:
+        raise ConfigError(f"--speed must be > 0 or 'max', got {speed!r}")
     stamp = dt.datetime.now().strftime('%Y%m%d_%H%M%S')
     bag = args.output or Path('bags') / f'campaign_{stamp}'
     if bag.exists():
@@ -155,8 +172,12 @@ def _run(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim_t
     with interruptible():
         try:
             with operator_session(sim_time) as operator:
+                operator.liveness = GroupLiveness(group, operator)
                 _drive(plan, effective, bag, speed, sim_time, say, group, ros, operator,
                        result)
+        except InertiaLabError as err:
+            err.bag = bag                   # type: ignore[attr-defined]  # the summary's
+            raise
         finally:
             if bag.is_dir():
                 shutil.copyfile(effective, bag / BAG_PARAMS_NAME)
@@ -190,9 +211,12 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
         group.start('recorder', 'inertia_lab.nodes.recorder',
                     ['-o', str(bag), '--exclude-regex', '^/clock$', *ros])
         if sim_time:
+            # whole seconds: the operator's instants fall on every sample grid the same way
             group.start('lab_clock', 'inertia_lab.nodes.lab_clock',
                         ['--ros-args', '--params-file', str(params_file),
-                         '-p', 'start_paused:=true', '-p', f'speed_factor:={speed!r}'])
+                         '-p', 'start_paused:=true', '-p', f'speed_factor:={speed!r}',
+                         '-p', f'start_time_s:={float(int(time.time()))!r}'])
+            operator.hold_lab_time()
         group.start('gravitational_estimator', 'inertia_lab.nodes.gravitational_estimator',
                     ros)
         group.start('delta_estimator', 'inertia_lab.nodes.delta_estimator', ros)
@@ -261,8 +285,9 @@ def _gravitational(plan: dict[str, Any], drops: list[float], speed: float, say: 
                              lambda m=mass: operator.mass == m)
             # the estimator must know the gear and the weight before the weight falls
             operator.wait_for('gravitational_estimator to see the gear and the weight',
-                              lambda g=gear, m=mass: _estimator_ready(operator, g, m),
-                              wall_timeout_s=30.0)
+                              lambda g=gear, m=mass: _estimator_knows(operator, g, m))
+            operator.wait_lab('gravitational_estimator to see the sprocket at rest',
+                              lambda: _estimator_at_rest(operator), lab_timeout_s=30.0)
             run = operator.release(plan['run_timeout_s'], speed)
             result.runs.append(run)
             estimate = operator.wait_estimate(len(result.runs))
@@ -281,9 +306,10 @@ def _pendulum(plan: dict[str, Any], speed: float, say: Any, group: Any,
                          lambda i=item: operator.item == i)
         # the estimator must be receiving the IMU and know what is mounted before a swing
         operator.wait_for(f'pendulum_estimator to see {item}', lambda i=item: (
-            operator.diagnostic('pendulum_estimator', 'item') == i
-            and operator.diagnostic('pendulum_estimator', 'imu_messages') not in ('', '0')),
-            wall_timeout_s=30.0)
+            operator.diagnostic('pendulum_estimator', 'item') == i))
+        operator.wait_lab('pendulum_estimator to receive the IMU', lambda: (
+            operator.received_stream('pendulum_estimator', '/pendulum/imu/data')),
+            lab_timeout_s=30.0)
         operator.sleep_lab(plan['pendulum_rest_s'])
         series_before = len(operator.pendulum_series)
         swings = 0
@@ -299,10 +325,10 @@ def _pendulum(plan: dict[str, Any], speed: float, say: Any, group: Any,
             # A sample that ends invalid meanwhile (e.g. the previous swing's second sample,
             # cut short by its stop) is not this swing's: wait for a valid one.
             try:
-                operator.wait_for(f'a valid sample of swing {swings} of {item}',
+                operator.wait_lab(f'a valid sample of swing {swings} of {item}',
                                   lambda b=before: _valid_since(operator, b) is not None,
-                                  wall_timeout_s=600.0 / speed + 30.0)
-            except InertiaLabError:
+                                  lab_timeout_s=600.0)
+            except LabTimeoutError:
                 pass
             operator.call_trigger('/gx1_imu/stop')
             sample = _valid_since(operator, before) or operator.pendulum_samples[-1] \
@@ -316,10 +342,10 @@ def _pendulum(plan: dict[str, Any], speed: float, say: Any, group: Any,
             if swings >= samples:
                 # the series event follows the last sample; give it a moment to arrive
                 try:
-                    operator.wait_for(f'series of {item}',
+                    operator.wait_lab(f'series of {item}',
                                       lambda b=series_before: len(operator.pendulum_series) > b,
-                                      wall_timeout_s=2.0)
-                except InertiaLabError:
+                                      lab_timeout_s=1.0)
+                except LabTimeoutError:
                     pass
         say(_series_line(operator.pendulum_series[-1], operator.pendulum_runs))
 
@@ -454,11 +480,11 @@ def _starting_run(plan: dict[str, Any], params_file: Path, sim_time: bool, say: 
     while True:
         _check(group)
         events = _start_events(perf(), target)
+        left = timeout - (operator.now_s() - start)
         try:
-            operator.wait_for('the start', lambda n=len(events): reached() or len(
-                _start_events(perf(), target)) > n or operator.now_s() - start > timeout,
-                wall_timeout_s=timeout / speed + 30.0)
-        except InertiaLabError:
+            operator.wait_lab('the start', lambda n=len(events): reached() or len(
+                _start_events(perf(), target)) > n, lab_timeout_s=max(left, 0.0))
+        except LabTimeoutError:
             break
         for key, line in _start_events(perf(), target):
             if key not in printed:
@@ -524,11 +550,13 @@ def _change_recorded(operator: Any, topic: str, change: Any, seen: Any) -> None:
     recorded0, received0 = operator.recorder_count(topic), operator.received.get(topic, 0)
     change()
     operator.wait_for(f'the change on {topic}', seen)
-    deadline = time.monotonic() + 30.0
+    deadline = time.monotonic() + WALL_BACKSTOP_S
     while operator.recorder_count(topic) - recorded0 < \
             operator.received.get(topic, 0) - received0:
+        operator.liveness.check()        # a dead or stopped recorder fails at once
         if time.monotonic() > deadline:
-            raise InertiaLabError(f'the recorder did not receive the change on {topic}')
+            raise OperatorError(f'the recorder, alive, did not receive the change on {topic} '
+                                f'in {WALL_BACKSTOP_S:g} s of wall time')
         time.sleep(0.01)
 
 
@@ -580,15 +608,23 @@ def _series_line(series: dict[str, str], runs: dict[int, dict[str, str]]) -> str
     return line
 
 
-def _estimator_ready(operator: Any, gear: str, mass: float) -> bool:
+def _estimator_knows(operator: Any, gear: str, mass: float) -> bool:
+    """gravitational_estimator's /diagnostics show ``gear`` and ``mass`` (it publishes them as
+    soon as either changes, so this comes while lab time is held)."""
     name = 'gravitational_estimator'
     try:
         known = float(operator.diagnostic(name, 'mass_kg') or 'nan')
     except ValueError:
         return False
-    # ready for a new drop: the previous one is closed (stopped) or the sprocket is at rest
-    return operator.diagnostic(name, 'gear') == gear and known == mass and \
-        operator.diagnostic(name, 'messages') not in ('', '0') and \
+    return operator.diagnostic(name, 'gear') == gear and known == mass
+
+
+def _estimator_at_rest(operator: Any) -> bool:
+    """Ready for a new drop: the estimator has received encoder samples and the previous drop
+    is closed (stopped) or the sprocket is at rest (its /diagnostics follow each phase change
+    of the samples it has taken, so this holds by the time lab time is held again)."""
+    name = 'gravitational_estimator'
+    return operator.received_stream(name, '/drive_wheel/joint_states') and \
         operator.diagnostic(name, 'phase') in ('rest', 'stopped')
 
 
@@ -628,6 +664,43 @@ def _hold_lab_time(operator: Any, group: Any, sim_time: bool) -> None:
             return
         last = counts
         time.sleep(QUIESCENCE_POLL_S)
+
+
+class GroupLiveness:
+    """The operator's view of the campaign's processes: a node that exited or is stopped
+    (SIGSTOP) ends any wait with its name, how long it has made no progress and its last log
+    lines."""
+
+    def __init__(self, group: Any, operator: Any) -> None:
+        self._group = group
+        self._operator = operator
+        self._stopped: dict[str, float] = {}
+
+    def check(self) -> None:
+        _check(self._group)
+        now = time.monotonic()
+        for name, process in self._group.processes.items():
+            if name in self._group.stopped or not process.alive():
+                continue
+            if process.state() != 'T':
+                self._stopped.pop(name, None)
+                continue
+            first = self._stopped.setdefault(name, now)
+            if now - first < 1.0:       # seen stopped twice, a second apart
+                continue
+            since = now - self._operator.last_progress_wall(name, first)
+            raise OperatorError(f'node {name} has made no progress for {since:.0f} s of wall '
+                                f'time: its process (pid {process.popen.pid}) is stopped '
+                                f'(SIGSTOP?)\n{self.describe(name)}')
+
+    def describe(self, node: str) -> str:
+        process = self._group.processes.get(node)
+        if process is None:
+            return ''
+        state = {'R': 'running', 'S': 'sleeping', 'D': 'in I/O', 'T': 'stopped',
+                 'Z': 'exited'}.get(process.state(), process.state() or 'gone')
+        return f'process {process.popen.pid} {state}; its last log lines:\n' \
+            + process.log_tail(5)
 
 
 def _alive(group: Any, name: str) -> bool:
@@ -682,13 +755,24 @@ def _wait_ready(operator: Any, group: Any, sim_time: bool) -> None:
         if not ok:
             raise InertiaLabError(f'lab clock did not start: {message}')
         operator.wait_for('lab time', lambda: operator.now_s() > 0)
+        if operator.cursor_ns is None:
+            operator.begin_lab_time()
 
 
 def main_campaign(args: argparse.Namespace) -> int:
-    """CLI body: run and print the summary."""
-    from inertia_lab.cli.summary import print_campaign_summary
+    """CLI body: run and print the summary (on failure, what was published and recorded)."""
+    from inertia_lab.cli.summary import print_campaign_summary, print_loss_table
     from inertia_lab.report.builder import build_report
-    result = run_campaign(args)
+    try:
+        result = run_campaign(args)
+    except InertiaLabError as err:
+        bag = getattr(err, 'bag', None)
+        if bag is not None and (bag / 'metadata.yaml').exists():
+            try:
+                print_loss_table(bag, sys.stdout)
+            except InertiaLabError as why:
+                print(f'(no loss table: {why})')
+        raise
     print_campaign_summary(result, sys.stdout)
     report = build_report(result.bag, params_file=result.params_file)
     print(f'report: {report}  (again from the bag: inertia-lab report {result.bag})')

@@ -26,6 +26,14 @@ class NodeProcess:
         """True while the process runs."""
         return self.popen.poll() is None
 
+    def state(self) -> str:
+        """The kernel's one-letter process state ('R', 'S', 'T' stopped, ...; '' if gone)."""
+        try:
+            stat = Path(f'/proc/{self.popen.pid}/stat').read_text()
+        except OSError:
+            return ''
+        return stat[stat.rindex(')') + 2:][:1]
+
     def log_tail(self, lines: int = 15) -> str:
         """The last lines of its log."""
         try:

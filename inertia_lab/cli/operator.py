@@ -4,6 +4,20 @@ release it, wait for the sprocket to stop).
 
 It reads ``/sim/rig/run`` only to know that a run is over and to print the simulator's own
 account of it; it estimates nothing.
+
+Lab time (:meth:`LabOperator.hold_lab_time`): the campaign's operator takes part in closed-loop
+lab time as a *hold* (:mod:`inertia_lab.lockstep`). Lab time stands at the operator's cursor
+while it acts, so every command takes effect at a lab instant that does not depend on how fast
+the machine is, and it moves on in quanta of :data:`QUANTUM_S` while the operator waits for
+the lab: the same campaign gives the same lab instants, samples and estimates, run after run.
+
+No wait depends on the machine's speed. A wait for the lab is bounded in lab time; a wait for
+a node (a service answer, a state it must show) lasts as long as that node is alive and
+reporting. A node that died, is stopped (SIGSTOP) or holds lab time without reporting for
+:data:`SILENT_S` of wall time ends the wait with an :class:`OperatorError` naming it, its state
+and the last thing it logged. A service call whose answer does not come is sent again; the
+lab's commands are idempotent or refused when repeated (a second release while the first run
+is under way), and lab time is held while the operator commands.
 """
 
 from __future__ import annotations
@@ -24,15 +38,43 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import Trigger
 
-from inertia_lab.errors import InertiaLabError
+from inertia_lab.errors import InertiaLabError, LabTimeoutError, OperatorError
+from inertia_lab.lockstep import Lockstep, Report, Role
+from inertia_lab.ros.progress import (PROGRESS, PROGRESS_TOPIC, forget_gone, report_from_msg,
+                                      report_to_msg)
 from inertia_lab.ros.qos import LATCHED, STATUS
 from inertia_lab.ros.runner import spin_in_thread
 
-__all__ = ['LabOperator', 'OperatorError', 'operator_session']
+__all__ = ['LabOperator', 'Liveness', 'OperatorError', 'QUANTUM_S', 'SILENT_S',
+           'operator_session']
+
+#: Lab seconds by which the operator moves lab time on while it waits for the lab (a multiple
+#: of every sample period, so that its instants fall on the sample grids).
+QUANTUM_S = 0.5
+#: Wall seconds a node that holds lab time may stay silent (no progress report) before the
+#: wait fails naming it.
+SILENT_S = 10.0
+#: Wall seconds a node that holds lab time may report without any progress before the wait
+#: fails naming it (it answers but is stuck).
+STUCK_S = 120.0
+#: Wall seconds between two looks at the liveness of the lab while a wait lasts.
+LIVENESS_PERIOD_S = 0.5
+#: Wall seconds before a request whose answer has not come is sent again (doubling).
+RETRY_S = 2.0
+#: Requests sent for one service call before it fails.
+MAX_REQUESTS = 6
 
 
-class OperatorError(InertiaLabError):
-    """The lab did not do what it was asked in time."""
+class Liveness:
+    """How the operator learns whether the nodes it waits on are alive (the launcher knows
+    their processes). The default knows nothing: only lab-time progress is watched."""
+
+    def check(self) -> None:
+        """Raise OperatorError if a node has died or is stopped."""
+
+    def describe(self, node: str) -> str:
+        """The node's process state and the last thing it logged ('' if unknown)."""
+        return ''
 
 
 class LabOperator(Node):
@@ -47,6 +89,14 @@ class LabOperator(Node):
         super().__init__('campaign_operator',
                          parameter_overrides=[Parameter('use_sim_time', value=use_sim_time)])
         self.wall_timeout_s = wall_timeout_s
+        self.liveness = Liveness()
+        #: Lab instant (ns) the operator holds lab time at (None: it does not hold).
+        self.cursor_ns: int | None = None
+        self._hold_ns: int | None = None
+        self.quantum_ns = round(QUANTUM_S * 1e9)
+        self._lockstep = Lockstep()
+        #: node → (wall s of its last progress, its last progress key)
+        self._progressed: dict[str, tuple[float, tuple[Any, ...]]] = {}
         self.gear: str | None = None
         self.shifting = True
         #: Messages received per state topic (compared with the recorder's counts).
@@ -93,6 +143,14 @@ class LabOperator(Node):
         self.create_subscription(DiagnosticStatus, '/estimates/indirect_delta/status',
                                  lambda m: self._store('indirect_delta', m), LATCHED)
         self._service_clients: dict[str, Any] = {}
+        self._hold_pub = self.create_publisher(DiagnosticStatus, PROGRESS_TOPIC, PROGRESS)
+        # Created last: the executor handles ready subscriptions in creation order, so a state
+        # a node published before its progress report is taken before that report.
+        self.create_subscription(DiagnosticStatus, PROGRESS_TOPIC, self._on_progress, PROGRESS)
+        from rclpy.clock import Clock, ClockType
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.5, self._publish_hold, clock=steady)
+        self.create_timer(0.5, self._forget_gone, clock=steady)
 
     # -- callbacks (executor thread) ---------------------------------------------------------
     def _notify(self) -> None:
@@ -163,56 +221,224 @@ class LabOperator(Node):
         self.estimates[int(values['run_index'])] = values
         self._notify()
 
+    def _on_progress(self, msg: DiagnosticStatus) -> None:
+        if msg.name == self.get_name():
+            return
+        try:
+            report = report_from_msg(msg)
+        except ValueError:
+            return
+        wall = time.monotonic()
+        self._lockstep.update(report, self.get_clock().now().nanoseconds, wall)
+        key = (report.instance, report.progress_ns, tuple(report.streams.values()))
+        if self._progressed.get(report.node, (0.0, None))[1] != key:
+            self._progressed[report.node] = (wall, key)
+        self._notify()
+
+    def _forget_gone(self) -> None:
+        if forget_gone(self, self._lockstep, time.monotonic()):
+            self._notify()
+
+    # -- lab time held by the operator -------------------------------------------------------
+    def _publish_hold(self) -> None:
+        if self._hold_ns is not None:
+            self._hold_pub.publish(report_to_msg(Report(
+                node=self.get_name(), role=Role.HOLD, instance=str(id(self)),
+                progress_ns=self.get_clock().now().nanoseconds, hold_ns=self._hold_ns)))
+
+    def hold(self, at_ns: int | None) -> None:
+        """Hold lab time at ``at_ns`` (1: wherever it is; None: let it run)."""
+        self._hold_ns = at_ns
+        if at_ns is None:
+            self._hold_pub.publish(report_to_msg(Report(
+                node=self.get_name(), role=Role.HOLD, instance=str(id(self)), leaving=True)))
+        else:
+            self._publish_hold()
+
+    def hold_lab_time(self) -> None:
+        """Take part in lab time as a hold: before the clock starts, hold it wherever it is."""
+        self.hold(1)
+
+    def begin_lab_time(self) -> None:
+        """Once /clock runs: set the cursor to the next multiple of :data:`QUANTUM_S` (so that
+        every instant the operator acts at is on the sample grids) and hold lab time there."""
+        self.wait_for('lab time', lambda: self.now_ns() > 0)
+        q = self.quantum_ns
+        self._advance(-(-self.now_ns() // q) * q, 'the first lab instant')
+
+    def last_progress_wall(self, node: str, default: float) -> float:
+        """Monotonic wall time (s) of ``node``'s last progress report that moved on."""
+        return self._progressed.get(node, (default, None))[0]
+
+    def received_stream(self, node: str, topic: str) -> bool:
+        """True once consumer ``node`` reports a message received on ``topic``."""
+        report = self._lockstep.nodes().get(node)
+        return report is not None and report.streams.get(topic) is not None
+
+    def acked_ns(self) -> int | None:
+        """Lab time up to which every simulator has published and every consumer received
+        (None: nobody reports)."""
+        return self._lockstep.limit().acked_ns
+
+    def _at(self, t_ns: int) -> bool:
+        acked = self.acked_ns()
+        return self.now_ns() >= t_ns and (acked is None or acked >= t_ns)
+
+    def _advance(self, t_ns: int, what: str) -> None:
+        """Let lab time run to ``t_ns`` and hold it there; return once the lab is there."""
+        self.hold(t_ns)
+        self._wait(f'{what} (lab time {t_ns * 1e-9:.3f} s)', lambda: self._at(t_ns),
+                   lab=True)
+        self.cursor_ns = t_ns
+
     # -- waiting (main thread) ---------------------------------------------------------------
     def now_s(self) -> float:
         """Lab time (s)."""
         return self.get_clock().now().nanoseconds * 1e-9
 
+    def now_ns(self) -> int:
+        """Lab time (ns)."""
+        return self.get_clock().now().nanoseconds
+
     def wait_for(self, what: str, predicate: Callable[[], bool],
                  wall_timeout_s: float | None = None) -> None:
-        """Block until ``predicate()`` holds; raise OperatorError after the wall timeout."""
-        deadline = time.monotonic() + (wall_timeout_s or self.wall_timeout_s)
-        with self._cv:
-            while not predicate():
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    raise OperatorError(f'timed out waiting for {what}')
-                self._cv.wait(min(left, 0.005))
+        """Block until ``predicate()`` holds, without moving held lab time; raise
+        OperatorError when a node dies, stops or, holding lab time, falls silent, and at the
+        latest after ``wall_timeout_s`` (a backstop for a state that never comes while every
+        node is alive)."""
+        self._wait(what, predicate, wall_timeout_s=wall_timeout_s or self.wall_timeout_s)
+
+    def wait_lab(self, what: str, predicate: Callable[[], bool], lab_timeout_s: float) -> None:
+        """Block until ``predicate()`` holds, letting lab time run; raise OperatorError after
+        ``lab_timeout_s`` of lab time, or when a node dies, stops or holds lab time silent.
+
+        Holding lab time, the operator moves it on one quantum at a time and looks at the
+        predicate each time the lab is at a quantum's end (every sample up to it published
+        and received), with the clock already free to the next quantum; when the predicate
+        holds it returns with lab time held at that next quantum's end: the instant depends
+        on the lab alone."""
+        if self.cursor_ns is None:
+            end = self.now_s() + lab_timeout_s
+            self._wait(what, lambda: predicate() or self.now_s() >= end, lab=True)
+            if not predicate():
+                raise LabTimeoutError(f'{what}: not within {lab_timeout_s:g} s of lab time')
+            return
+        if predicate():
+            return
+        q, t = self.quantum_ns, self.cursor_ns
+        end = t + round(lab_timeout_s * 1e9)
+        while True:
+            if t >= end:
+                raise LabTimeoutError(f'{what}: not within {lab_timeout_s:g} s of lab time')
+            self.hold(t + 2 * q)
+            self._wait(what, lambda n=t + q: self._at(n), lab=True)
+            t += q
+            self.cursor_ns = t
+            if predicate():
+                break
+        self._advance(t + q, what)
 
     def sleep_lab(self, seconds: float) -> None:
-        """Wait ``seconds`` of lab time."""
+        """Wait ``seconds`` of lab time (from the cursor, when the operator holds it)."""
+        if self.cursor_ns is not None:
+            self._advance(self.cursor_ns + round(seconds * 1e9), f'{seconds:g} s of lab time')
+            return
         end = self.now_s() + seconds
-        self.wait_for(f'{seconds:g} s of lab time', lambda: self.now_s() >= end)
+        self._wait(f'{seconds:g} s of lab time', lambda: self.now_s() >= end, lab=True)
+
+    def _wait(self, what: str, predicate: Callable[[], bool],
+              wall_timeout_s: float | None = None, lab: bool = False) -> bool:
+        """The one wait: until ``predicate()``; liveness checked every LIVENESS_PERIOD_S.
+        ``lab``: the wait needs lab time to move, so a node that holds it without progress
+        ends it. Returns False at ``wall_timeout_s`` (None: no wall limit) when
+        ``raise_timeout`` is off."""
+        start = time.monotonic()
+        deadline = None if wall_timeout_s is None else start + wall_timeout_s
+        next_check = start + LIVENESS_PERIOD_S
+        with self._cv:
+            while not predicate():
+                now = time.monotonic()
+                if deadline is not None and now >= deadline:
+                    raise OperatorError(f'timed out waiting for {what} '
+                                        f'({wall_timeout_s:g} s of wall time)')
+                if now >= next_check:
+                    next_check = now + LIVENESS_PERIOD_S
+                    self._cv.release()
+                    try:
+                        self._check_live(what, lab)
+                    finally:
+                        self._cv.acquire()
+                self._cv.wait(0.005)
+        return True
+
+    def _check_live(self, what: str, lab: bool) -> None:
+        try:
+            self.liveness.check()
+        except OperatorError as err:
+            raise OperatorError(f'while waiting for {what}: {err}') from None
+        if not lab:
+            return
+        holder = self._lockstep.limit().holder
+        if holder is None or holder.what == 'hold':
+            return
+        wall = time.monotonic()
+        silent = self._lockstep.silent_s(wall).get(holder.node, 0.0)
+        since = wall - self._progressed.get(holder.node, (wall, None))[0]
+        if silent > SILENT_S or since > STUCK_S:
+            on = '' if holder.what == 'progress' else f' on {holder.what}'
+            state = self.diagnostics.get(holder.node, {})
+            detail = self.liveness.describe(holder.node)
+            raise OperatorError(
+                f'node {holder.node} has made no progress for {since:.0f} s of wall time '
+                f'(lab time held at {holder.at_ns * 1e-9:.3f} s{on}; '
+                + (f'silent for {silent:.0f} s' if silent > SILENT_S else 'still reporting')
+                + f') while waiting for {what}'
+                + (f'\nits last state: {json.dumps(state)}' if state else '')
+                + (f'\n{detail}' if detail else ''))
 
     # -- services ----------------------------------------------------------------------------
-    def call_trigger(self, service: str) -> tuple[bool, str]:
-        """Call a std_srvs/Trigger service; return (success, message)."""
+    def _client(self, kind: Any, service: str) -> Any:
         client = self._service_clients.get(service)
         if client is None:
-            client = self._service_clients[service] = self.create_client(Trigger, service)
+            client = self._service_clients[service] = self.create_client(kind, service)
+        return client
+
+    def _call(self, kind: Any, service: str, request: Any) -> tuple[Any, int]:
+        """Send ``request`` until an answer comes; return (answer, requests sent)."""
+        client = self._client(kind, service)
         self.wait_for(f'service {service}', client.service_is_ready)
-        future = client.call_async(Trigger.Request())
-        self.wait_for(f'answer of {service}', future.done)
-        result = future.result()
+        for attempt in range(1, MAX_REQUESTS + 1):
+            future = client.call_async(request)
+            try:
+                self._wait(f'answer of {service}', future.done,
+                           wall_timeout_s=RETRY_S * 2 ** (attempt - 1))
+            except OperatorError as err:
+                if not str(err).startswith('timed out'):
+                    raise
+                client.remove_pending_request(future)
+                self.get_logger().warning(f'no answer of {service} yet; sending the request '
+                                          f'again ({attempt + 1} of {MAX_REQUESTS})')
+                continue
+            return future.result(), attempt
+        raise OperatorError(f'no answer of {service} to {MAX_REQUESTS} requests, although '
+                            'its node is alive')
+
+    def call_trigger(self, service: str) -> tuple[bool, str]:
+        """Call a std_srvs/Trigger service; return (success, message)."""
+        result, _ = self._call(Trigger, service, Trigger.Request())
         return bool(result.success), str(result.message)
 
     def set_parameter(self, node: str, name: str, value: float | str) -> tuple[bool, str]:
         """Set a double or string parameter of another node (like ``ros2 param set``);
         return (successful, reason)."""
-        service = f'/{node}/set_parameters'
-        client = self._service_clients.get(service)
-        if client is None:
-            client = self._service_clients[service] = self.create_client(SetParameters, service)
-        self.wait_for(f'service {service}', client.service_is_ready)
         if isinstance(value, str):
             param = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
         else:
             param = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
-        future = client.call_async(
-            SetParameters.Request(parameters=[ParameterMsg(name=name, value=param)]))
-        self.wait_for(f'answer of {service}', future.done)
-        result = future.result().results[0]
-        return bool(result.successful), str(result.reason)
+        result, _ = self._call(SetParameters, f'/{node}/set_parameters', SetParameters.Request(
+            parameters=[ParameterMsg(name=name, value=param)]))
+        first = result.results[0]
+        return bool(first.successful), str(first.reason)
 
     def set_double(self, node: str, name: str, value: float) -> tuple[bool, str]:
         """Set a double parameter of another node."""
@@ -222,31 +448,40 @@ class LabOperator(Node):
         """Set a string parameter of another node (e.g. gx1_imu's ``part``)."""
         return self.set_parameter(node, name, str(value))
 
-    def engage(self, gear: str) -> None:
-        """Engage ``gear`` and wait until the unit reports it engaged."""
+    def engage(self, gear: str, lab_timeout_s: float = 60.0) -> None:
+        """Engage ``gear`` and wait (in lab time) until the unit reports it engaged."""
         ok, message = self.call_trigger(f'/gear_select/engage_{gear}')
         if not ok:
             raise OperatorError(f'gear {gear} refused: {message}')
-        self.wait_for(f'gear {gear} engaged',
-                      lambda: self.gear == gear and not self.shifting)
+        self.wait_lab(f'gear {gear} engaged',
+                      lambda: self.gear == gear and not self.shifting, lab_timeout_s)
 
-    def release(self, timeout_lab_s: float, speed_factor: float) -> dict[str, str]:
-        """Release the weight and wait for the run to complete; return the rig's account."""
-        ok, message = self.call_trigger('/rs38_encoder/release')
+    def release(self, timeout_lab_s: float, speed_factor: float = 0.0) -> dict[str, str]:
+        """Release the weight and wait (at most ``timeout_lab_s`` of lab time) for the run to
+        complete; return the rig's account. A request sent again because its answer did not
+        come finds the run under way (lab time is held meanwhile): that is the answer."""
+        before = max(self.runs, default=0)
+        result, requests = self._call(Trigger, '/rs38_encoder/release', Trigger.Request())
+        ok, message = bool(result.success), str(result.message)
+        if not ok and requests > 1 and 'is in progress' in message:
+            ok = True                      # 'run N is in progress': the first request's run
         if not ok:
             raise OperatorError(f'release refused: {message}')
         run_id = int(message.split()[1].rstrip(':'))
-        wall = timeout_lab_s / speed_factor + 30.0
-        self.wait_for(f'run {run_id} to stop',
-                      lambda: self.runs.get(run_id, {}).get('complete') == 'True', wall)
+        if run_id <= before:
+            raise OperatorError(f'release answered for run {run_id}, not a new one')
+        self.wait_lab(f'run {run_id} to stop',
+                      lambda: self.runs.get(run_id, {}).get('complete') == 'True',
+                      timeout_lab_s)
         return self.runs[run_id]
 
-    def wait_estimate(self, run_index: int, wall_timeout_s: float = 30.0) -> dict[str, str]:
-        """The gravitational estimator's latched result for its run ``run_index``, or {}."""
+    def wait_estimate(self, run_index: int, lab_timeout_s: float = 30.0) -> dict[str, str]:
+        """The gravitational estimator's latched result for its run ``run_index`` (waiting at
+        most ``lab_timeout_s`` of lab time), or {}."""
         try:
-            self.wait_for(f'estimate of run {run_index}',
-                          lambda: run_index in self.estimates, wall_timeout_s)
-        except OperatorError:
+            self.wait_lab(f'estimate of run {run_index}',
+                          lambda: run_index in self.estimates, lab_timeout_s)
+        except LabTimeoutError:
             return {}
         return self.estimates[run_index]
 

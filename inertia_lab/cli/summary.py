@@ -12,8 +12,8 @@ from inertia_lab.ros.diagnostics import PUBLISHED_TAG
 if TYPE_CHECKING:
     from inertia_lab.cli.campaign import CampaignResult
 
-__all__ = ['PUBLISHED_TAG', 'live_vs_offline', 'print_campaign_summary', 'published_counts',
-           'recorded_in_runs']
+__all__ = ['PUBLISHED_TAG', 'live_vs_offline', 'print_campaign_summary', 'print_loss_table',
+           'published_counts', 'recorded_in_runs']
 
 
 def published_counts(log_dir: Path) -> dict[str, int]:
@@ -53,20 +53,27 @@ def print_campaign_summary(result: CampaignResult, out: TextIO) -> None:
                   f'{float(run["fall_time_s"]):>9.3f} {float(run["peak_speed_rad_s"]):>11.4f} '
                   f'{float(run["rundown_time_s"]):>11.3f} '
                   f'{run["encoder_samples_in_run"]:>12} {rec:>9}\n')
-    published = published_counts(result.bag.parent / f'{result.bag.name}_logs')
-    out.write('\nMessages per topic\n')
-    out.write(f'{"topic":<36} {"published":>10} {"recorded":>10} {"lost":>6}\n')
-    for name in sorted(set(info.counts) | set(published)):
-        pub = published.get(name)
-        rec = info.counts.get(name, 0)
-        lost = '' if pub is None else str(pub - rec)
-        out.write(f'{name:<36} {"" if pub is None else pub:>10} {rec:>10} {lost:>6}\n')
+    print_loss_table(result.bag, out, info.counts)
     _print_estimates(result, out)
     _print_starting_run(result, out)
     ratio = result.lab_s / result.wall_s if result.wall_s > 0 else float('nan')
     out.write(f'\nlab time {result.lab_s:.1f} s, wall time {result.wall_s:.1f} s, '
               f'{ratio:.1f}x real time; bag {result.bag} '
               f'({info.message_count} messages)\n')
+
+
+def print_loss_table(bag: Path, out: TextIO, recorded: dict[str, int] | None = None) -> None:
+    """Print messages published (the simulators' own counts, logged at exit) vs recorded in
+    ``bag`` per topic, and the difference (printed on failure too)."""
+    counts = read_info(bag).counts if recorded is None else recorded
+    published = published_counts(bag.parent / f'{bag.name}_logs')
+    out.write('\nMessages per topic\n')
+    out.write(f'{"topic":<36} {"published":>10} {"recorded":>10} {"lost":>6}\n')
+    for name in sorted(set(counts) | set(published)):
+        pub = published.get(name)
+        rec = counts.get(name, 0)
+        lost = '' if pub is None else str(pub - rec)
+        out.write(f'{name:<36} {"" if pub is None else pub:>10} {rec:>10} {lost:>6}\n')
 
 
 def live_vs_offline(live: list[dict[str, str]], offline: dict[str, Any]) -> tuple[int, float]:

@@ -35,7 +35,9 @@ from inertia_lab.instruments.sampling import SampleGrid
 from inertia_lab.params.nodes import GEAR_SELECT_SPECS, gear_selector_from
 from inertia_lab.params.spec import GEARS
 from inertia_lab.ros.diagnostics import diagnostic_array, status
+from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
+from inertia_lab.ros.progress import ProgressReporter
 from inertia_lab.ros.qos import LATCHED, LATEST_ONLY, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.stamps import ns_to_stamp
@@ -77,6 +79,7 @@ class GearSelectNode(Node):
         self._joint_sub = self._reader.create_subscription(
             JointState, self.resolve_topic_name(JOINT_TOPIC), lambda _msg: None, LATEST_ONLY)
         add_stream_services(self, self._published, {PRESSURE_TOPIC: self._pressure_pub})
+        self._progress = ProgressReporter(self, Role.PRODUCER, (PRESSURE_TOPIC,))
         for gear in GEARS:
             self.create_service(Trigger, f'~/engage_{gear}',
                                 lambda req, res, g=gear: self._on_engage(g, res))
@@ -124,7 +127,8 @@ class GearSelectNode(Node):
             self._last = key
 
     def _tick(self) -> None:
-        for k in self._grid.due(self.get_clock().now().nanoseconds).tolist():
+        now_ns = self.get_clock().now().nanoseconds
+        for k in self._grid.due(now_ns).tolist():
             stamp_ns = k * self._period_ns
             state = self._selector.update(stamp_ns * 1e-9)
             msg = FluidPressure(fluid_pressure=self._atm_pa + state.pressure_pa, variance=0.0)
@@ -132,10 +136,13 @@ class GearSelectNode(Node):
             msg.header.frame_id = 'gear_select'
             self._pressure_pub.publish(msg)
             self._published[PRESSURE_TOPIC] += 1
+            self._progress.published(PRESSURE_TOPIC, stamp_ns)
             self._publish_state(state)
+        self._progress.flushed(now_ns)
 
     def close(self) -> None:
         """Log the per-topic publication counts (read by the campaign's loss check)."""
+        self._progress.leave()
         print(PUBLISHED_TAG + json.dumps(self._published), flush=True)
 
     def destroy_node(self) -> None:

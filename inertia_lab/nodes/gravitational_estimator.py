@@ -64,7 +64,9 @@ from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 from inertia_lab.ros.logging import log_outcome
 from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.ros.lab_time import LabTimeWatch
+from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
+from inertia_lab.ros.progress import ProgressReporter
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.stamps import clock_reader
@@ -127,6 +129,7 @@ class GravitationalEstimatorNode(Node):
         self._state_failed = False
         self.create_subscription(JointState, '/drive_wheel/joint_states', self._on_joint,
                                  SENSOR_STREAM)
+        self._progress = ProgressReporter(self, Role.CONSUMER, ('/drive_wheel/joint_states',))
         self.create_subscription(String, '/transmission/gear', self._on_gear, LATCHED)
         self.create_subscription(Float64, '/rig/drop_mass', self._on_mass, LATCHED)
         self.create_timer(float(p['diagnostics_period_s']), self._diagnostics)
@@ -140,18 +143,26 @@ class GravitationalEstimatorNode(Node):
     # -- inputs ------------------------------------------------------------------------------
     def _on_gear(self, msg: String) -> None:
         self.session.on_gear(msg.data)
+        self._diagnostics()     # at once: an operator holding lab time waits for it
 
     def _on_mass(self, msg: Float64) -> None:
         try:
             self.session.on_drop_mass(msg.data)
         except ConfigError as err:
             self.get_logger().warning(f'/rig/drop_mass ignored: {err}')
+        self._diagnostics()     # at once: an operator holding lab time waits for it
 
     def _on_joint(self, msg: JointState) -> None:
-        if self._time.pending:
-            self._time.dispatch()
         stamp = msg.header.stamp
         stamp_ns = stamp.sec * _NS + stamp.nanosec
+        try:
+            self._take_joint(msg, stamp_ns)
+        finally:    # after what it published: lab time goes on once the sample is handled
+            self._progress.received('/drive_wheel/joint_states', stamp_ns)
+
+    def _take_joint(self, msg: JointState, stamp_ns: int) -> None:
+        if self._time.pending:
+            self._time.dispatch()
         if self._stale:
             if stamp_ns > self._now_ns() + self._jump_ns:      # the old timeline, in flight
                 self._counts['samples_dropped_after_jump'] += 1
@@ -175,6 +186,7 @@ class GravitationalEstimatorNode(Node):
                 self._publish_run(e)
             elif isinstance(e, PhaseChange):
                 self._on_phase(e)
+                self._diagnostics()     # the phase as of this sample, before lab time goes on
 
     # -- crashes and time (issue 9) ------------------------------------------------------------
     def _resume(self, saved: dict) -> None:

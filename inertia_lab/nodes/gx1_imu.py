@@ -40,7 +40,9 @@ from inertia_lab.params.pendulum import (PENDULUM_SIM_SPECS, PLATFORM_ITEM, cata
 from inertia_lab.physics.trifilar import TrifilarConfig, TrifilarRun
 from inertia_lab.ros.cdr import encode_imus
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG, diagnostic_array, status
+from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
+from inertia_lab.ros.progress import ProgressReporter
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.stream_services import add_stream_services
@@ -108,6 +110,7 @@ class Gx1ImuNode(Node):
         add_stream_services(self, self._published, {IMU_TOPIC: self._pub,
                                                     STATE_TOPIC: self._truth_pub})
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._progress = ProgressReporter(self, Role.PRODUCER, tuple(self._published))
         self.create_timer(self._period_ns * 1e-9, self._flush)
         self.create_timer(float(self._params['diagnostics_period_s']), self._diagnostics)
         self.get_logger().info(f'{self._part} on the platform (catalog {self._catalog_path})')
@@ -188,8 +191,10 @@ class Gx1ImuNode(Node):
     # -- simulation --------------------------------------------------------------------------
     def _flush(self) -> None:
         """Publish every sample due up to now (a faster-than-real-time clock jumps)."""
-        ks = self._grid.due(self.get_clock().now().nanoseconds)
+        now_ns = self.get_clock().now().nanoseconds
+        ks = self._grid.due(now_ns)
         if ks.size == 0:
+            self._progress.flushed(now_ns)
             return
         stamps = ks * self._period_ns
         n = stamps.size
@@ -211,23 +216,26 @@ class Gx1ImuNode(Node):
                            batch.angular_velocity_covariance, batch.accel_m_s2,
                            batch.linear_acceleration_covariance)
         truth, every, period = self._truth_msg, self._truth_every, self._period_ns
-        publish, published = self._pub.publish, self._published
+        publish, published, progress = self._pub.publish, self._published, self._progress
         for i, stamp_ns in enumerate(stamps.tolist()):
             try:
                 if keep is None or keep[i]:
                     publish(raws[i])
                     published[IMU_TOPIC] += 1
+                    progress.published(IMU_TOPIC, stamp_ns)
                 if (stamp_ns // period) % every == 0:
                     truth.header.stamp = ns_to_stamp(int(stamp_ns))
                     truth.position[0] = float(phi[i])
                     truth.velocity[0] = float(rate[i])
                     self._truth_pub.publish(truth)
                     published[STATE_TOPIC] += 1
+                    progress.published(STATE_TOPIC, stamp_ns)
             except Exception:
                 # SIGINT/SIGTERM shut the context down while this burst was going out
                 if rclpy.ok():
                     raise
                 return
+        progress.flushed(now_ns)
 
     def _publish_run(self, complete: bool) -> None:
         cfg = self._run_config
@@ -274,6 +282,7 @@ class Gx1ImuNode(Node):
 
     def close(self) -> None:
         """Log the per-topic publication counts (read by the campaign's loss check)."""
+        self._progress.leave()
         print(PUBLISHED_TAG + json.dumps(self._published), flush=True)
 
 

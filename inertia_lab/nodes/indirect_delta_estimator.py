@@ -30,7 +30,9 @@ from inertia_lab.estimation.indirect_delta import IndirectDeltaEstimator
 from inertia_lab.params.vehicle import INDIRECT_DELTA_SPECS, indirect_delta_config_from
 from inertia_lab.ros.diagnostics import status
 from inertia_lab.ros.logging import log_outcome
+from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
+from inertia_lab.ros.progress import ProgressReporter
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.stamps import stamp_to_ns
@@ -39,6 +41,8 @@ __all__ = ['IndirectDeltaEstimatorNode', 'main']
 
 MAX_PENDING = 100_000       #: samples kept while waiting for /vehicle/mass or a partner topic
 LAG_S = 0.5                 #: lab time a sample waits for late transmission changes (s)
+#: The signals of Eq. 15, in slot order: F_t, R, dv/dt.
+SIGNALS = ('/vehicle/traction_force', '/vehicle/resistance', '/vehicle/accel')
 STALE_S = 10.0              #: lab time an incomplete sample holds the later ones back (s)
 
 
@@ -57,16 +61,17 @@ class IndirectDeltaEstimatorNode(Node):
                                                 STATUS)
         self._status_pub = self.create_publisher(DiagnosticStatus,
                                                  '/estimates/indirect_delta/status', LATCHED)
-        self.create_subscription(WrenchStamped, '/vehicle/traction_force',
+        self.create_subscription(WrenchStamped, SIGNALS[0],
                                  lambda m: self._on_signal(m, 0, m.wrench.force.x),
                                  SENSOR_STREAM)
-        self.create_subscription(WrenchStamped, '/vehicle/resistance',
+        self.create_subscription(WrenchStamped, SIGNALS[1],
                                  lambda m: self._on_signal(m, 1, m.wrench.force.x),
                                  SENSOR_STREAM)
-        self.create_subscription(AccelStamped, '/vehicle/accel',
+        self.create_subscription(AccelStamped, SIGNALS[2],
                                  lambda m: self._on_signal(m, 2, m.accel.linear.x),
                                  SENSOR_STREAM)
         self.create_subscription(Float64, '/vehicle/mass', self._on_mass, LATCHED)
+        self._progress = ProgressReporter(self, Role.CONSUMER, SIGNALS)
         self.create_subscription(DiagnosticArray, '/vehicle/transmission',
                                  self._on_transmission, STATUS)
         self._timeline: list[tuple[int, str, bool]] = []     # (stamp ns, gear, shifting)
@@ -126,6 +131,7 @@ class IndirectDeltaEstimatorNode(Node):
         if len(self._pending) > MAX_PENDING:
             self._pending.pop(min(self._pending))
         self._drain()
+        self._progress.received(SIGNALS[slot], ns)   # after its results: lab time goes on
 
     def _drain(self, flush: bool = False) -> None:
         if self.estimator is None:

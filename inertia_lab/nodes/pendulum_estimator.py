@@ -25,7 +25,9 @@ from inertia_lab.estimation.pendulum_session import (IMU_TOPIC, ITEM_TOPIC, Pend
 from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS
 from inertia_lab.ros.cdr import ImuCdrError, decode_imu_rate
 from inertia_lab.ros.diagnostics import diagnostic_array, status
+from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
+from inertia_lab.ros.progress import ProgressReporter
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.stamps import ns_to_stamp
@@ -54,6 +56,7 @@ class PendulumEstimatorNode(Node):
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
         self._table_pub.publish(diagnostic_array(self.get_clock().now().to_msg()))
         self.create_subscription(Imu, IMU_TOPIC, self._on_imu, SENSOR_STREAM, raw=True)
+        self._progress = ProgressReporter(self, Role.CONSUMER, (IMU_TOPIC,))
         self.create_subscription(String, ITEM_TOPIC, self._on_item, LATCHED)
         self.create_timer(float(params['diagnostics_period_s']), self._diagnostics)
 
@@ -65,10 +68,12 @@ class PendulumEstimatorNode(Node):
         except ImuCdrError:
             events = self._session.feed_imu(deserialize_message(raw, Imu))
         self._publish(events)
+        self._progress.received_raw(IMU_TOPIC, raw)   # after its results: lab time goes on
 
     def _on_item(self, msg: String) -> None:
         self._publish(self._session.feed_item(msg))
         self.get_logger().info(f'item on the platform: {msg.data}')
+        self._diagnostics()     # at once: an operator holding lab time waits for it
 
     def _publish(self, events: list[PendulumEvent]) -> None:
         for e in events:

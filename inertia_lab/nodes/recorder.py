@@ -56,7 +56,9 @@ from inertia_lab.bag.loss import LossTracker, header_checker  # noqa: E402
 from inertia_lab.bag.writer import BagWriter, default_typestore  # noqa: E402
 from inertia_lab.cli.argtypes import LabArgumentParser  # noqa: E402
 from inertia_lab.errors import BagError  # noqa: E402
+from inertia_lab.lockstep import Role  # noqa: E402
 from inertia_lab.ros import qos as lab_qos  # noqa: E402
+from inertia_lab.ros.progress import ProgressReporter  # noqa: E402
 from inertia_lab.ros.runner import make_executor, spin_turn  # noqa: E402
 from inertia_lab.ros.stamps import clock_reader  # noqa: E402
 from inertia_lab.topics import TOPICS  # noqa: E402
@@ -79,7 +81,7 @@ DISCOVERY_PERIOD_S = 0.5
 #: Depth of the subscriptions to discovered (non-lab) topics (messages).
 DISCOVERED_DEPTH = 50000  # as deep as the lab's sensor streams: a burst is not dropped
 #: Topics left out of the default selection (recorded with --all or --topics).
-_INFRA_TOPICS = frozenset({'/rosout', '/parameter_events'})
+_INFRA_TOPICS = frozenset({'/rosout', '/parameter_events', '/lab/progress'})
 #: Longest drain of already-received messages at shutdown (s).
 _DRAIN_S = 1.0
 #: Longest wait of one executor turn (s): bounds the reaction time to SIGINT/SIGTERM.
@@ -249,6 +251,8 @@ class _TopicRecord:
     errors: int = 0
     #: Keeps the header stamp of a written message (None: the type has no header).
     keep_stamp: Callable[[bytes], None] | None = None
+    #: Reports receipt for closed-loop lab time (sample streams only).
+    progress: Callable[[str, bytes], None] | None = None
 
 
 @dataclass
@@ -290,6 +294,10 @@ class Recorder:
         self._early: list[tuple[_TopicRecord, bytes]] = []
         #: Received vs written counts and header-stamp gaps, stored in custom_data at close.
         self.loss = LossTracker(header_checker(default_typestore()))
+        # lab time waits until the recorder holds every sample stream it records
+        streams = [t.name for t in TOPICS if t.qos == 'sensor' and selection.wants(t.name)]
+        self._progress = ProgressReporter(node, Role.CONSUMER, streams)
+        self._streams = frozenset(streams)
         for item in TOPICS:
             if selection.wants(item.name):
                 self._subscribe(item.name, item.type, _PROFILES[item.qos])
@@ -343,7 +351,9 @@ class Recorder:
         old = record.subscription if record is not None else None
         if record is None:
             record = _TopicRecord(name, msgtype, qos, None,
-                                  keep_stamp=self.loss.stamp_sink(name, msgtype))
+                                  keep_stamp=self.loss.stamp_sink(name, msgtype),
+                                  progress=self._progress.received_raw
+                                  if name in self._streams else None)
         callback: Callable[[bytes], None] = (
             lambda data, on=self._on_message, r=record: on(r, data))
         record.subscription = self.node.create_subscription(cls, name, callback, qos, raw=True)
@@ -394,6 +404,8 @@ class Recorder:
     def _on_message(self, record: _TopicRecord, data: bytes) -> None:
         # the hot path: one call per message received
         record.received += 1
+        if record.progress is not None:
+            record.progress(record.name, data)
         stamp = self._now_ns()
         if stamp == 0 and self._sim_time:
             # On use_sim_time before the first /clock the node's time is 0: a message logged
@@ -450,6 +462,7 @@ class Recorder:
         """Stop looking for new topics (at shutdown)."""
         self.closing = True
         self._timer.cancel()
+        self._progress.leave()
 
     def summary(self) -> str:
         """Per-topic counts, one line per topic."""

@@ -34,7 +34,9 @@ from inertia_lab.params.nodes import RIG_SPECS, drop_from, encoder_from, gear_lo
 from inertia_lab.physics.rig import DropTrajectory, RigPhase
 from inertia_lab.ros.cdr import encode_joint_states
 from inertia_lab.ros.diagnostics import diagnostic_array, status
+from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
+from inertia_lab.ros.progress import ProgressReporter
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.stream_services import add_stream_services
@@ -95,6 +97,7 @@ class RS38EncoderNode(Node):
         add_stream_services(self, self._published, {'/drive_wheel/joint_states': self._pub,
                                                     '/sim/rig/joint_states': self._truth_pub})
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._progress = ProgressReporter(self, Role.PRODUCER, tuple(self._published))
         self._phase_pub.publish(String(data=self._phase.value))
         # crashes (issue 9): a run the previous instance did not finish is lost, not faked
         self._state = StateFile(str(self._params['state_file']), 'rs38_encoder')
@@ -179,8 +182,10 @@ class RS38EncoderNode(Node):
         """Publish every sample due up to now (a faster-than-real-time clock jumps)."""
         if self._hold_until is not None and not self._subscribers_matched():
             return
-        ks = self._grid.due(self.get_clock().now().nanoseconds)
+        now_ns = self.get_clock().now().nanoseconds
+        ks = self._grid.due(now_ns)
         if ks.size == 0:
+            self._progress.flushed(now_ns)
             return
         stamps = self._encoder.sampling_instants_ns(ks * self._period_ns)
         angle, speed = self._true_state(stamps)
@@ -210,6 +215,9 @@ class RS38EncoderNode(Node):
         finally:
             # counted as sent, also when SIGINT/SIGTERM cut a burst short (the loss check)
             self._published['/drive_wheel/joint_states'] += sent
+            if sent:
+                self._progress.published('/drive_wheel/joint_states',
+                                         samples[sent - 1].stamp_ns)
         every = self._truth_every
         for i in np.nonzero(ks % every == 0)[0].tolist():
             truth.header.stamp.sec, truth.header.stamp.nanosec = divmod(int(stamps[i]),
@@ -218,7 +226,9 @@ class RS38EncoderNode(Node):
             truth.velocity[0] = float(speed[i])
             self._truth_pub.publish(truth)
             self._published['/sim/rig/joint_states'] += 1
+            self._progress.published('/sim/rig/joint_states', int(stamps[i]))
         self._advance_phase(int(stamps[-1]))
+        self._progress.flushed(now_ns)
 
     def _stop_ns(self) -> int:
         """Lab time (ns) of the current run's stop; -1 without a run."""
@@ -341,6 +351,7 @@ class RS38EncoderNode(Node):
 
     def close(self) -> None:
         """Log the per-topic publication counts (read by the campaign's loss check)."""
+        self._progress.leave()
         print(PUBLISHED_TAG + json.dumps(self._published), flush=True)
 
 

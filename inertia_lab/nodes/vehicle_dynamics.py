@@ -33,7 +33,6 @@ import math
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped, TwistStamped, WrenchStamped
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64, String
@@ -44,7 +43,9 @@ from inertia_lab.physics.vehicle import (RPM, VehicleSample, VehicleSimulator,
                                          check_throttle)
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG, diagnostic_array, status
 from inertia_lab.ros.logging import log_outcome
+from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
+from inertia_lab.ros.progress import ProgressReporter
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.stream_services import add_stream_services
@@ -54,7 +55,6 @@ __all__ = ['VehicleDynamicsNode', 'main']
 
 FRAME = 'base_link'
 HARDWARE_ID = 'tracked_vehicle'
-WALL_TICK_S = 0.05          #: wall-clock period of the publishing tick (s)
 SAMPLE_TOPICS = ('/vehicle/twist', '/vehicle/accel', '/vehicle/drivetrain',
                  '/vehicle/traction_force', '/vehicle/resistance')
 
@@ -107,10 +107,12 @@ class VehicleDynamicsNode(Node):
         self._mass_pub.publish(Float64(data=float(self.model.vehicle.mass_kg)))
         self.create_subscription(Float64, '/vehicle/throttle', self._on_throttle, STATUS)
         add_stream_services(self, self._published, self._pubs)
-        # Wall-clock (steady) timer: a lab-time timer at the sample rate would fire every
-        # 1/(rate x speed_factor) s of wall time and starve the throttle subscription; each tick
-        # publishes every sample due so far.
-        self.create_timer(WALL_TICK_S, self._flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._progress = ProgressReporter(self, Role.PRODUCER, SAMPLE_TOPICS)
+        # A lab-time timer at the sample rate: it fires once per /clock step (rcl skips the
+        # periods a jump passes), and each tick publishes every sample due so far. Lab time
+        # waits for the samples (closed loop), so a fast clock cannot starve the throttle
+        # subscription.
+        self.create_timer(self._period_ns * 1e-9, self._flush)
         self.create_timer(float(self._p['diagnostics_period_s']), self._diagnostics)
 
     def _on_throttle(self, msg: Float64) -> None:
@@ -136,9 +138,11 @@ class VehicleDynamicsNode(Node):
             if self._throttle > 0:
                 self._launch = (0.0, 0.0)
             self._publish_state(self._sim.sample(), now_ns)
+            self._progress.flushed(now_ns)
             return
         last_k = (now_ns - self._start_ns) // self._period_ns
         if last_k < self._next_k:
+            self._progress.flushed(now_ns)
             return
         ks = np.arange(self._next_k, last_k + 1, dtype=np.int64)
         self._next_k = int(last_k) + 1
@@ -150,6 +154,7 @@ class VehicleDynamicsNode(Node):
             self._publish_sample(self._start_ns + k * self._period_ns, s)
             self._publish_state(s, self._start_ns + k * self._period_ns)
             self._performance(s)
+        self._progress.flushed(now_ns)
 
     def _publish_sample(self, stamp_ns: int, s: VehicleSample) -> None:
         sec, nsec = divmod(stamp_ns, 1_000_000_000)
@@ -179,6 +184,7 @@ class VehicleDynamicsNode(Node):
         for name, msg in zip(SAMPLE_TOPICS, (tw, ac, js, ft, rs)):
             self._pubs[name].publish(msg)
             self._published[name] += 1
+            self._progress.published(name, stamp_ns)
 
     def _publish_state(self, s: VehicleSample, stamp_ns: int) -> None:
         changed = (s.gear, s.shifting, s.locked) != (self._gear, self._shifting, self._locked)
@@ -252,6 +258,7 @@ class VehicleDynamicsNode(Node):
 
     def close(self) -> None:
         """Log the per-topic publication counts (read by the campaign's loss check)."""
+        self._progress.leave()
         print(PUBLISHED_TAG + json.dumps(self._published), flush=True)
 
 

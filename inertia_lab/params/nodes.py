@@ -110,8 +110,18 @@ GEAR_SELECT_SPECS: tuple[ParamSpec, ...] = (
 )
 
 CLOCK_SPECS: tuple[ParamSpec, ...] = (
-    ParamSpec('speed_factor', 60.0, 'Lab time per wall time', '', low=0.0, low_open=True,
-              high=10_000.0),
+    ParamSpec('speed_factor', 60.0,
+              'Ceiling of lab time per wall time; 0 = as fast as the lab can go', '',
+              low=0.0, high=10_000.0),
+    ParamSpec('closed_loop', True,
+              'Advance /clock only as far as every simulator has published and every '
+              'consumer received (/lab/progress); false = open loop at speed_factor'),
+    ParamSpec('max_lead_s', 0.5,
+              'Closed loop: longest lab time /clock runs ahead of what the lab acknowledged',
+              's', low=0.0, low_open=True, high=60.0),
+    ParamSpec('silent_warn_s', 3.0,
+              'Wall time without a report after which a participant holding lab time is '
+              'reported as not responding', 's', low=0.0, low_open=True),
     ParamSpec('publish_rate_hz', 100.0, 'Wall-clock rate of /clock messages', 'Hz', low=1.0,
               high=10_000.0),
     ParamSpec('start_paused', False, 'Hold /clock until ~/start is called'),
