@@ -184,7 +184,9 @@ class Lockstep:
                 if not sent:
                     continue
                 if stamp is None:
-                    candidates.append(Holder(name, topic, p.joined_ns))
+                    # nothing received yet (what went out before it matched cannot come):
+                    # it holds lab time where it joined or, later, where it last reported
+                    candidates.append(Holder(name, topic, max(p.joined_ns, r.progress_ns)))
                 elif stamp < max(sent):
                     candidates.append(Holder(name, topic, stamp))
         acked = min(candidates, key=lambda h: h.at_ns) if candidates else None

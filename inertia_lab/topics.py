@@ -35,7 +35,13 @@ class Service:
 
 TOPICS: tuple[Topic, ...] = (
     Topic('/clock', 'rosgraph_msgs/msg/Clock', 'clock', 'lab_clock',
-          'Lab time, advancing at speed_factor x wall time; every node runs on use_sim_time.'),
+          'Lab time, at most max_lead_s past what /lab/progress acknowledges and at most '
+          'speed_factor x wall time; every node runs on use_sim_time.'),
+    Topic('/lab/progress', 'diagnostic_msgs/msg/DiagnosticStatus', 'status',
+          '(simulators, consumers, the operator)',
+          'Closed-loop lab time: name = node, hardware_id = producer | consumer | hold; '
+          'progress_ns, hold_ns and per sample topic the stamp (ns) of the last message '
+          'published or received. Not recorded.'),
     Topic('/transmission/gear', 'std_msgs/msg/String', 'latched', 'gear_select',
           "Engaged gear label: 'N', 'I', 'II', 'III' or 'IV'."),
     Topic('/transmission/shift_in_progress', 'std_msgs/msg/Bool', 'latched', 'gear_select',

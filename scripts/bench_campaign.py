@@ -1,57 +1,102 @@
 #!/usr/bin/env python3
-"""Benchmark of the campaign: lab time, wall time, their ratio, and messages published vs
-recorded per stream topic (targets: >= 20x real time for the gravitational session, the full
-default campaign under 120 s of wall time, zero lost).
+"""Benchmark of the campaign: wall time (min / median / max over repeats), lab time / wall
+time, and messages published / recorded / lost per stream topic (targets: the default
+campaign median <= 90 s of wall time, zero lost, also pinned to one core and beside a CPU hog).
 
-    .venv/bin/python scripts/bench_campaign.py                 # gravitational session
-    .venv/bin/python scripts/bench_campaign.py --full          # the full default campaign
-    .venv/bin/python scripts/bench_campaign.py --speed 20 30 40
+    .venv/bin/python scripts/bench_campaign.py                  # gravitational session
+    .venv/bin/python scripts/bench_campaign.py --full --repeat 5   # README command 1's job
+    .venv/bin/python scripts/bench_campaign.py --full --cpus 0     # pinned to one core
+    .venv/bin/python scripts/bench_campaign.py --full --hog        # one core taken by a hog
+    .venv/bin/python scripts/bench_campaign.py --speed 60 max       # ceiling 60x beside max
 
-Each case runs into a fresh bag under a temporary directory, one after the other in one run.
+Each case runs ``inertia-lab campaign`` (the same command as README command 1) into a fresh
+bag under a temporary directory, one after the other in one run.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import re
+import statistics
+import subprocess
+import sys
 import tempfile
+import time
 from pathlib import Path
 
 from inertia_lab.bag.reader import read_info
-from inertia_lab.cli.campaign import run_campaign
 from inertia_lab.cli.summary import published_counts
 
 ROOT = Path(__file__).resolve().parents[1]
 STREAMS = ('/drive_wheel/joint_states', '/sim/rig/joint_states',
-           '/transmission/control_pressure', '/pendulum/imu/data', '/sim/pendulum/state')
+           '/transmission/control_pressure', '/pendulum/imu/data', '/sim/pendulum/state',
+           '/vehicle/twist')
+_LAB = re.compile(r'lab time ([\d.]+) s, wall time ([\d.]+) s')
+
+
+def _run(out: Path, speed: str | None, full: bool,
+         cpus: str | None) -> tuple[float, float, float, bool]:
+    cmd = [sys.executable, '-m', 'inertia_lab.cli.main', 'campaign', '-o', str(out), '--quiet']
+    if speed is not None:
+        cmd += ['--speed', speed]
+    if not full:
+        cmd += ['--pendulum-items', '--no-starting-run']
+    if cpus is not None:
+        cmd = ['taskset', '-c', cpus, *cmd]
+    wall0 = time.monotonic()
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    wall = time.monotonic() - wall0
+    m = _LAB.search(proc.stdout)
+    lab, campaign_wall = (float(m.group(1)), float(m.group(2))) if m else (0.0, 0.0)
+    if proc.returncode != 0:
+        print(proc.stdout[-2000:], proc.stderr[-2000:], sep='\n', flush=True)
+    return wall, lab, campaign_wall, proc.returncode == 0
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--speed', type=float, nargs='+', default=[None],
-                        help='gravitational speed factors to try (default: the config)')
+    parser.add_argument('--speed', nargs='+', default=[None],
+                        help="speed ceilings to try, numbers or 'max' (default: the config)")
     parser.add_argument('--full', action='store_true',
-                        help='the full default campaign (gravitational + pendulum + delta)')
+                        help='the full default campaign (gravitational, pendulum, delta, start)')
+    parser.add_argument('--repeat', type=int, default=1, help='runs per case')
+    parser.add_argument('--cpus', default=None, help='taskset CPU list, e.g. 0')
+    parser.add_argument('--hog', action='store_true',
+                        help='a process spinning on one core for the whole benchmark')
     args = parser.parse_args()
-    with tempfile.TemporaryDirectory() as tmp:
-        for speed in args.speed:
-            out = Path(tmp) / f'bench_{speed}'
-            result = run_campaign(argparse.Namespace(
-                params_file=ROOT / 'config' / 'lab.yaml', output=out, speed=speed,
-                real_time=False, gears=None, drops=None, classical_drops=None,
-                pendulum_items=None if args.full else [], pendulum_samples=None,
-                starting_run=None if args.full else False, quiet=True))
-            published = published_counts(out.parent / f'{out.name}_logs')
-            recorded = read_info(out).counts
-            shown = 'config' if speed is None else f'{speed:g}'
-            print(f'speed {shown}: {len(result.runs)} drops, lab {result.lab_s:.1f} s, '
-                  f'wall {result.wall_s:.1f} s, lab/wall {result.lab_s / result.wall_s:.1f}',
-                  flush=True)
-            for topic in STREAMS:
-                if topic in published:
-                    pub, rec = published[topic], recorded.get(topic, 0)
-                    print(f'    {topic:<34} published {pub:>8}  recorded {rec:>8}  '
-                          f'lost {pub - rec}', flush=True)
+    hog = subprocess.Popen([sys.executable, '-c', 'while True: pass']) if args.hog else None
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            for speed in args.speed:
+                walls, ratios = [], []
+                for k in range(args.repeat):
+                    out = Path(tmp) / f'bench_{speed}_{k}'
+                    wall, lab, cwall, ok = _run(out, speed, args.full, args.cpus)
+                    walls.append(wall)
+                    ratios.append(lab / cwall if cwall else float('nan'))
+                    print(f'speed {speed or "config"} run {k + 1}: '
+                          f'{"passed" if ok else "FAILED"}, command {wall:.1f} s wall, '
+                          f'campaign lab {lab:.1f} s in {cwall:.1f} s wall '
+                          f'(lab/wall {ratios[-1]:.1f})', flush=True)
+                    published = published_counts(out.parent / f'{out.name}_logs')
+                    recorded = read_info(out).counts if (out / 'metadata.yaml').exists() \
+                        else {}
+                    for topic in STREAMS:
+                        if topic in published:
+                            pub, rec = published[topic], recorded.get(topic, 0)
+                            print(f'    {topic:<34} published {pub:>8}  recorded {rec:>8}  '
+                                  f'lost {pub - rec}', flush=True)
+                print(f'speed {speed or "config"}: command wall min {min(walls):.1f} / median '
+                      f'{statistics.median(walls):.1f} / max {max(walls):.1f} s; lab/wall '
+                      f'median {statistics.median(ratios):.1f}'
+                      + (f'; cpus {args.cpus}' if args.cpus else '')
+                      + ('; beside a CPU hog' if hog else ''), flush=True)
+    finally:
+        if hog is not None:
+            hog.kill()
 
 
 if __name__ == '__main__':
+    os.environ.setdefault('PYTHONUNBUFFERED', '1')
     main()

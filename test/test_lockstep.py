@@ -65,6 +65,13 @@ def test_a_consumer_that_has_received_nothing_holds_where_it_joined() -> None:
     assert lock.limit().acked_ns == 10 * S
 
 
+def test_a_consumer_that_has_received_nothing_yet_lets_lab_time_move_as_it_reports() -> None:
+    lock = Lockstep()
+    lock.update(_producer(12.0, 11.99), 0, 0.0)
+    lock.update(Report('recorder', Role.CONSUMER, '2', 11 * S, {ENC: None}), 0, 0.0)
+    assert lock.limit().acked_ns == 11 * S
+
+
 def test_a_stream_nobody_publishes_holds_nothing() -> None:
     lock = Lockstep()
     lock.update(_producer(10.0, None), 0, 0.0)

@@ -212,10 +212,13 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
                     ['-o', str(bag), '--exclude-regex', '^/clock$', *ros])
         if sim_time:
             # whole seconds: the operator's instants fall on every sample grid the same way
+            start = float(load_node_parameters(params_file, 'lab_clock').get(
+                'start_time_s', -1.0))
+            start = float(int(time.time())) if start < 0 else start
             group.start('lab_clock', 'inertia_lab.nodes.lab_clock',
                         ['--ros-args', '--params-file', str(params_file),
                          '-p', 'start_paused:=true', '-p', f'speed_factor:={speed!r}',
-                         '-p', f'start_time_s:={float(int(time.time()))!r}'])
+                         '-p', f'start_time_s:={start!r}'])
             operator.hold_lab_time()
         group.start('gravitational_estimator', 'inertia_lab.nodes.gravitational_estimator',
                     ros)
@@ -257,9 +260,15 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
     finally:
         result.wall_s = time.monotonic() - wall0
         with deferred():                # a second Ctrl-C must not leave nodes or the bag open
+            liveness = operator.liveness
+            if isinstance(liveness, GroupLiveness):   # from here on, only the node waited on
+                liveness.watch = {'recorder', 'lab_clock'}
             _hold_lab_time(operator, group, sim_time)
             for node in SIMULATORS:
-                if _alive(group, node) and _alive(group, 'recorder'):
+                if _alive(group, node) and group.processes[node].state() != 'T' and \
+                        _alive(group, 'recorder'):
+                    if isinstance(liveness, GroupLiveness):
+                        liveness.watch = {'recorder', node}
                     operator.wait_recorded(node, RECORDED_TIMEOUT_S)
             # simulators, then the estimators (which still take what was sent last), then
             # the clock; the recorder last of all
@@ -675,12 +684,16 @@ class GroupLiveness:
         self._group = group
         self._operator = operator
         self._stopped: dict[str, float] = {}
+        #: Only these nodes are watched (None: every node the campaign started).
+        self.watch: set[str] | None = None
 
     def check(self) -> None:
-        _check(self._group)
+        if self.watch is None:
+            _check(self._group)
         now = time.monotonic()
         for name, process in self._group.processes.items():
-            if name in self._group.stopped or not process.alive():
+            if name in self._group.stopped or not process.alive() or \
+                    (self.watch is not None and name not in self.watch):
                 continue
             if process.state() != 'T':
                 self._stopped.pop(name, None)

@@ -93,6 +93,7 @@ class ProcessGroup:
             for process in left:
                 try:
                     os.kill(process.popen.pid, sig)
+                    os.kill(process.popen.pid, signal.SIGCONT)   # a stopped node handles it
                 except ProcessLookupError:
                     pass
             deadline = time.monotonic() + wait

@@ -25,9 +25,9 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from inertia_lab.lockstep import Lockstep, Report, Role, parse_report, report_values
+from inertia_lab.ros.qos import STATUS
 
 __all__ = ['HEARTBEAT_S', 'PROGRESS', 'PROGRESS_TOPIC', 'ProgressReporter', 'forget_gone',
            'header_stamp_ns', 'report_from_msg', 'report_to_msg']
@@ -35,10 +35,8 @@ __all__ = ['HEARTBEAT_S', 'PROGRESS', 'PROGRESS_TOPIC', 'ProgressReporter', 'for
 PROGRESS_TOPIC = '/lab/progress'
 #: Wall seconds between two reports of a participant that has nothing new to say.
 HEARTBEAT_S = 0.5
-#: Reliable and volatile: a report is stale as soon as the next one is out.
-PROGRESS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
+#: Reliable and volatile (a report is stale as soon as the next one is out): the status profile.
+PROGRESS = STATUS
 _STAMP = struct.Struct('<iI')
 
 

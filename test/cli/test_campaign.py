@@ -19,7 +19,8 @@ from inertia_lab.cli.campaign import CampaignResult, run_campaign
 from inertia_lab.cli.summary import published_counts
 
 ROOT = Path(__file__).resolve().parents[2]
-SPEED = 20.0
+#: None: the default config's speed (a ceiling: lab time waits for the lab), as a user runs it.
+SPEED = None
 #: The platform and every catalog part (one sample each): enough for I_pr and I_EP, so δ.
 PENDULUM_ITEMS = ['platform', 'tensioning_wheel', 'road_wheel', 'support_roller', 'flywheel',
                   'torque_converter_turbine', 'gearbox_input_gear']

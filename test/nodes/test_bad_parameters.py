@@ -30,7 +30,7 @@ CASES = [
     ('gear_select', ['-p', 'initial_gear:=V'], "'initial_gear'", 'one of N, I, II, III, IV'),
     ('gear_select', ['-p', 'publish_rate_hz:=-2.0'], "'publish_rate_hz'", '(0, 10000]'),
     ('gear_select', ['-p', 'rise_time_constant_s:=0.0'], "'rise_time_constant_s'", '(0, inf)'),
-    ('lab_clock', ['-p', 'speed_factor:=0.0'], "'speed_factor'", '(0, 10000]'),
+    ('lab_clock', ['-p', 'speed_factor:=-1.0'], "'speed_factor'", '[0, 10000]'),
     ('lab_clock', ['-p', 'publish_rate_hz:=0.0'], "'publish_rate_hz'", '[1, 10000]'),
 ]
 
