@@ -180,9 +180,10 @@ class RS38EncoderNode(Node):
 
     def _flush(self) -> None:
         """Publish every sample due up to now (a faster-than-real-time clock jumps)."""
-        if self._hold_until is not None and not self._subscribers_matched():
-            return
         now_ns = self.get_clock().now().nanoseconds
+        if self._hold_until is not None and not self._subscribers_matched():
+            self._progress.flushed(now_ns)      # nothing is due before it samples again
+            return
         ks = self._grid.due(now_ns)
         if ks.size == 0:
             self._progress.flushed(now_ns)

@@ -74,7 +74,7 @@ def test_an_encoder_count_jump_is_in_diagnostics_and_the_run_is_invalid(group) -
                     and op.diagnostic('gravitational_estimator', 'mass_kg') == '600.0')
         ok, message = op.call_trigger('/rs38_encoder/release')
         assert ok, message
-        estimate = op.wait_estimate(1, wall_timeout_s=60.0)
+        estimate = op.wait_estimate(1, lab_timeout_s=60.0)
         op.wait_for('the fault in /diagnostics', lambda: diag.first('fault_count_jump', 1))
         op.wait_for('the rig reporting its injection',
                     lambda: rig.first('injected_count_jump', 1))
