@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ['SERVICES', 'SIMULATORS', 'TOPICS', 'Service', 'Topic', 'topic']
+__all__ = ['PROGRESS_REPORTERS', 'SERVICES', 'SIMULATORS', 'TOPICS', 'Service', 'Topic', 'topic']
 
 
 @dataclass(frozen=True)
@@ -193,6 +193,11 @@ TOPICS: tuple[Topic, ...] = (
 #: The nodes that publish sample streams (each offers ~/published_counts and
 #: ~/matched_subscriptions).
 SIMULATORS = ('gear_select', 'rs38_encoder', 'gx1_imu', 'vehicle_dynamics')
+
+#: The nodes that take part in closed-loop lab time (report on /lab/progress): the simulators
+#: and every consumer that must not lose data.
+PROGRESS_REPORTERS = (*SIMULATORS, 'recorder', 'gravitational_estimator', 'pendulum_estimator',
+                      'indirect_delta_estimator')
 
 SERVICES: tuple[Service, ...] = (
     *(Service(f'/gear_select/engage_{gear}', 'std_srvs/srv/Trigger', 'gear_select',

@@ -30,7 +30,7 @@ from inertia_lab.params import load_node_parameters, resolve
 from inertia_lab.params.yamlfile import dump_parameters, safe_load
 from inertia_lab.params.nodes import CAMPAIGN_SPECS, CLOCK_SPECS
 from inertia_lab.ros.env import ros_environment
-from inertia_lab.topics import SIMULATORS, TOPICS
+from inertia_lab.topics import PROGRESS_REPORTERS, SIMULATORS, TOPICS
 
 __all__ = ['CampaignResult', 'add_arguments', 'run_campaign']
 
@@ -762,6 +762,10 @@ def _wait_ready(operator: Any, group: Any, sim_time: bool) -> None:
         operator.wait_for('vehicle_dynamics to follow /clock',
                           lambda: not operator.unsubscribed('vehicle_dynamics', ['/clock']))
     operator.wait_writers_matched(alive, WRITER_MATCH_TIMEOUT_S)
+    # lab time waits for every node that takes part from its first instant on
+    reporters = alive & set(PROGRESS_REPORTERS)
+    operator.wait_for('every node to report its progress',
+                      lambda: reporters <= operator.reporting())
     time.sleep(MATCH_SETTLE_S)
     if sim_time:
         ok, message = operator.call_trigger('/lab_clock/start')

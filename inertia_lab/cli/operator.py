@@ -270,6 +270,10 @@ class LabOperator(Node):
         """Monotonic wall time (s) of ``node``'s last progress report that moved on."""
         return self._progressed.get(node, (default, None))[0]
 
+    def reporting(self) -> set[str]:
+        """The nodes whose progress reports the operator has (lab time waits for them)."""
+        return set(self._lockstep.nodes())
+
     def received_stream(self, node: str, topic: str) -> bool:
         """True once consumer ``node`` reports a message received on ``topic``."""
         report = self._lockstep.nodes().get(node)
@@ -313,16 +317,18 @@ class LabOperator(Node):
         ``lab_timeout_s`` of lab time, or when a node dies, stops or holds lab time silent.
 
         Holding lab time, the operator moves it on one quantum at a time and looks at the
-        predicate each time the lab is at a quantum's end (every sample up to it published
-        and received), with the clock already free to the next quantum; when the predicate
-        holds it returns with lab time held at that next quantum's end: the instant depends
-        on the lab alone."""
+        predicate each time the lab is held at a quantum's end (every sample up to it
+        published and received, nothing later yet); it returns with lab time held there: the
+        instant depends on the lab alone, not on how fast the messages came."""
         if self.cursor_ns is None:
             end = self.now_s() + lab_timeout_s
             self._wait(what, lambda: predicate() or self.now_s() >= end, lab=True)
             if not predicate():
                 raise LabTimeoutError(f'{what}: not within {lab_timeout_s:g} s of lab time')
             return
+        # first the lab at the cursor itself: every sample up to it published and received,
+        # so that what the predicate sees does not depend on how fast the messages came
+        self._wait(what, lambda c=self.cursor_ns: self._at(c), lab=True)
         if predicate():
             return
         q, t = self.quantum_ns, self.cursor_ns
@@ -330,13 +336,10 @@ class LabOperator(Node):
         while True:
             if t >= end:
                 raise LabTimeoutError(f'{what}: not within {lab_timeout_s:g} s of lab time')
-            self.hold(t + 2 * q)
-            self._wait(what, lambda n=t + q: self._at(n), lab=True)
             t += q
-            self.cursor_ns = t
+            self._advance(t, what)     # held there: nothing later can reach the predicate
             if predicate():
-                break
-        self._advance(t + q, what)
+                return
 
     def sleep_lab(self, seconds: float) -> None:
         """Wait ``seconds`` of lab time (from the cursor, when the operator holds it)."""

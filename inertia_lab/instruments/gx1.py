@@ -84,34 +84,35 @@ class Gx1Config:
 
 
 def bias_step(bias: float, n: int, config: Gx1Config,
-              rng: np.random.Generator) -> tuple[NDArray[np.float64], float]:
+              rng: np.random.Generator | None = None,
+              w: NDArray[np.float64] | None = None) -> tuple[NDArray[np.float64], float]:
     """Advance the bias-instability state by ``n`` samples (pure apart from ``rng``).
 
     Returns (bias at each of the n samples (rad/s), new state). Gauss-Markov:
     b_{k+1} = a b_k + sigma sqrt(1 - a^2) w_k, a = exp(-dt/tau). Random walk:
-    b_{k+1} = b_k + sigma sqrt(dt) w_k.
+    b_{k+1} = b_k + sigma sqrt(dt) w_k. ``w``: the n standard normal draws (default: drawn
+    from ``rng``). The recursion runs sample by sample, so that the same draws give the same
+    bits however the samples are split into batches.
     """
     if n <= 0 or config.bias_model == 'none':
         return np.full(max(n, 0), bias if config.bias_model != 'none' else 0.0), bias
     dt = 1.0 / config.rate_hz
     sigma = config.bias_instability_deg_s * _DEG
-    w = rng.standard_normal(n)
+    if w is None:
+        if rng is None:
+            raise ValueError('`rng` or `w` must be given')
+        w = rng.standard_normal(n)
     if config.bias_model == 'random_walk':
-        out = bias + np.cumsum(sigma * math.sqrt(dt) * w)
+        a, gain = 1.0, sigma * math.sqrt(dt)
     else:
         a = math.exp(-dt / config.bias_tau_s)
-        drive = sigma * math.sqrt(1.0 - a * a) * w
-        powers = a ** np.arange(1, n + 1)
-        # b_k = a^k b_0 + sum_{j<=k} a^(k-j) drive_j, via a scaled cumulative sum (n is a chunk)
-        if a ** n > 1e-200:
-            out = powers * (bias + np.cumsum(drive / powers))
-        else:  # pragma: no cover - absurdly long chunk
-            out = np.empty(n)
-            b = bias
-            for k in range(n):
-                b = a * b + drive[k]
-                out[k] = b
-    return out, float(out[-1])
+        gain = sigma * math.sqrt(1.0 - a * a)
+    out = np.empty(n)
+    b = bias
+    for k, wk in enumerate(w.tolist()):
+        b = a * b + gain * wk
+        out[k] = b
+    return out, b
 
 
 def euler_to_quaternion(roll: ArrayLike, pitch: ArrayLike,
@@ -176,19 +177,21 @@ class Gx1Model:
         n = rate.size
         if yaw.size != n or a_up.size != n:
             raise ConfigError('yaw_rad, yaw_rate_rad_s and accel_up_m_s2 must have one length')
-        drift, self.bias_state = bias_step(self.bias_state, n, c, rng)
+        # one row of draws per sample, in sample order: the same samples get the same noise
+        # however a faster-than-real-time clock splits them into batches
+        z = rng.standard_normal((n, 10))
+        drift, self.bias_state = bias_step(self.bias_state, n, c, w=z[:, 0])
         bias = c.gyro_bias_deg_s * _DEG + drift
         sg = c.gyro_sigma_rad_s
         lsb_g = c.gyro_lsb_deg_s * _DEG
-        gyro = sg * rng.standard_normal((n, 3))
+        gyro = sg * z[:, 1:4]
         gyro[:, 2] += rate + bias
         gyro = _quantise(gyro, lsb_g)
-        accel = c.accel_noise_m_s2 * rng.standard_normal((n, 3))
+        accel = c.accel_noise_m_s2 * z[:, 4:7]
         accel[:, 2] += c.gravity_m_s2 + a_up
         accel = _quantise(accel, c.accel_lsb_m_s2)
         tilt, ys = c.tilt_noise_deg * _DEG, c.yaw_noise_deg * _DEG
-        quat = euler_to_quaternion(tilt * rng.standard_normal(n), tilt * rng.standard_normal(n),
-                                   yaw + ys * rng.standard_normal(n))
+        quat = euler_to_quaternion(tilt * z[:, 7], tilt * z[:, 8], yaw + ys * z[:, 9])
         gv, av = c.gyro_variance, c.accel_variance
         return Gx1Batch(gyro, accel, quat, _diag9(gv, gv, gv), _diag9(av, av, av),
                         _diag9(tilt ** 2, tilt ** 2, ys ** 2), bias)

@@ -65,9 +65,10 @@ def twice(tmp_path_factory: pytest.TempPathFactory) -> tuple[CampaignResult, Cam
     return first, second
 
 
-def _estimates(bag: Path) -> list[tuple[str, object]]:
-    """Every estimate the live estimators published, in order: topic and content."""
-    out: list[tuple[str, object]] = []
+def _estimates(bag: Path) -> dict[str, list[object]]:
+    """Every estimate the live estimators published, per topic in the order published (the
+    bag interleaves topics by receive time, which is the machine's, not the lab's)."""
+    out: dict[str, list[object]] = {}
     for msg in read_messages(bag):
         if not msg.topic.startswith('/estimates/'):
             continue
@@ -78,25 +79,25 @@ def _estimates(bag: Path) -> list[tuple[str, object]]:
             content = [(kv.key, kv.value) for kv in m.values]
         else:
             content = repr(m.data)
-        out.append((msg.topic, content))
+        out.setdefault(msg.topic, []).append(content)
     return out
 
 
 def test_the_same_campaign_twice_publishes_the_same_estimates_bit_for_bit(
         twice: tuple[CampaignResult, CampaignResult]) -> None:
     first, second = (_estimates(r.bag) for r in twice)
-    topics = {topic for topic, _ in first}
     # every kind of result is there: I_echiv per run, the joint fit, the pendulum, δ
     assert {'/estimates/gravitational/run', '/estimates/gravitational/joint_fit',
             '/estimates/pendulum/sample', '/estimates/pendulum/series',
-            '/estimates/delta/gears'} <= topics
-    assert [e for e in first if e[0] != '/estimates/gravitational/epsilon'] == \
-        [e for e in second if e[0] != '/estimates/gravitational/epsilon']
-    assert [e for e in first if e[0] == '/estimates/gravitational/epsilon'] == \
-        [e for e in second if e[0] == '/estimates/gravitational/epsilon']
-    deltas = [dict(st) for topic, c in first if topic == '/estimates/delta/gears'
+            '/estimates/delta/gears'} <= set(first)
+    assert sorted(first) == sorted(second)
+    for topic, values in first.items():
+        assert values == second[topic], topic
+    deltas = [dict(st) for c in first['/estimates/delta/gears']
               for st in c]                                        # type: ignore[union-attr]
     assert any(d.get('gear') == 'IV' and d.get('delta') for d in deltas)
+    runs = [dict(c) for c in first['/estimates/gravitational/run']]  # type: ignore[arg-type]
+    assert [r['valid'] for r in runs] == ['true', 'true']
 
 
 def test_a_campaign_as_fast_as_the_lab_goes_beside_a_cpu_hog_loses_nothing(

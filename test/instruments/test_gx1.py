@@ -98,3 +98,15 @@ def test_invalid_sensor_config_raises_config_error(kwargs: dict, name: str) -> N
 def test_mismatched_input_lengths_are_rejected() -> None:
     with pytest.raises(ConfigError):
         Gx1Model(Gx1Config(), np.random.default_rng(0)).sample(np.zeros(3), np.zeros(4))
+
+
+def test_the_same_samples_get_the_same_noise_however_they_are_batched() -> None:
+    rate = np.sin(np.linspace(0.0, 20.0, 300))
+    yaw = np.cos(np.linspace(0.0, 20.0, 300))
+    whole = Gx1Model(Gx1Config(), np.random.default_rng(3)).sample(yaw, rate)
+    split = Gx1Model(Gx1Config(), np.random.default_rng(3))
+    parts = [split.sample(yaw[a:b], rate[a:b]) for a, b in ((0, 1), (1, 57), (57, 300))]
+    assert np.array_equal(np.concatenate([p.gyro_rad_s for p in parts]), whole.gyro_rad_s)
+    assert np.array_equal(np.concatenate([p.accel_m_s2 for p in parts]), whole.accel_m_s2)
+    assert np.array_equal(np.concatenate([p.orientation_xyzw for p in parts]),
+                          whole.orientation_xyzw)
