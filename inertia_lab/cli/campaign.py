@@ -47,6 +47,8 @@ RECORDED_TIMEOUT_S = 15.0
 MATCH_SETTLE_S = 0.3
 #: Longest wait (s) for the simulators' writers to match the campaign's subscriptions.
 WRITER_MATCH_TIMEOUT_S = 10.0
+#: Lab seconds between two looks for a swing's sample (a sample takes n periods, ~66 s).
+SWING_QUANTUM_S = 2.0
 #: Wall seconds after which a wait for a state that a live node never shows fails anyway.
 WALL_BACKSTOP_S = 120.0
 
@@ -171,7 +173,7 @@ def _run(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim_t
     # SIGTERM as SIGINT: either ends the campaign through _drive's clean-up (the bag closed)
     with interruptible():
         try:
-            with operator_session(sim_time) as operator:
+            with operator_session(sim_time, WALL_BACKSTOP_S) as operator:
                 operator.liveness = GroupLiveness(group, operator)
                 _drive(plan, effective, bag, speed, sim_time, say, group, ros, operator,
                        result)
@@ -336,7 +338,7 @@ def _pendulum(plan: dict[str, Any], speed: float, say: Any, group: Any,
             try:
                 operator.wait_lab(f'a valid sample of swing {swings} of {item}',
                                   lambda b=before: _valid_since(operator, b) is not None,
-                                  lab_timeout_s=600.0)
+                                  lab_timeout_s=600.0, quantum_s=SWING_QUANTUM_S)
             except LabTimeoutError:
                 pass
             operator.call_trigger('/gx1_imu/stop')

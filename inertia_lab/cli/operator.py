@@ -312,14 +312,16 @@ class LabOperator(Node):
         node is alive)."""
         self._wait(what, predicate, wall_timeout_s=wall_timeout_s or self.wall_timeout_s)
 
-    def wait_lab(self, what: str, predicate: Callable[[], bool], lab_timeout_s: float) -> None:
+    def wait_lab(self, what: str, predicate: Callable[[], bool], lab_timeout_s: float,
+                 quantum_s: float | None = None) -> None:
         """Block until ``predicate()`` holds, letting lab time run; raise OperatorError after
         ``lab_timeout_s`` of lab time, or when a node dies, stops or holds lab time silent.
 
         Holding lab time, the operator moves it on one quantum at a time and looks at the
         predicate each time the lab is held at a quantum's end (every sample up to it
         published and received, nothing later yet); it returns with lab time held there: the
-        instant depends on the lab alone, not on how fast the messages came."""
+        instant depends on the lab alone, not on how fast the messages came. ``quantum_s``
+        (a multiple of :data:`QUANTUM_S`): larger steps for a wait that is long anyway."""
         if self.cursor_ns is None:
             end = self.now_s() + lab_timeout_s
             self._wait(what, lambda: predicate() or self.now_s() >= end, lab=True)
@@ -331,7 +333,9 @@ class LabOperator(Node):
         self._wait(what, lambda c=self.cursor_ns: self._at(c), lab=True)
         if predicate():
             return
-        q, t = self.quantum_ns, self.cursor_ns
+        q = self.quantum_ns if quantum_s is None else \
+            max(1, round(quantum_s / QUANTUM_S)) * self.quantum_ns
+        t = self.cursor_ns
         end = t + round(lab_timeout_s * 1e9)
         while True:
             if t >= end:
@@ -473,6 +477,13 @@ class LabOperator(Node):
         run_id = int(message.split()[1].rstrip(':'))
         if run_id <= before:
             raise OperatorError(f'release answered for run {run_id}, not a new one')
+        # the rig states the run's stop instant at release: let lab time run there at once
+        self.wait_for(f'run {run_id} to start', lambda: run_id in self.runs)
+        stop_ns = self.runs[run_id].get('stop_ns', '')
+        if self.cursor_ns is not None and stop_ns.isdigit() and int(stop_ns) > self.cursor_ns:
+            q = self.quantum_ns
+            self._advance(min(-(-int(stop_ns) // q) * q,
+                              self.cursor_ns + round(timeout_lab_s * 1e9)), f'run {run_id}')
         self.wait_lab(f'run {run_id} to stop',
                       lambda: self.runs.get(run_id, {}).get('complete') == 'True',
                       timeout_lab_s)

@@ -37,7 +37,7 @@ from inertia_lab.params.spec import GEARS
 from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
-from inertia_lab.ros.progress import ProgressReporter
+from inertia_lab.ros.progress import ProgressReporter, flush_on_clock
 from inertia_lab.ros.qos import LATCHED, LATEST_ONLY, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.stamps import ns_to_stamp
@@ -85,6 +85,7 @@ class GearSelectNode(Node):
                                 lambda req, res, g=gear: self._on_engage(g, res))
         self._publish_state(self._selector.update(self._now_s()))
         self.create_timer(self._period_ns * 1e-9, self._tick)
+        flush_on_clock(self, self._tick)
         self.create_timer(1.0, self._diagnostics)
 
     def _now_s(self) -> float:

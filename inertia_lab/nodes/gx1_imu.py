@@ -42,7 +42,7 @@ from inertia_lab.ros.cdr import encode_imus
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG, diagnostic_array, status
 from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
-from inertia_lab.ros.progress import ProgressReporter
+from inertia_lab.ros.progress import ProgressReporter, flush_on_clock
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.stream_services import add_stream_services
@@ -112,6 +112,7 @@ class Gx1ImuNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._progress = ProgressReporter(self, Role.PRODUCER, tuple(self._published))
         self.create_timer(self._period_ns * 1e-9, self._flush)
+        flush_on_clock(self, self._flush)
         self.create_timer(float(self._params['diagnostics_period_s']), self._diagnostics)
         self.get_logger().info(f'{self._part} on the platform (catalog {self._catalog_path})')
 

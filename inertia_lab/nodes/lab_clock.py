@@ -105,7 +105,7 @@ class LabClockNode(Node):
         wall = time.monotonic_ns()
         if self._running and self._speed > 0:
             # a ceiling, not a schedule: time lost while the lab was slow is not made up
-            slack = max(self._lead_ns, round(2 * self._speed * self._tick_s * 1e9))
+            slack = round(2 * self._speed * self._tick_s * 1e9)     # two ticks, no burst
             self._ceiling_ns = min(self._ceiling_ns + round((wall - self._last_wall)
                                                             * self._speed),
                                    self._lab_ns + slack)

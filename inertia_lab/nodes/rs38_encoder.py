@@ -36,7 +36,7 @@ from inertia_lab.ros.cdr import encode_joint_states
 from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
-from inertia_lab.ros.progress import ProgressReporter
+from inertia_lab.ros.progress import ProgressReporter, flush_on_clock
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.stream_services import add_stream_services
@@ -106,6 +106,7 @@ class RS38EncoderNode(Node):
         self._hold_until: float | None = None     # restarted: wall deadline of the hold
         self._resume(self._state.load())                             # ConfigError: exit 2
         self.create_timer(self._period_ns * 1e-9, self._tick)
+        flush_on_clock(self, self._tick)
         self.create_timer(float(self._params['diagnostics_period_s']), self._diagnostics)
 
     # -- inputs ------------------------------------------------------------------------------

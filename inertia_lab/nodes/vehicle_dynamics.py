@@ -45,7 +45,7 @@ from inertia_lab.ros.diagnostics import PUBLISHED_TAG, diagnostic_array, status
 from inertia_lab.ros.logging import log_outcome
 from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
-from inertia_lab.ros.progress import ProgressReporter
+from inertia_lab.ros.progress import ProgressReporter, flush_on_clock
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.stream_services import add_stream_services
@@ -113,6 +113,7 @@ class VehicleDynamicsNode(Node):
         # waits for the samples (closed loop), so a fast clock cannot starve the throttle
         # subscription.
         self.create_timer(self._period_ns * 1e-9, self._flush)
+        flush_on_clock(self, self._flush)
         self.create_timer(float(self._p['diagnostics_period_s']), self._diagnostics)
 
     def _on_throttle(self, msg: Float64) -> None:

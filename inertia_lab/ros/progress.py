@@ -21,15 +21,17 @@ from __future__ import annotations
 
 import os
 import struct
+from collections.abc import Callable
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 
 from inertia_lab.lockstep import Lockstep, Report, Role, parse_report, report_values
-from inertia_lab.ros.qos import STATUS
+from inertia_lab.ros.qos import CLOCK, STATUS
 
-__all__ = ['HEARTBEAT_S', 'PROGRESS', 'PROGRESS_TOPIC', 'ProgressReporter', 'forget_gone',
+__all__ = ['HEARTBEAT_S', 'PROGRESS', 'PROGRESS_TOPIC', 'ProgressReporter', 'flush_on_clock',
+           'forget_gone',
            'header_stamp_ns', 'report_from_msg', 'report_to_msg']
 
 PROGRESS_TOPIC = '/lab/progress'
@@ -57,6 +59,17 @@ def forget_gone(node: Any, lockstep: Lockstep, wall_s: float, grace_s: float = 0
     for name in gone:
         lockstep.forget(name)
     return gone
+
+
+def flush_on_clock(node: Any, flush: Callable[[], None]) -> None:
+    """Call ``flush()`` after every /clock message (on use_sim_time), beside the node's
+    lab-time timer: a timer on ROS time was seen to miss a short step of a held clock, and a
+    simulator that does not flush holds lab time. The node's clock is set by rclpy's own /clock
+    subscription, created before this one; should it not be yet, the flush publishes nothing
+    new and the clock's next repeat of the held time (every 0.1 s) brings it."""
+    if node.get_parameter('use_sim_time').value:
+        from rosgraph_msgs.msg import Clock as ClockMsg
+        node.create_subscription(ClockMsg, '/clock', lambda _msg: flush(), CLOCK)
 
 
 def report_to_msg(report: Report) -> DiagnosticStatus:
