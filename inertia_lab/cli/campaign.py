@@ -48,7 +48,7 @@ MATCH_SETTLE_S = 0.3
 #: Longest wait (s) for the simulators' writers to match the campaign's subscriptions.
 WRITER_MATCH_TIMEOUT_S = 10.0
 #: Lab seconds between two looks for a swing's sample (a sample takes n periods, ~66 s).
-SWING_QUANTUM_S = 2.0
+SWING_QUANTUM_S = 1.0
 #: Wall seconds after which a wait for a state that a live node never shows fails anyway.
 WALL_BACKSTOP_S = 120.0
 
@@ -336,9 +336,9 @@ def _pendulum(plan: dict[str, Any], speed: float, say: Any, group: Any,
             # A sample that ends invalid meanwhile (e.g. the previous swing's second sample,
             # cut short by its stop) is not this swing's: wait for a valid one.
             try:
-                operator.wait_lab(f'a valid sample of swing {swings} of {item}',
-                                  lambda b=before: _valid_since(operator, b) is not None,
-                                  lab_timeout_s=600.0, quantum_s=SWING_QUANTUM_S)
+                operator.wait_stamped(f'a valid sample of swing {swings} of {item}',
+                                      lambda b=before: _valid_end_ns(operator, b),
+                                      lab_timeout_s=600.0, quantum_s=SWING_QUANTUM_S)
             except LabTimeoutError:
                 pass
             operator.call_trigger('/gx1_imu/stop')
@@ -587,6 +587,13 @@ def _valid_since(operator: Any, index: int) -> dict[str, str] | None:
     """The first valid pendulum sample received after the first ``index`` ones, if any."""
     return next((s for s in operator.pendulum_samples[index:] if s.get('valid') == 'True'),
                 None)
+
+
+def _valid_end_ns(operator: Any, index: int) -> int | None:
+    """Lab instant (ns) at which the first valid sample after the first ``index`` ended."""
+    sample = _valid_since(operator, index)
+    end = sample.get('end_ns', '') if sample else ''
+    return int(end) if end.isdigit() else None
 
 
 def _swing(operator: Any, rest_s: float) -> None:

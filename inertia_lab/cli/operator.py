@@ -345,6 +345,38 @@ class LabOperator(Node):
             if predicate():
                 return
 
+    def wait_stamped(self, what: str, stamp_ns: Callable[[], int | None],
+                     lab_timeout_s: float, quantum_s: float = 1.0) -> int:
+        """Wait for an event that carries its own lab instant (``stamp_ns()``: None until it
+        is seen), letting lab time run, and return that instant; lab time is then held at
+        the first multiple of :data:`QUANTUM_S` at least ``2 quantum_s + 1.5 s`` after it.
+
+        The clock may run one quantum past the instant the operator last looked at (the lab
+        keeps its pipeline full), so when the event is seen lab time can be anywhere up to
+        there; what is done next depends only on the event's own stamp, and the margin keeps
+        that instant ahead of the clock (the event was not there a quantum earlier)."""
+        if self.cursor_ns is None:
+            self.wait_lab(what, lambda: stamp_ns() is not None, lab_timeout_s)
+            return int(stamp_ns() or 0)
+        q = max(1, round(quantum_s / QUANTUM_S)) * self.quantum_ns
+        t = self.cursor_ns
+        end = t + round(lab_timeout_s * 1e9)
+        self._wait(what, lambda c=t: self._at(c), lab=True)
+        while (seen := stamp_ns()) is None:
+            if t >= end:
+                raise LabTimeoutError(f'{what}: not within {lab_timeout_s:g} s of lab time')
+            self.hold(t + 2 * q)
+            self._wait(what, lambda n=t + q: self._at(n), lab=True)
+            t += q
+            self.cursor_ns = t
+        grid = self.quantum_ns
+        target = -(-(seen + 2 * q + round(1.5e9)) // grid) * grid
+        if self._hold_ns is not None and target < self._hold_ns:
+            raise OperatorError(f'{what}: seen after lab time passed its instant (stamp '
+                                f'{seen * 1e-9:.3f} s)')
+        self._advance(target, what)
+        return seen
+
     def sleep_lab(self, seconds: float) -> None:
         """Wait ``seconds`` of lab time (from the cursor, when the operator holds it)."""
         if self.cursor_ns is not None:

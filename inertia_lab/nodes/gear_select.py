@@ -127,8 +127,8 @@ class GearSelectNode(Node):
             self._shift_pub.publish(Bool(data=state.shifting))
             self._last = key
 
-    def _tick(self) -> None:
-        now_ns = self.get_clock().now().nanoseconds
+    def _tick(self, clock_ns: int = 0) -> None:
+        now_ns = max(self.get_clock().now().nanoseconds, clock_ns)
         for k in self._grid.due(now_ns).tolist():
             stamp_ns = k * self._period_ns
             state = self._selector.update(stamp_ns * 1e-9)

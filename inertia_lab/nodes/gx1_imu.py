@@ -190,9 +190,9 @@ class Gx1ImuNode(Node):
         return res
 
     # -- simulation --------------------------------------------------------------------------
-    def _flush(self) -> None:
+    def _flush(self, clock_ns: int = 0) -> None:
         """Publish every sample due up to now (a faster-than-real-time clock jumps)."""
-        now_ns = self.get_clock().now().nanoseconds
+        now_ns = max(self.get_clock().now().nanoseconds, clock_ns)
         ks = self._grid.due(now_ns)
         if ks.size == 0:
             self._progress.flushed(now_ns)

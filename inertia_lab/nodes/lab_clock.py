@@ -12,8 +12,9 @@ false``. A participant drops out when it says it is leaving or its node leaves t
 It runs on wall time itself and checks at ``publish_rate_hz`` (wall); it also publishes at once
 when a report lets lab time go a step further. Every other lab node runs with
 ``use_sim_time:=true``. Services ~/start and ~/pause hold and resume lab time (the campaign
-starts it once the recorder is subscribed). Once per wall second it publishes its state on
-/diagnostics: lab time, who holds it and for how long each participant has been silent.
+starts it once the recorder is subscribed). Once per wall second while it runs it publishes
+its state on /diagnostics: lab time, who holds it and for how long each participant has been
+silent.
 """
 
 from __future__ import annotations
@@ -43,6 +44,8 @@ __all__ = ['LabClockNode', 'main']
 
 #: Wall seconds between two looks at the graph for participants that are gone.
 GRAPH_CHECK_S = 0.5
+#: A report publishes at once when lab time may move at least max_lead_s / this.
+MIN_STEP_DIVISOR = 5
 #: Ticks without progress after which the held lab time is published again.
 REPEAT_TICKS = 10
 
@@ -142,8 +145,9 @@ class LabClockNode(Node):
         if not self._running or not self._closed:
             return
         self._advance_ceiling()
-        # a whole step is free: publish now rather than at the next tick
-        if self._target_ns() - self._lab_ns >= self._step_ns():
+        # a step is free: publish now rather than at the next tick (at most one round trip of
+        # the lab per step, so the lab's own pace sets the step, down to a fifth of the lead)
+        if self._target_ns() - self._lab_ns >= self._lead_ns // MIN_STEP_DIVISOR:
             self._publish()
 
     def _forget_gone(self) -> None:
@@ -180,6 +184,8 @@ class LabClockNode(Node):
         return res
 
     def _diagnostics(self) -> None:
+        if not self._running:
+            return      # held: nothing to say, and a launcher waits for the recorder to settle
         limit, silent = self._limit, self._lockstep.silent_s(time.monotonic())
         holder = limit.holder
         at_cap = self._closed and self._running and holder is not None and \

@@ -176,12 +176,12 @@ class RS38EncoderNode(Node):
             self._phase = phase
             self._phase_pub.publish(String(data=phase.value))
 
-    def _tick(self) -> None:
-        self._flush()
+    def _tick(self, clock_ns: int = 0) -> None:
+        self._flush(clock_ns)
 
-    def _flush(self) -> None:
+    def _flush(self, clock_ns: int = 0) -> None:
         """Publish every sample due up to now (a faster-than-real-time clock jumps)."""
-        now_ns = self.get_clock().now().nanoseconds
+        now_ns = max(self.get_clock().now().nanoseconds, clock_ns)
         if self._hold_until is not None and not self._subscribers_matched():
             self._progress.flushed(now_ns)      # nothing is due before it samples again
             return

@@ -129,8 +129,8 @@ class VehicleDynamicsNode(Node):
                 self._launch = (self._sim.t, self._sim.sample().distance_m)
             log_outcome(self, True, f'throttle {value:g}')
 
-    def _flush(self) -> None:
-        now_ns = self.get_clock().now().nanoseconds
+    def _flush(self, clock_ns: int = 0) -> None:
+        now_ns = max(self.get_clock().now().nanoseconds, clock_ns)
         if now_ns <= 0:
             return
         if self._sim is None:

@@ -116,7 +116,7 @@ CLOCK_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('closed_loop', True,
               'Advance /clock only as far as every simulator has published and every '
               'consumer received (/lab/progress); false = open loop at speed_factor'),
-    ParamSpec('max_lead_s', 0.5,
+    ParamSpec('max_lead_s', 2.0,
               'Closed loop: longest lab time /clock runs ahead of what the lab acknowledged',
               's', low=0.0, low_open=True, high=60.0),
     ParamSpec('silent_warn_s', 3.0,

@@ -61,15 +61,18 @@ def forget_gone(node: Any, lockstep: Lockstep, wall_s: float, grace_s: float = 0
     return gone
 
 
-def flush_on_clock(node: Any, flush: Callable[[], None]) -> None:
-    """Call ``flush()`` after every /clock message (on use_sim_time), beside the node's
-    lab-time timer: a timer on ROS time was seen to miss a short step of a held clock, and a
-    simulator that does not flush holds lab time. The node's clock is set by rclpy's own /clock
-    subscription, created before this one; should it not be yet, the flush publishes nothing
-    new and the clock's next repeat of the held time (every 0.1 s) brings it."""
+def flush_on_clock(node: Any, flush: Callable[[int], None]) -> None:
+    """Call ``flush(clock_ns)`` for every /clock message (on use_sim_time), beside the node's
+    lab-time timer. A simulator that does not flush holds lab time, and timers on ROS time
+    fire late (the EventsExecutor looked at them about every 10 ms: a 0.5 s step of lab time
+    took 15 ms to answer) or, after a short step of a held clock, not at all. ``clock_ns`` is the
+    message's lab time: rclpy's own /clock subscription may not have set the node's clock yet
+    (the flush takes the later of the two)."""
     if node.get_parameter('use_sim_time').value:
         from rosgraph_msgs.msg import Clock as ClockMsg
-        node.create_subscription(ClockMsg, '/clock', lambda _msg: flush(), CLOCK)
+        node.create_subscription(
+            ClockMsg, '/clock',
+            lambda msg: flush(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec), CLOCK)
 
 
 def report_to_msg(report: Report) -> DiagnosticStatus:
