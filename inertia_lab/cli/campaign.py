@@ -799,7 +799,7 @@ def main_campaign(args: argparse.Namespace) -> int:
             except InertiaLabError as why:
                 print(f'(no loss table: {why})')
         raise
-    print_campaign_summary(result, sys.stdout)
-    report = build_report(result.bag, params_file=result.params_file)
+    analysis = print_campaign_summary(result, sys.stdout)   # analysed once, for both
+    report = build_report(result.bag, params_file=result.params_file, analysis=analysis)
     print(f'report: {report}  (again from the bag: inertia-lab report {result.bag})')
     return 0

@@ -389,8 +389,7 @@ class LabOperator(Node):
               wall_timeout_s: float | None = None, lab: bool = False) -> bool:
         """The one wait: until ``predicate()``; liveness checked every LIVENESS_PERIOD_S.
         ``lab``: the wait needs lab time to move, so a node that holds it without progress
-        ends it. Returns False at ``wall_timeout_s`` (None: no wall limit) when
-        ``raise_timeout`` is off."""
+        ends it. OperatorError at ``wall_timeout_s`` (None: no wall limit)."""
         start = time.monotonic()
         deadline = None if wall_timeout_s is None else start + wall_timeout_s
         next_check = start + LIVENESS_PERIOD_S

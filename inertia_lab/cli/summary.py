@@ -41,8 +41,9 @@ def recorded_in_runs(bag: Path, runs: list[dict[str, str]]) -> list[int]:
     return counts
 
 
-def print_campaign_summary(result: CampaignResult, out: TextIO) -> None:
-    """Print the per-run table and the published-vs-recorded table."""
+def print_campaign_summary(result: CampaignResult, out: TextIO) -> dict[str, Any]:
+    """Print the per-run table and the published-vs-recorded table; return the offline
+    analysis of the bag (``analyze_bag``'s result, for the report)."""
     info = read_info(result.bag)
     recorded = recorded_in_runs(result.bag, result.runs)
     out.write('\nPer run (simulator account; estimates come from the estimators)\n')
@@ -54,12 +55,13 @@ def print_campaign_summary(result: CampaignResult, out: TextIO) -> None:
                   f'{float(run["rundown_time_s"]):>11.3f} '
                   f'{run["encoder_samples_in_run"]:>12} {rec:>9}\n')
     print_loss_table(result.bag, out, info.counts)
-    _print_estimates(result, out)
+    analysis = _print_estimates(result, out)
     _print_starting_run(result, out)
     ratio = result.lab_s / result.wall_s if result.wall_s > 0 else float('nan')
     out.write(f'\nlab time {result.lab_s:.1f} s, wall time {result.wall_s:.1f} s, '
               f'{ratio:.1f}x real time; bag {result.bag} '
               f'({info.message_count} messages)\n')
+    return analysis
 
 
 def print_loss_table(bag: Path, out: TextIO, recorded: dict[str, int] | None = None) -> None:
@@ -93,7 +95,7 @@ def live_vs_offline(live: list[dict[str, str]], offline: dict[str, Any]) -> tupl
     return compared, worst
 
 
-def _print_estimates(result: CampaignResult, out: TextIO) -> None:
+def _print_estimates(result: CampaignResult, out: TextIO) -> dict[str, Any]:
     """Every analyzer's tables from the bag (truth and error % from the bag's /sim/ topics),
     and the check that the live gravitational estimates equal the offline ones."""
     from inertia_lab.cli.analyze import run_analyzers, truth_from_bag
@@ -106,6 +108,7 @@ def _print_estimates(result: CampaignResult, out: TextIO) -> None:
     compared, worst = live_vs_offline(result.estimates, analysis['gravitational'])
     out.write(f'\nlive gravitational_estimator vs offline `inertia-lab analyze` of the bag: '
               f'{compared} runs, largest relative difference {worst:.1e}\n')
+    return analysis
 
 
 def _print_starting_run(result: CampaignResult, out: TextIO) -> None:

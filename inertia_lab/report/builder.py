@@ -432,9 +432,11 @@ def _header(bag: Path, info: BagInfo, data: ReportData, params_file: Path,
 
 
 def build_report(bag: str | Path, out_dir: str | Path | None = None,
-                 params_file: str | Path | None = None) -> Path:
+                 params_file: str | Path | None = None,
+                 analysis: dict[str, Any] | None = None) -> Path:
     """Write ``report.md`` and its figures for the bag at ``bag`` into ``out_dir`` (default
-    :func:`default_out_dir`); return the path of ``report.md``.
+    :func:`default_out_dir`); return the path of ``report.md``. ``analysis``: the bag's
+    ``analyze_bag`` result with the same parameter file, if the caller has it already.
 
     Raises:
         BagError: the bag does not exist or cannot be read; the output cannot be written.
@@ -453,7 +455,8 @@ def build_report(bag: str | Path, out_dir: str | Path | None = None,
     except OSError as exc:
         raise BagError(f'cannot create the report directory {out}: {exc}') from None
 
-    analysis = analyze_bag(bag, pfile)
+    if analysis is None:
+        analysis = analyze_bag(bag, pfile)
     grav = analysis.get('gravitational') or {}
     data = scan_bag(bag, info, pendulum_messages='pendulum' not in analysis)
     pparams = _pendulum_params(pfile)
