@@ -57,8 +57,8 @@ class LabClockNode(Node):
         super().__init__('lab_clock')
         p = declare_and_resolve(self, CLOCK_SPECS)
         if self.get_parameter('use_sim_time').value:
-            raise ConfigError("parameter 'use_sim_time' lab_clock is the clock source; it "
-                              'must run on wall time')
+            raise ConfigError("parameter 'use_sim_time' must be false: lab_clock is the "
+                              'clock source and runs on wall time')
         self._speed = float(p['speed_factor'])
         self._closed = bool(p['closed_loop'])
         self._lead_ns = round(float(p['max_lead_s']) * 1e9)
@@ -88,12 +88,6 @@ class LabClockNode(Node):
         self.create_timer(1.0, self._diagnostics, clock=steady)
 
     # -- lab time ----------------------------------------------------------------------------
-    def _step_ns(self) -> int:
-        """The largest step of one tick: one lead, or less at a finite speed ceiling."""
-        if self._speed <= 0:
-            return self._lead_ns
-        return max(1, min(self._lead_ns, round(self._speed * self._tick_s * 1e9)))
-
     def _target_ns(self) -> int:
         target = self._ceiling_ns if self._speed > 0 else math.inf
         if self._closed:
@@ -101,7 +95,7 @@ class LabClockNode(Node):
             if cap is not None:
                 target = min(target, cap)
         if self._speed <= 0 and target == math.inf:
-            target = self._lab_ns + self._step_ns()     # nobody to follow: one step a tick
+            target = self._lab_ns + self._lead_ns      # nobody to follow: one lead a tick
         return int(max(self._lab_ns, target))
 
     def _advance_ceiling(self) -> None:
