@@ -758,6 +758,7 @@ def _wait_ready(operator: Any, group: Any, sim_time: bool) -> None:
         raise InertiaLabError(f'the recorder is not connected to {", ".join(missing)}')
     listening = {'gravitational_estimator': ['/drive_wheel/joint_states', '/transmission/gear',
                                              '/rig/drop_mass'],
+                 'rs38_encoder': ['/transmission/gear', '/transmission/shift_in_progress'],
                  'pendulum_estimator': ['/pendulum/imu/data', '/pendulum/item'],
                  'indirect_delta_estimator': ['/vehicle/traction_force', '/vehicle/resistance',
                                               '/vehicle/accel', '/vehicle/mass',
