@@ -78,10 +78,7 @@ class GearSelectNode(Node):
                             enable_rosout=False, start_parameter_services=False)
         self._joint_sub = self._reader.create_subscription(
             JointState, self.resolve_topic_name(JOINT_TOPIC), lambda _msg: None, LATEST_ONLY)
-        # the gear writers too: the rig must hold the gear before the weight can be released
-        add_stream_services(self, self._published, {
-            PRESSURE_TOPIC: self._pressure_pub, '/transmission/gear': self._gear_pub,
-            '/transmission/shift_in_progress': self._shift_pub})
+        add_stream_services(self, self._published, {PRESSURE_TOPIC: self._pressure_pub})
         self._progress = ProgressReporter(self, Role.PRODUCER, (PRESSURE_TOPIC,))
         for gear in GEARS:
             self.create_service(Trigger, f'~/engage_{gear}',
