@@ -6,7 +6,8 @@
 
 lab_clock:
   ros__parameters:
-    speed_factor: 60.0          # lab seconds per wall second (campaign --speed overrides)
+    speed_factor: 60.0          # ceiling of lab s per wall s for nodes started by hand (the
+                                # campaign sets it per phase: campaign.*_speed_factor)
     publish_rate_hz: 100.0      # /clock messages per wall second
     start_paused: false
     start_time_s: -1.0          # -1: start lab time at the wall time of start
@@ -91,13 +92,15 @@ campaign:
     classical_drops_per_gear: 3
     settle_before_release_s: 1.0   # lab time at rest after a gear is engaged
     settle_after_stop_s: 2.0       # lab time at rest after the sprocket stops
+    gravitational_speed_factor: 0.0  # ceiling of lab s per wall s (0: as fast as the lab can
+                                   # go; --speed N and --real-time set every phase)
     run_timeout_s: 600.0           # lab time; a run that has not stopped by then fails
     # Three-wire pendulum (Section 5.2): the platform alone, then each catalog part, each
     # pendulum_samples samples of n = 20 oscillations (Table 6).
     pendulum_items: ["platform", "tensioning_wheel", "road_wheel", "support_roller",
                      "flywheel", "torque_converter_turbine", "gearbox_input_gear"]
     pendulum_samples: 10
-    pendulum_speed_factor: 100.0   # lab seconds per wall second while the platform swings
+    pendulum_speed_factor: 0.0     # ceiling of lab s per wall s while the platform swings
     pendulum_rest_s: 2.5           # lab time at rest between swings (gx1_imu min_rest_s = 2)
     # Starting run (Section 4, Eq. 15, Figure 12), after δ: vehicle_dynamics with the measured
     # I_TR, I_pr, I_EP as its rotating masses, pedal at starting_throttle from the first
@@ -105,7 +108,7 @@ campaign:
     # lab time with the default vehicle), then starting_settle_s more.
     starting_run: true             # --no-starting-run skips it
     starting_throttle: 1.0
-    starting_speed_factor: 10.0    # lab s per wall s; faster bursts strain the live estimator
+    starting_speed_factor: 0.0     # ceiling during the starting run (0: as fast as the lab can go)
     starting_timeout_s: 120.0      # lab time; the start ends then even if not all reached
     starting_settle_s: 2.0
 

@@ -34,6 +34,7 @@ from rosbags.rosbag2.metadata import parse_qos
 from rosbags.serde import SerdeError
 from ruamel.yaml import YAML
 from ruamel.yaml.error import YAMLError
+import yaml as pyyaml
 
 from inertia_lab.bag.writer import default_typestore
 from inertia_lab.errors import BagError
@@ -95,18 +96,40 @@ class BagInfo:
 
 
 # -- locating and describing ----------------------------------------------------------------
+#: Parsed ``metadata.yaml`` files by (path, mtime, size): the summary and the report of one
+#: campaign describe its bag several times (ruamel takes about 0.8 s for a campaign's file).
+_METADATA_CACHE: dict[tuple[str, int, int], dict[str, Any]] = {}
+
+
+def _parse_metadata(text: str) -> Any:
+    """The YAML document of a metadata file: libyaml's safe loader when it is there and
+    reads it (about 20x faster), else ruamel's (which also gives the error)."""
+    loader = getattr(pyyaml, 'CSafeLoader', None)
+    if loader is not None:
+        try:
+            return pyyaml.load(text, Loader=loader)  # noqa: S506 - a safe loader
+        except (pyyaml.YAMLError, ValueError, RecursionError):
+            pass
+    return YAML(typ='safe').load(text)
+
+
 def _load_metadata(path: Path) -> dict[str, Any] | None:
     meta = path / 'metadata.yaml'
     if not meta.is_file():
         return None
     try:
-        doc = YAML(typ='safe').load(meta.read_text('utf8'))
+        stat = meta.stat()
+        key = (str(meta.resolve()), stat.st_mtime_ns, stat.st_size)
+        if key in _METADATA_CACHE:
+            return _METADATA_CACHE[key]
+        doc = _parse_metadata(meta.read_text('utf8'))
         info = doc['rosbag2_bagfile_information']
         if not isinstance(info, dict):
             raise TypeError('not a mapping')
     # ValueError: not UTF-8, or a scalar the YAML constructor cannot convert
     except (YAMLError, OSError, KeyError, TypeError, ValueError, RecursionError) as exc:
         raise BagError(f'{meta}: not a rosbag2 metadata file ({_reason(exc)})') from None
+    _METADATA_CACHE[key] = info
     return info
 
 

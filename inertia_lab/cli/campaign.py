@@ -28,7 +28,7 @@ from inertia_lab.cli.analyze import BAG_PARAMS_NAME
 from inertia_lab.cli.signals import deferred, interruptible
 from inertia_lab.params import load_node_parameters, resolve
 from inertia_lab.params.yamlfile import dump_parameters, safe_load
-from inertia_lab.params.nodes import CAMPAIGN_SPECS, CLOCK_SPECS
+from inertia_lab.params.nodes import CAMPAIGN_SPECS
 from inertia_lab.ros.env import ros_environment
 from inertia_lab.topics import PROGRESS_REPORTERS, SIMULATORS, TOPICS
 
@@ -77,8 +77,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('-o', '--output', type=Path, default=None,
                         help='bag directory to create (default: bags/campaign_<date>)')
     parser.add_argument('--speed', type=_speed, default=None,
-                        help="ceiling of lab seconds per wall second, or 'max': as fast as "
-                             'the lab can go (default: lab_clock.speed_factor)')
+                        help="ceiling of lab seconds per wall second in every phase, or "
+                             "'max': as fast as the lab can go (default: the campaign's "
+                             '*_speed_factor parameters, 0 = max)')
     parser.add_argument('--real-time', action='store_true',
                         help='lab time runs at 1x (the same as --speed 1)')
     parser.add_argument('--wall-clock', action='store_true',
@@ -121,8 +122,14 @@ def _default_params() -> Path:
     return Path(get_package_share_directory('inertia_lab')) / 'config' / 'lab.yaml'
 
 
-#: lab_clock's speed_factor when the parameter file does not set it.
-_DEFAULT_SPEED = next(s.default for s in CLOCK_SPECS if s.name == 'speed_factor')
+#: The campaign's ceilings of lab time per wall time, one per phase (0: as fast as the lab
+#: can go); --speed and --real-time set them all.
+SPEED_PARAMS = ('gravitational_speed_factor', 'pendulum_speed_factor', 'starting_speed_factor')
+
+
+def pace(speed: float) -> str:
+    """How lab time runs at the ceiling ``speed`` (0: none), as the campaign says it."""
+    return 'as fast as the lab can go' if speed <= 0 else f'at most {speed:g}x'
 
 
 def run_campaign(args: argparse.Namespace) -> CampaignResult:
@@ -142,12 +149,14 @@ def run_campaign(args: argparse.Namespace) -> CampaignResult:
     plan = resolve(CAMPAIGN_SPECS, given, node='campaign')
     if plan['starting_run']:
         _vehicle_params(params_file)       # a bad vehicle is an error now, not after the tests
-    clock = load_node_parameters(params_file, 'lab_clock')
     wall_clock = bool(getattr(args, 'wall_clock', False))
-    speed = 1.0 if args.real_time or wall_clock else float(
-        args.speed if args.speed is not None else clock.get('speed_factor', _DEFAULT_SPEED))
-    if not speed >= 0:
-        raise ConfigError(f"--speed must be > 0 or 'max', got {speed!r}")
+    forced = 1.0 if args.real_time or wall_clock else args.speed
+    if forced is not None:
+        if not forced >= 0:
+            raise ConfigError(f"--speed must be > 0 or 'max', got {forced!r}")
+        for phase in SPEED_PARAMS:
+            plan[phase] = float(forced)
+    speed = float(plan['gravitational_speed_factor'])
     stamp = dt.datetime.now().strftime('%Y%m%d_%H%M%S')
     bag = args.output or Path('bags') / f'campaign_{stamp}'
     if bag.exists():
@@ -232,7 +241,7 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
             group.start('rs38_encoder', 'inertia_lab.nodes.rs38_encoder', ros)
             _wait_ready(operator, group, sim_time)
             lab0 = operator.now_s()
-            say(f'gravitational tests; lab time runs at {speed:g}x' if sim_time
+            say(f'gravitational tests; lab time runs {pace(speed)}' if sim_time
                 else 'gravitational tests (real time)')
             _gravitational(plan, drops, speed, say, group, operator, result)
             _hold_lab_time(operator, group, sim_time)
@@ -247,7 +256,7 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
                 _set_speed(operator, pendulum_speed, 'the pendulum')
             _wait_ready(operator, group, sim_time)
             lab0 = operator.now_s() if lab0 is None else lab0
-            say(f'three-wire pendulum; lab time runs at {pendulum_speed:g}x' if sim_time
+            say(f'three-wire pendulum; lab time runs {pace(pendulum_speed)}' if sim_time
                 else 'three-wire pendulum (real time)')
             _pendulum(plan, pendulum_speed if sim_time else 1.0, say, group, operator)
         _report_delta(plan, say, operator)
@@ -289,6 +298,9 @@ def _gravitational(plan: dict[str, Any], drops: list[float], speed: float, say: 
         say(f'[gear {gear}] engaging through the hydraulic gear-select unit ...')
         _change_recorded(operator, '/transmission/gear', lambda g=gear: operator.engage(g),
                          lambda g=gear: operator.gear == g)
+        # the rig refuses a release until it has the gear itself (its /diagnostics say so)
+        operator.wait_for(f'rs38_encoder to see gear {gear}',
+                          lambda g=gear: _rig_knows(operator, g))
         operator.sleep_lab(plan['settle_before_release_s'])
         for mass in drops:
             _check(group)
@@ -467,7 +479,7 @@ def _starting_run(plan: dict[str, Any], params_file: Path, sim_time: bool, say: 
     gears = list(vehicle['shift.gears'])
     lockup = float(vehicle['lockup.speed_ratio']) > 0 and gears[-1] == 'IV'
     target = float(vehicle['target_speed_m_s'])
-    say(f'starting run: pedal {throttle:g}, lab time at {speed:g}x; rotating masses '
+    say(f'starting run: pedal {throttle:g}, lab time {pace(speed)}; rotating masses '
         + ', '.join(f'{_mass_label(n)} {vehicle[n]:.5g}'
                     + ('' if sources[n] == 'measured' else ' (config)') for n in names)
         + ' kg·m²')
@@ -635,6 +647,13 @@ def _estimator_knows(operator: Any, gear: str, mass: float) -> bool:
     except ValueError:
         return False
     return operator.diagnostic(name, 'gear') == gear and known == mass
+
+
+def _rig_knows(operator: Any, gear: str) -> bool:
+    """rs38_encoder's /diagnostics show ``gear`` engaged and no shift in progress (it publishes
+    them as soon as either changes)."""
+    return (operator.diagnostic('rs38_encoder', 'gear') == gear
+            and operator.diagnostic('rs38_encoder', 'shifting') == 'false')
 
 
 def _estimator_at_rest(operator: Any) -> bool:

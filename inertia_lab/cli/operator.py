@@ -43,7 +43,7 @@ from inertia_lab.lockstep import Lockstep, Report, Role
 from inertia_lab.ros.progress import (PROGRESS, PROGRESS_TOPIC, forget_gone, report_from_msg,
                                       report_to_msg)
 from inertia_lab.ros.qos import LATCHED, STATUS
-from inertia_lab.ros.runner import spin_in_thread
+from inertia_lab.ros.runner import make_executor, spin_in_thread
 
 __all__ = ['LabOperator', 'Liveness', 'OperatorError', 'QUANTUM_S', 'SILENT_S',
            'operator_session']
@@ -607,14 +607,13 @@ def operator_session(use_sim_time: bool, wall_timeout_s: float = 60.0) -> Iterat
     """rclpy initialised, a :class:`LabOperator` spinning in a background thread; all torn
     down on exit. The caller's thread blocks in ``wait_for``; callbacks run in the thread."""
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
     # No rclpy signal handlers: they would shut the context down on SIGINT/SIGTERM, and the
     # caller's clean-up (hold lab time, wait for the recorder, stop the nodes) needs it.
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     operator = LabOperator(use_sim_time, wall_timeout_s)
-    executor = SingleThreadedExecutor()
+    executor = make_executor()
     executor.add_node(operator)
     try:
         with spin_in_thread(executor):

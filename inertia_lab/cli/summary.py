@@ -6,7 +6,8 @@ import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
-from inertia_lab.bag.reader import decode, read_info, read_messages
+from inertia_lab.bag.reader import read_info, read_messages
+from inertia_lab.cli.analyze import decode_joint_state
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG
 
 if TYPE_CHECKING:
@@ -32,8 +33,8 @@ def recorded_in_runs(bag: Path, runs: list[dict[str, str]]) -> list[int]:
     windows = [(int(r['release_ns']), int(r['stop_ns'])) for r in runs]
     counts = [0] * len(windows)
     for msg in read_messages(bag, topics=['/drive_wheel/joint_states']):
-        stamp = decode(msg.msgtype, msg.data).header.stamp
-        ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        sec, nanosec = decode_joint_state(msg.data)[:2]
+        ns = sec * 1_000_000_000 + nanosec
         for i, (lo, hi) in enumerate(windows):
             if lo <= ns <= hi:
                 counts[i] += 1

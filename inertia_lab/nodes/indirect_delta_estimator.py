@@ -81,6 +81,7 @@ class IndirectDeltaEstimatorNode(Node):
         self._done_ns: int | None = None    # stamp of the last sample evaluated
         self._period_ns: int | None = None  # shortest step between evaluated stamps
         self._idle_ticks = 0
+        self._status_second = -1
         self.create_timer(1.0, self._tick)
         self._publish_status()
 
@@ -118,7 +119,7 @@ class IndirectDeltaEstimatorNode(Node):
         self._idle_ticks += 1
         if self._idle_ticks >= 2:         # no new sample for a lab second: flush the rest
             self._drain(flush=True)
-        self._publish_status()
+            self._publish_status()
 
     def _on_signal(self, msg, slot: int, value: float) -> None:  # type: ignore[no-untyped-def]
         ns = stamp_to_ns(msg.header.stamp)
@@ -131,6 +132,12 @@ class IndirectDeltaEstimatorNode(Node):
         if len(self._pending) > MAX_PENDING:
             self._pending.pop(min(self._pending))
         self._drain()
+        second = ns // 1_000_000_000
+        if second > self._status_second:
+            # once per lab second of the samples' own stamps, not of a timer: the status at
+            # an instant is the same however fast the lab runs
+            self._status_second = second
+            self._publish_status()
         self._progress.received(SIGNALS[slot], ns)   # after its results: lab time goes on
 
     def _drain(self, flush: bool = False) -> None:

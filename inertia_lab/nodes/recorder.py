@@ -42,6 +42,7 @@ from types import FrameType  # noqa: E402
 from typing import Any, NoReturn  # noqa: E402
 
 import rclpy  # noqa: E402
+from rclpy.clock import Clock, ClockType  # noqa: E402
 from rclpy.duration import Duration, Infinite  # noqa: E402
 from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
@@ -76,7 +77,7 @@ STATUS_TOPIC = '/recorder/status'
 MATCHED_SERVICE = '~/matched_publishers'
 #: Trigger service answering a JSON map topic → messages received so far.
 COUNTS_SERVICE = '~/received_counts'
-#: Period of the topic discovery (s).
+#: Period of the topic discovery (s of wall time).
 DISCOVERY_PERIOD_S = 0.5
 #: Depth of the subscriptions to discovered (non-lab) topics (messages).
 DISCOVERED_DEPTH = 50000  # as deep as the lab's sensor streams: a burst is not dropped
@@ -301,7 +302,9 @@ class Recorder:
         for item in TOPICS:
             if selection.wants(item.name):
                 self._subscribe(item.name, item.type, _PROFILES[item.qos])
-        self._timer = node.create_timer(DISCOVERY_PERIOD_S, self.discover)
+        # wall time: at 100x lab time a lab-time timer would poll the graph 200 times a second
+        self._timer = node.create_timer(DISCOVERY_PERIOD_S, self.discover,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._status = node.create_publisher(_import_type('std_msgs/msg/String'),
                                              STATUS_TOPIC, lab_qos.LATCHED)
         from std_srvs.srv import Trigger

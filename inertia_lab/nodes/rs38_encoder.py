@@ -113,9 +113,11 @@ class RS38EncoderNode(Node):
 
     def _on_gear(self, msg: String) -> None:
         self._gear = msg.data
+        self._diagnostics()     # an operator waits for the rig to know the gear before release
 
     def _on_shift(self, msg: Bool) -> None:
         self._shifting = msg.data
+        self._diagnostics()
 
     def _running(self) -> bool:
         return self._phase in (RigPhase.FALLING, RigPhase.RUNNING_DOWN)
@@ -284,7 +286,8 @@ class RS38EncoderNode(Node):
             self.get_clock().now().to_msg(),
             status('rs38_encoder', 'rs38_drive_sprocket', level,
                    f'{self._phase.value}, gear {self._gear or "unknown"}{lost}',
-                   {'phase': self._phase.value, 'gear': self._gear or '', 'runs': self._run_id,
+                   {'phase': self._phase.value, 'gear': self._gear or '',
+                    'shifting': str(self._shifting).lower(), 'runs': self._run_id,
                     'samples_published': self._published['/drive_wheel/joint_states'],
                     'rate_hz': self._encoder_cfg.rate_hz, **self._fault_values(),
                     'lost_runs': ','.join(str(k) for k in self._lost)})))

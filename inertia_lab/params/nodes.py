@@ -143,6 +143,10 @@ CAMPAIGN_SPECS: tuple[ParamSpec, ...] = (
               **NON_NEGATIVE),
     ParamSpec('settle_after_stop_s', 2.0, 'Rest after the sprocket stops (lab time)', 's',
               **NON_NEGATIVE),
+    ParamSpec('gravitational_speed_factor', 0.0,
+              'Ceiling of lab time per wall time during the gravitational tests; 0 = as fast '
+              'as the lab can go (--speed and --real-time set every phase)', '', low=0.0,
+              high=10_000.0),
     ParamSpec('run_timeout_s', 600.0, 'A run not stopped after this lab time fails', 's',
               **POSITIVE),
     ParamSpec('pendulum_items', ['platform', 'tensioning_wheel', 'road_wheel', 'support_roller',
@@ -151,9 +155,9 @@ CAMPAIGN_SPECS: tuple[ParamSpec, ...] = (
               'others name parts of the catalog); empty = no pendulum campaign'),
     ParamSpec('pendulum_samples', 10, 'Samples (of n oscillations each) per item (Eq. 34)', '',
               low=1, high=1000),
-    ParamSpec('pendulum_speed_factor', 100.0,
-              'Lab time per wall time during the pendulum campaign', '', low=0.0,
-              low_open=True, high=10_000.0),
+    ParamSpec('pendulum_speed_factor', 0.0,
+              'Ceiling of lab time per wall time during the pendulum campaign; 0 = as fast '
+              'as the lab can go', '', low=0.0, high=10_000.0),
     ParamSpec('pendulum_rest_s', 2.5, 'Rest between two swings (lab time)', 's',
               **NON_NEGATIVE),
     ParamSpec('starting_run', True,
@@ -161,9 +165,9 @@ CAMPAIGN_SPECS: tuple[ParamSpec, ...] = (
               'indirect_delta_estimator: δ(t) by Eq. 15); false = no starting run'),
     ParamSpec('starting_throttle', 1.0, 'Accelerator pedal during the starting run', '',
               low=0.0, low_open=True, high=1.0),
-    ParamSpec('starting_speed_factor', 10.0,
-              'Lab time per wall time during the starting run', '', low=0.0, low_open=True,
-              high=10_000.0),
+    ParamSpec('starting_speed_factor', 0.0,
+              'Ceiling of lab time per wall time during the starting run; 0 = as fast as the '
+              'lab can go', '', low=0.0, high=10_000.0),
     ParamSpec('starting_timeout_s', 120.0,
               'Lab time after which a start that has not reached the top gear and the target '
               'speed (and the lock-up, if the vehicle has one) is ended anyway', 's',

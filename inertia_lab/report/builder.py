@@ -218,6 +218,11 @@ def _fit_line(t_ns: np.ndarray, w: np.ndarray, fit: Mapping[str, Any] | None,
     return tt, eps * tt + b, eps
 
 
+#: Most encoder samples drawn in one panel of :func:`figure_omega` (about its width in pixels;
+#: the fits are drawn from every sample).
+MAX_PANEL_POINTS = 1500
+
+
 def figure_omega(gear: str, runs: Sequence[Mapping[str, Any]], data: ReportData,
                  path: Path) -> bool:
     """Figures 20/21 analogue: one subplot per run of ``gear``. False if no encoder data."""
@@ -238,7 +243,9 @@ def figure_omega(gear: str, runs: Sequence[Mapping[str, Any]], data: ReportData,
                              sharex=False)
     for ax, (r, t0, sel) in zip(axes[:, 0], panels):
         t = (t_ns[sel] - t0) * 1e-9
-        ax.plot(t, w[sel], '.', ms=1.5, color='0.45', label='ω, RS-38 encoder')
+        step = max(1, -(-len(t) // MAX_PANEL_POINTS))     # no more points than pixels
+        ax.plot(t[::step], w[sel][::step], '.', ms=1.5, color='0.45',
+                label='ω, RS-38 encoder' + (f' (every {step}th sample)' if step > 1 else ''))
         for key, colour, name in (('fall', 'tab:blue', 'ε1'), ('rundown', 'tab:red', 'ε2')):
             line = _fit_line(t_ns, w, r.get(key), t0)
             if line is not None:

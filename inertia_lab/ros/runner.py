@@ -126,7 +126,7 @@ def spin_in_thread(executor: Any, period_s: float = 0.05) -> Iterator[None]:
     def spin() -> None:
         while not stop.is_set():
             try:
-                executor.spin_once(timeout_sec=period_s)
+                spin_turn(executor, period_s)
             except Exception:  # shutting down
                 if stop.is_set():
                     return
