@@ -29,8 +29,15 @@
 
 ROS_DOMAIN_ID 96 (``--domain``), localhost discovery. Figures go to stdout.
 
+4. **A killed recorder** (``--only kill``): the recorder records TOPIC at 10 Hz, 100 Hz, 1 kHz
+   and 10 kHz for ``--kill-seconds`` s and is killed with SIGKILL; ``bag recover`` makes the bag
+   readable; printed: the data lost before the kill (s of wall time; everything if nothing is
+   kept), messages kept / sent, the recorder's CPU per wall second and the file's size, with
+   chunks closed every second (``--max-chunk-interval 1``, the default) beside size-only chunks
+   (``0``); then the MCAP writer alone, µs per message and file size for both policies.
+
 Usage: python scripts/bench_bags.py [--rates 1000,2000,5000,10000] [--seconds 3]
-       [--burst 60000] [--play-seconds 5] [--only writer|record|play|analyze]
+       [--burst 60000] [--play-seconds 5] [--only writer|record|play|analyze|kill]
 """
 
 from __future__ import annotations
@@ -44,6 +51,7 @@ import tempfile
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -377,6 +385,114 @@ def bench_analyze(args: argparse.Namespace) -> None:
           f'lab reader / rosbags: {best["lab reader"] / best["rosbags"]:.2f}')
 
 
+# -- a killed recorder ---------------------------------------------------------------------------
+def _kill_step(node: Any, pub: Any, rate_hz: float, seconds: float, interval: str,
+               work: Path) -> tuple[float, int, int, float, int]:
+    """Record TOPIC at ``rate_hz`` for ``seconds``, SIGKILL the recorder, recover: (seconds
+    lost before the kill, messages published, kept, recorder CPU s per wall s, bytes of the
+    killed file)."""
+    import resource
+
+    from inertia_lab.bag.reader import read_messages
+    from inertia_lab.bag.recover import recover_bag
+    bag = work / f'kill_{len(list(work.iterdir()))}'
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    proc = subprocess.Popen([sys.executable, '-m', 'inertia_lab.nodes.recorder', '-o', str(bag),
+                             '--topics', TOPIC, '--max-chunk-interval', interval],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        _wait_text(proc, 'recording')
+        deadline = time.monotonic() + 20
+        while pub.get_subscription_count() < 1:
+            if time.monotonic() > deadline:
+                raise RuntimeError('the recorder never subscribed')
+            time.sleep(0.02)
+        time.sleep(1.0)                       # let DDS finish matching
+        wall0 = time.time_ns()
+        sent = int(rate_hz * seconds)
+        publish(pub, rate_hz, sent)
+        kill_ns = time.time_ns()
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(10)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    size = sum(f.stat().st_size for f in bag.glob('*.mcap'))
+    recover_bag(bag)
+    last = max((m.log_time_ns for m in read_messages(bag)), default=None)
+    kept = sum(1 for _ in read_messages(bag))
+    lost = (kill_ns - (wall0 if last is None else last)) * 1e-9
+    return lost, sent, kept, cpu / ((kill_ns - wall0) * 1e-9), size
+
+
+def _writer_cost(rate_hz: float, interval_ns: int, n: int, work: Path) -> tuple[float, int]:
+    """The MCAP writer's µs per JointState message at ``rate_hz`` (a clock that advances
+    1/rate per message, so chunks close by time as they would at that rate) and the file size."""
+    from rclpy.serialization import serialize_message
+
+    from inertia_lab.bag.mcap_file import McapFile
+    from inertia_lab.bag.writer import DEFAULT_CHUNK_SIZE, _DirectFile
+    raw = serialize_message(_joint_state(0))
+    clock = [0]
+    path = work / f'writer_{len(list(work.iterdir()))}.mcap'
+    sink = _DirectFile(path)
+    mcap = McapFile(sink, chunk_size=DEFAULT_CHUNK_SIZE, chunk_interval_ns=interval_ns,
+                    clock=lambda: clock[0])
+    channel = mcap.add_channel('/bench/js', 'cdr', mcap.add_schema('sensor_msgs/msg/JointState',
+                                                                   'ros2msg', b''), {})
+    step = round(1e9 / rate_hz)
+    t0 = time.perf_counter()
+    for i in range(n):
+        clock[0] += step
+        mcap.add_message(channel, clock[0], raw)
+    mcap.finish()
+    cost = (time.perf_counter() - t0) / n
+    sink.close()
+    return cost, path.stat().st_size
+
+
+def bench_kill(args: argparse.Namespace) -> None:
+    import rclpy
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+
+    from inertia_lab.ros.qos import SENSOR_STREAM
+    rclpy.init()
+    node = Node('bench_publisher')
+    pub = node.create_publisher(JointState, TOPIC, SENSOR_STREAM)
+    print(f'4. a recorder killed with SIGKILL after {args.kill_seconds:g} s: data lost before '
+          'the kill, --max-chunk-interval 1 (default) beside 0 (chunks closed by size only, '
+          '1 MiB), then recovered with bag recover')
+    print(f'{"rate Hz":>8} | {"lost s (1 s)":>12} {"kept/sent":>13} {"CPU":>6} {"bytes":>9} | '
+          f'{"lost s (size)":>13} {"kept/sent":>13} {"CPU":>6} {"bytes":>9}')
+    worst = 0.0
+    with tempfile.TemporaryDirectory(prefix='bench_kill_') as tmp:
+        work = Path(tmp)
+        for rate in (10.0, 100.0, 1000.0, 10000.0):
+            row = [_kill_step(node, pub, rate, args.kill_seconds, interval, work)
+                   for interval in ('1', '0')]
+            worst = max(worst, row[0][0])
+            cells = [f'{lost:>12.3f} {kept:>6}/{sent:<6} {cpu:>6.2f} {size:>9}'
+                     for lost, sent, kept, cpu, size in row]
+            print(f'{rate:>8.0f} | {cells[0]} | {cells[1]}')
+        print(f'largest loss with --max-chunk-interval 1: {worst:.3f} s (target <= 1 s); CPU = '
+              'recorder CPU s per wall s while recording, start-up included')
+        print('writer alone, 100 000 JointState messages, the clock advancing at the rate:')
+        print(f'{"rate Hz":>8} | {"us/msg (1 s)":>12} {"bytes":>9} | {"us/msg (size)":>13} '
+              f'{"bytes":>9} | ratio')
+        for rate in (100.0, 1000.0, 10000.0):
+            (a, sa), (b, sb) = (_writer_cost(rate, interval, 100_000, work)
+                                for interval in (1_000_000_000, 0))
+            print(f'{rate:>8.0f} | {a * 1e6:>12.2f} {sa:>9} | {b * 1e6:>13.2f} {sb:>9} | '
+                  f'{a / b:.2f}')
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--rates', default='1000,2000,5000,10000')
@@ -388,7 +504,9 @@ def main() -> int:
     parser.add_argument('--repeat', type=int, default=3)
     parser.add_argument('--domain', default='96')
     parser.add_argument('--writer-messages', type=int, default=100000)
-    parser.add_argument('--only', choices=('writer', 'record', 'play', 'analyze'), default=None)
+    parser.add_argument('--kill-seconds', type=float, default=5.0)
+    parser.add_argument('--only', choices=('writer', 'record', 'play', 'analyze', 'kill'),
+                        default=None)
     parser.add_argument('--child-subscriber', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child_subscriber:
@@ -404,6 +522,8 @@ def main() -> int:
         bench_play(args)
     if args.only in (None, 'analyze'):
         bench_analyze(args)
+    if args.only in (None, 'kill'):
+        bench_kill(args)
     return 0
 
 

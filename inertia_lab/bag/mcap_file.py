@@ -15,7 +15,9 @@ written before, readable in streaming mode (``bag recover``).
 from __future__ import annotations
 
 import struct
+import time
 import zlib
+from collections.abc import Callable
 from typing import Protocol
 
 import zstandard
@@ -56,16 +58,26 @@ class McapFile:
     """One MCAP file being written to ``sink`` (``write`` + ``tell``; not closed here).
 
     ``chunk_size``: a chunk is written once its uncompressed records reach this many bytes.
-    ``compression``: ``''`` or ``'zstd'``. Times are int nanoseconds.
+    ``chunk_interval_ns``: and at the latest once its first message has waited this long on
+    ``clock`` (int ns, wall time by default; 0 = by size only): at a message, or at
+    :meth:`flush_due`, which a writer calls when nothing comes. ``compression``: ``''`` or
+    ``'zstd'``. Times are int nanoseconds.
     """
 
     def __init__(self, sink: _Sink, *, chunk_size: int, compression: str = '',
-                 profile: str = 'ros2', library: str = 'inertia_lab') -> None:
+                 profile: str = 'ros2', library: str = 'inertia_lab',
+                 chunk_interval_ns: int = 0,
+                 clock: Callable[[], int] = time.monotonic_ns) -> None:
         """Write the magic and the Header record."""
         if compression not in ('', 'zstd'):
             raise ValueError(f"compression must be '' or 'zstd', not {compression!r}")
+        if chunk_interval_ns < 0:
+            raise ValueError(f'chunk_interval_ns must be >= 0, not {chunk_interval_ns}')
         self._sink = sink
         self._chunk_size = int(chunk_size)
+        self._interval = int(chunk_interval_ns)
+        self._clock = clock
+        self._chunk_opened = 0
         self._compression = compression
         self._compress = zstandard.ZstdCompressor().compress if compression else None
         self._schemas: list[bytes] = []
@@ -124,9 +136,21 @@ class McapFile:
             self._chunk_start = log_time_ns
         if log_time_ns > self._chunk_end:
             self._chunk_end = log_time_ns
+        if not self._chunk_messages and self._interval:
+            self._chunk_opened = self._clock()
         self._chunk_messages += 1
-        if len(chunk) >= self._chunk_size:
+        if len(chunk) >= self._chunk_size or (
+                self._interval and self._clock() - self._chunk_opened >= self._interval):
             self.flush_chunk()
+
+    def flush_due(self) -> bool:
+        """Write the open chunk if its first message has waited ``chunk_interval_ns``;
+        True if it did."""
+        if self._chunk_messages and self._interval and \
+                self._clock() - self._chunk_opened >= self._interval:
+            self.flush_chunk()
+            return True
+        return False
 
     def add_metadata(self, name: str, values: dict[str, str]) -> None:
         """Write a Metadata record into the data section (after the open chunk)."""

@@ -16,56 +16,204 @@ import json
 import shutil
 import struct
 import tempfile
+import zlib
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from inertia_lab.errors import BagError
 
-__all__ = ['recover_bag', 'salvage']
+__all__ = ['FileSalvage', 'recover_bag', 'salvage', 'salvage_file']
 
 
-def salvage(file: Path) -> tuple[list[tuple[str, str, str, int, bytes, Any]], str]:
-    """The messages of the complete records of ``file``:
-    ``[(topic, msgtype, schema text, log time, data, offered QoS), ...]`` and how the read
-    ended ('complete' or the reason it stopped)."""
+#: MCAP opcodes read here (https://mcap.dev/spec).
+_SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _DATA_END = 0x03, 0x04, 0x05, 0x06, 0x0F
+_MAGIC = b'\x89MCAP0\r\n'
+_RECORD = struct.Struct('<BQ')
+_CHUNK_HEAD = struct.Struct('<QQQI')
+_MESSAGE_HEAD = struct.Struct('<HIQQ')
+
+Salvaged = tuple[str, str, str, int, bytes, Any]
+
+
+@dataclass
+class FileSalvage:
+    """What :func:`salvage_file` read from one MCAP file."""
+
+    #: ``(topic, msgtype, schema text, log time ns, data, offered QoS)`` in file order.
+    messages: list[Salvaged] = field(default_factory=list)
+    #: 'complete', or why the read stopped.
+    end: str = 'complete'
+    #: Bytes at the end of the file that hold no message kept (an incomplete record).
+    unread_bytes: int = 0
+    #: Messages kept from an incomplete last chunk (its complete message records).
+    from_partial_chunk: int = 0
+    #: Complete chunks whose CRC did not match (left out, their messages counted here).
+    corrupt_chunks: int = 0
+
+
+class _Records:
+    """Schemas and channels seen so far, and the messages they make readable."""
+
+    def __init__(self, out: FileSalvage) -> None:
+        from inertia_lab.bag.reader import offered_qos
+        self._offered_qos = offered_qos
+        self.schemas: dict[int, tuple[str, str]] = {}
+        self.channels: dict[int, tuple[str, int, Any]] = {}
+        self.out = out
+
+    def feed(self, opcode: int, body: memoryview) -> None:
+        """One complete record (ValueError/struct.error/UnicodeDecodeError if malformed)."""
+        if opcode == _SCHEMA:
+            sid, = struct.unpack_from('<H', body, 0)
+            name, o = _text(body, 2)
+            _, o = _text(body, o)                                   # encoding
+            n, = struct.unpack_from('<I', body, o)
+            data = bytes(body[o + 4:o + 4 + n])
+            if len(data) != n:
+                raise ValueError('schema data beyond its record')
+            self.schemas[sid] = (name, data.decode('utf8', 'replace'))
+        elif opcode == _CHANNEL:
+            cid, sid = struct.unpack_from('<HH', body, 0)
+            topic, o = _text(body, 4)
+            _, o = _text(body, o)                                   # message encoding
+            meta = _string_map(body, o)
+            self.channels[cid] = (topic, sid, self._offered_qos(
+                meta.get('offered_qos_profiles', '')))
+        elif opcode == _MESSAGE:
+            cid, _, log_time, _ = _MESSAGE_HEAD.unpack_from(body, 0)
+            channel = self.channels.get(cid)
+            if channel is None:
+                return
+            topic, sid, qos = channel
+            name, text = self.schemas.get(sid, ('', ''))
+            self.out.messages.append((topic, name, text, log_time,
+                                      bytes(body[_MESSAGE_HEAD.size:]), qos))
+
+
+def _text(body: memoryview, offset: int) -> tuple[str, int]:
+    n, = struct.unpack_from('<I', body, offset)
+    end = offset + 4 + n
+    if end > len(body):
+        raise ValueError('string beyond its record')
+    return bytes(body[offset + 4:end]).decode('utf8'), end
+
+
+def _string_map(body: memoryview, offset: int) -> dict[str, str]:
+    size, = struct.unpack_from('<I', body, offset)
+    o, end, out = offset + 4, offset + 4 + size, {}
+    if end > len(body):
+        raise ValueError('map beyond its record')
+    while o < end:
+        key, o = _text(body, o)
+        value, o = _text(body, o)
+        out[key] = value
+    return out
+
+
+def _inner_records(records: memoryview, sink: _Records) -> int:
+    """Feed the complete records of a chunk's records section; return the bytes they took
+    (less than ``len(records)`` if the last record is cut off)."""
+    o = 0
+    while o + _RECORD.size <= len(records):
+        opcode, length = _RECORD.unpack_from(records, o)
+        if o + _RECORD.size + length > len(records):
+            break
+        sink.feed(opcode, records[o + _RECORD.size:o + _RECORD.size + length])
+        o += _RECORD.size + length
+    return o
+
+
+def _partial_chunk(body: memoryview, sink: _Records) -> int:
+    """The complete messages of an incomplete Chunk record; return how many were kept."""
     import zstandard
-    from mcap.exceptions import McapError
-    from mcap.records import Channel, Message, Schema
-    from mcap.stream_reader import StreamReader
-
-    from inertia_lab.bag.reader import offered_qos
-    schemas: dict[int, Schema] = {}
-    channels: dict[int, Channel] = {}
-    out: list[tuple[str, str, str, int, bytes, Any]] = []
-    pending: list[tuple[str, str, str, int, bytes, Any]] = []
-    end = 'complete'
-    qos_of: dict[int, Any] = {}
-    with file.open('rb') as stream:
+    if len(body) < _CHUNK_HEAD.size + 4:
+        return 0
+    compression, o = _text(body, _CHUNK_HEAD.size)
+    o += 8                                                          # records length
+    if o > len(body):
+        return 0
+    data = body[o:]
+    if compression == 'zstd':
         try:
-            for record in StreamReader(stream, emit_chunks=False).records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                    qos_of[record.id] = offered_qos(
-                        record.metadata.get('offered_qos_profiles', ''))
-                elif isinstance(record, Message):
-                    channel = channels.get(record.channel_id)
-                    if channel is None:
-                        continue
-                    schema = schemas.get(channel.schema_id)
-                    name = schema.name if schema is not None else ''
-                    text = schema.data.decode('utf8', 'replace') if schema is not None else ''
-                    pending.append((channel.topic, name, text, record.log_time,
-                                    bytes(record.data), qos_of.get(channel.id, ())))
-                # a chunk's messages come out only once the chunk record was read whole
-                out.extend(pending)
-                pending.clear()
-        # OverflowError, MemoryError: a record length far beyond the file
-        except (McapError, EOFError, struct.error, ValueError, KeyError, OSError,
-                zstandard.ZstdError, OverflowError, MemoryError) as exc:
-            end = f'stopped at an incomplete record ({type(exc).__name__})'
-    return out, end
+            data = memoryview(zstandard.ZstdDecompressor().decompressobj().decompress(
+                bytes(data)))
+        except zstandard.ZstdError:
+            return 0
+    elif compression:
+        return 0
+    before = len(sink.out.messages)
+    _inner_records(data, sink)
+    return len(sink.out.messages) - before
+
+
+def salvage_file(file: Path) -> FileSalvage:
+    """Read ``file`` record by record up to the first incomplete one: every message of every
+    complete chunk (whose CRC matches), then the complete messages of an incomplete last
+    chunk, with what could not be read."""
+    import zstandard
+    out = FileSalvage()
+    sink = _Records(out)
+    data = memoryview(file.read_bytes())
+    o, closed = len(_MAGIC), False
+    if bytes(data[:o]) != _MAGIC:
+        out.end, out.unread_bytes = 'not an MCAP file', len(data)
+        return out
+    while o < len(data):
+        if o + _RECORD.size > len(data):
+            out.end = 'stopped at an incomplete record header'
+            break
+        opcode, length = _RECORD.unpack_from(data, o)
+        body = data[o + _RECORD.size:o + _RECORD.size + length]
+        if len(body) < length:
+            out.end = f'stopped at an incomplete record (opcode 0x{opcode:02x})'
+            if opcode == _CHUNK:
+                try:
+                    out.from_partial_chunk = _partial_chunk(body, sink)
+                except (ValueError, struct.error, UnicodeDecodeError):
+                    pass
+            break
+        try:
+            if opcode == _CHUNK:
+                _, _, size, crc = _CHUNK_HEAD.unpack_from(body, 0)
+                compression, p = _text(body, _CHUNK_HEAD.size)
+                n, = struct.unpack_from('<Q', body, p)
+                records = body[p + 8:p + 8 + n]
+                if len(records) != n:
+                    raise ValueError('chunk records beyond the chunk record')
+                if compression == 'zstd':
+                    records = memoryview(zstandard.ZstdDecompressor().decompress(
+                        bytes(records), max_output_size=size))
+                elif compression:
+                    raise ValueError(f'unknown chunk compression {compression!r}')
+                if crc and zlib.crc32(records) != crc:
+                    out.corrupt_chunks += 1
+                elif _inner_records(records, sink) != len(records):
+                    raise ValueError('a record runs past the end of its chunk')
+            elif opcode == _DATA_END:
+                o += _RECORD.size + length
+                closed = True
+                break
+            else:
+                sink.feed(opcode, body)
+        except (ValueError, struct.error, UnicodeDecodeError, zstandard.ZstdError,
+                OverflowError, MemoryError) as exc:
+            out.end = f'stopped at an incomplete record ({type(exc).__name__})'
+            break
+        o += _RECORD.size + length
+    if out.end == 'complete' and not closed:
+        out.end = 'stopped at the end of the file, before its Data End record (not closed)'
+    if out.end != 'complete':
+        out.unread_bytes = len(data) - o
+    return out
+
+
+def salvage(file: Path) -> tuple[list[Salvaged], str]:
+    """The messages of the complete records of ``file`` (and of the complete messages of an
+    incomplete last chunk): ``[(topic, msgtype, schema text, log time, data, offered QoS),
+    ...]`` and how the read ended ('complete' or the reason it stopped)."""
+    got = salvage_file(file)
+    return got.messages, got.end
 
 
 def _known_type(writer: Any, msgtype: str, text: str) -> bool:
@@ -93,15 +241,18 @@ def recover_bag(path: str | Path) -> str:
         files = sorted(path.glob('*.mcap'), key=natural_key)
         if not files:
             raise BagError(f'{path} is not a bag (no .mcap file to recover)')
-    messages: list[tuple[str, str, str, int, bytes, Any]] = []
-    ends = []
+    messages: list[Salvaged] = []
+    ends, unread, partial, corrupt = [], 0, 0, 0
     for file in files:
         with file.open('rb') as stream:
-            if stream.read(8) != b'\x89MCAP0\r\n':
+            if stream.read(8) != _MAGIC:
                 raise BagError(f'{file}: not an MCAP file')
-        got, end = salvage(file)
-        messages.extend(got)
-        ends.append(end)
+        got = salvage_file(file)
+        messages.extend(got.messages)
+        ends.append(got.end)
+        unread += got.unread_bytes
+        partial += got.from_partial_chunk
+        corrupt += got.corrupt_chunks
     is_bag = path.is_file() or (path / 'metadata.yaml').is_file()
     if all(e == 'complete' for e in ends) and is_bag:
         return f'{path}: complete, nothing to recover'
@@ -135,6 +286,21 @@ def recover_bag(path: str | Path) -> str:
         shutil.rmtree(tmp_root, ignore_errors=True)
     line = (f'recovered {writer.message_count} messages on {len(writer.counts)} topic(s) '
             f'into {path} (originals kept as .orig)')
+    kept = [m[3] for m in messages if m[0] not in skipped]
+    if kept:
+        line += (f', log time {_stamp(min(kept))} to {_stamp(max(kept))} '
+                 f'({(max(kept) - min(kept)) * 1e-9:.3f} s)')
+    if partial:
+        line += f'; {partial} of them from the incomplete last chunk'
+    line += (f'; {unread} byte(s) at the end could not be read' if unread
+             else '; nothing at the end was unreadable')
+    if corrupt:
+        line += f'; {corrupt} chunk(s) with a wrong CRC left out'
     if skipped:
         line += '; topics of unknown type dropped: ' + ', '.join(sorted(skipped))
     return line
+
+
+def _stamp(ns: int) -> str:
+    """A log time as seconds since the epoch with nanoseconds (as ``bag info`` prints)."""
+    return f'{ns // 1_000_000_000}.{ns % 1_000_000_000:09d}'

@@ -11,7 +11,8 @@ chunk with zstd (``compression='zstd'``, rosbag2's ``storage_config`` chunk comp
 files stay plain ``.mcap``), and it writes ``metadata.yaml`` when the bag opens, at each split
 and at the end (atomically: a reader never sees half a file). A recorder killed with SIGKILL
 leaves every split file but the last one complete; ``bag recover`` restores the rest up to the
-last complete chunk.
+last complete chunk, and a chunk is handed to the OS at the latest ``max_chunk_interval_ns``
+after its first message.
 
 Times are integers in nanoseconds (log time = receive time on the recording node's clock).
 """
@@ -161,6 +162,10 @@ class BagWriter:
     lowered to a quarter of the limit); ``max_bag_duration_ns`` (0 = unlimited) starts one before
     a message logged that long or longer after the file's first message.
 
+    ``max_chunk_interval_ns`` (0 = by size only) hands the open MCAP chunk to the OS at the
+    latest once its first message is that old (wall time): a recorder killed with SIGKILL
+    loses no more than that (see :meth:`flush_due`).
+
     ``counts`` holds the messages written per topic. An existing ``path`` is a
     :class:`~inertia_lab.errors.BagError` (a bag is never overwritten); missing parent
     directories are created.
@@ -168,7 +173,7 @@ class BagWriter:
 
     def __init__(self, path: str | Path, *, typestore: Typestore | None = None,
                  compression: str = 'none', max_bag_size: int = 0,
-                 max_bag_duration_ns: int = 0) -> None:
+                 max_bag_duration_ns: int = 0, max_chunk_interval_ns: int = 0) -> None:
         """Prepare a bag at ``path`` (a directory that must not exist yet)."""
         self.path = Path(path)
         if self.path.exists():
@@ -182,6 +187,10 @@ class BagWriter:
         if max_bag_duration_ns < 0:
             raise BagError(f'max_bag_duration must be >= 0 (0: no split), not '
                            f'{max_bag_duration_ns} ns')
+        if max_chunk_interval_ns < 0:
+            raise BagError(f'max_chunk_interval must be >= 0 (0: chunks closed by size only), '
+                           f'not {max_chunk_interval_ns} ns')
+        self.max_chunk_interval_ns = int(max_chunk_interval_ns)
         self.compression = compression
         self.max_bag_size = int(max_bag_size)
         self.max_bag_duration_ns = int(max_bag_duration_ns)
@@ -252,7 +261,8 @@ class BagWriter:
         except OSError as exc:
             raise BagError(f'cannot create {path}: {exc}') from None
         mcap = McapFile(stream, chunk_size=self._chunk_size,
-                        compression='zstd' if self.compression == 'zstd' else '')
+                        compression='zstd' if self.compression == 'zstd' else '',
+                        chunk_interval_ns=self.max_chunk_interval_ns)
         self._file = _File(path, stream, mcap)
         for topic in self._topics.values():
             self._register(topic)
@@ -394,6 +404,17 @@ class BagWriter:
         self.counts[topic] += 1
         if self.max_bag_size and file.stream.tell() >= self.max_bag_size:
             self.split()
+
+    def flush_due(self) -> bool:
+        """Hand the open chunk to the OS if it has been open ``max_chunk_interval_ns`` of
+        wall time (a recorder calls this when no message comes); True if it did."""
+        file = self._file
+        if file is None:
+            return False
+        try:
+            return file.mcap.flush_due()
+        except (OSError, ValueError) as exc:
+            raise BagError(f'cannot write to bag {self.path}: {exc}') from None
 
     def set_custom_data(self, key: str, value: str) -> None:
         """Store ``key: value`` (strings) in ``metadata.yaml`` ``custom_data``.

@@ -87,6 +87,8 @@ _INFRA_TOPICS = frozenset({'/rosout', '/parameter_events', '/lab/progress'})
 _DRAIN_S = 1.0
 #: Longest wait of one executor turn (s): bounds the reaction time to SIGINT/SIGTERM.
 _SPIN_S = 0.1
+#: Longest wall time (s) a chunk stays open after its first message (--max-chunk-interval).
+DEFAULT_CHUNK_INTERVAL_S = 1.0
 
 
 def _recording(profile: QoSProfile) -> QoSProfile:
@@ -142,6 +144,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         metavar='S',
                         help='start a new file of the bag every S seconds of log time '
                              '(0 = no split)')
+    parser.add_argument('--max-chunk-interval', type=non_negative_float,
+                        default=DEFAULT_CHUNK_INTERVAL_S, metavar='S',
+                        help='write the open chunk to the file at the latest S seconds of wall '
+                             'time after its first message, or at its size limit (1 MiB), '
+                             'whichever comes first: a killed recorder loses at most that '
+                             f'much (0 = by size only; default {DEFAULT_CHUNK_INTERVAL_S:g})')
     parser.add_argument('--compression-format', choices=COMPRESSIONS, default='none',
                         help='compress each MCAP chunk (zstd, as rosbag2\'s MCAP storage '
                              'presets do; the files stay .mcap)')
@@ -449,6 +457,13 @@ class Recorder:
             self._warn_once(f'qos:{record.name}', f'{record.name}: offered QoS unknown ({exc})')
             return [qos_to_bag(record.qos)]
 
+    def flush_due(self) -> None:
+        """Hand the bag's open chunk to the OS if it is ``--max-chunk-interval`` old."""
+        try:
+            self.writer.flush_due()
+        except BagError as exc:
+            self._warn_once('flush', f'{exc}')
+
     def store_loss_counters(self) -> None:
         """Put the loss counters into the bag's custom_data (call before closing it)."""
         if self.writer.is_open:
@@ -522,7 +537,8 @@ def record(options: argparse.Namespace, argv: Sequence[str]) -> int:
     try:
         writer = BagWriter(options.output, compression=options.compression_format,
                            max_bag_size=options.max_bag_size,
-                           max_bag_duration_ns=round(options.max_bag_duration * 1e9))
+                           max_bag_duration_ns=round(options.max_bag_duration * 1e9),
+                           max_chunk_interval_ns=round(options.max_chunk_interval * 1e9))
         writer.open()
     except BagError as exc:
         print(f'ERROR: {exc}', file=sys.stderr)
@@ -553,6 +569,7 @@ def record(options: argparse.Namespace, argv: Sequence[str]) -> int:
         recorder.announce()
         while not stop.is_set() and rclpy.ok():
             spin_turn(executor, _SPIN_S)
+            recorder.flush_due()        # a chunk open for --max-chunk-interval goes out now
         _drain(executor, recorder)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

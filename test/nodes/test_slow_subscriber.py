@@ -8,6 +8,8 @@ import json
 import os
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +20,7 @@ from sensor_msgs.msg import FluidPressure, Imu, JointState
 from inertia_lab.cli.launch import ProcessGroup
 from inertia_lab.cli.operator import operator_session
 from inertia_lab.cli.summary import published_counts
+from inertia_lab.ros.runner import spin_in_thread
 
 ROOT = Path(__file__).resolve().parents[2]
 PARAMS = ROOT / 'config' / 'lab.yaml'
@@ -47,9 +50,8 @@ def test_a_slow_subscriber_does_not_slow_the_simulator(tmp_path: Path, simulator
         group.start(simulator, f'inertia_lab.nodes.{simulator}',
                     ['--ros-args', '--params-file', str(PARAMS), '-p', 'use_sim_time:=true',
                      '-p', f'sample_rate_hz:={rate!r}'])
-        with operator_session(use_sim_time=True, wall_timeout_s=30.0) as op:
-            op.create_subscription(cls, topic, slow, QoSProfile(
-                depth=10, reliability=ReliabilityPolicy.RELIABLE), raw=True)
+        with operator_session(use_sim_time=True, wall_timeout_s=30.0) as op, \
+                _slow_node(cls, topic, slow):
             op.wait_for('the simulator to publish', lambda: bool(
                 op.get_publishers_info_by_topic(topic)))
             time.sleep(1.0)
@@ -73,6 +75,29 @@ def test_a_slow_subscriber_does_not_slow_the_simulator(tmp_path: Path, simulator
     assert published == pytest.approx(expected, rel=0.03, abs=3)   # every sample due
     with lock:
         assert got[0] < 0.5 * published          # the subscriber really was too slow
+
+
+@contextmanager
+def _slow_node(cls: type, topic: str, callback: Any) -> Iterator[None]:
+    """A node of its own (own context, own executor thread) subscribing ``topic`` with
+    ``callback``: its slowness holds up nobody's callbacks but its own."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    context = Context()
+    rclpy.init(context=context)
+    node = Node('slow_subscriber', context=context)
+    node.create_subscription(cls, topic, callback, QoSProfile(
+        depth=10, reliability=ReliabilityPolicy.RELIABLE), raw=True)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        with spin_in_thread(executor):
+            yield
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
 
 
 def _published(op: Any, simulator: str, topic: str) -> int:
