@@ -386,19 +386,25 @@ def bench_analyze(args: argparse.Namespace) -> None:
 
 
 # -- a killed recorder ---------------------------------------------------------------------------
-def _kill_step(node: Any, pub: Any, rate_hz: float, seconds: float, interval: str,
+def _kill_step(node: Any, rate_hz: float, seconds: float, interval: str,
                work: Path) -> tuple[float, int, int, float, int]:
-    """Record TOPIC at ``rate_hz`` for ``seconds``, SIGKILL the recorder, recover: (seconds
-    lost before the kill, messages published, kept, recorder CPU s per wall s, bytes of the
-    killed file)."""
+    """Record a topic of its own at ``rate_hz`` for ``seconds``, SIGKILL the recorder,
+    recover: (seconds lost before the kill, messages published, kept, recorder CPU s per wall
+    s, bytes of the killed file). A topic per step: a killed reader stays matched until its
+    participant's lease runs out, and would slow the next step's writer."""
     import resource
+
+    from sensor_msgs.msg import JointState
 
     from inertia_lab.bag.reader import read_messages
     from inertia_lab.bag.recover import recover_bag
-    bag = work / f'kill_{len(list(work.iterdir()))}'
+    from inertia_lab.ros.qos import SENSOR_STREAM
+    step = len(list(work.iterdir()))
+    bag, topic = work / f'kill_{step}', f'/bench/kill_{step}'
+    pub = node.create_publisher(JointState, topic, SENSOR_STREAM)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.Popen([sys.executable, '-m', 'inertia_lab.nodes.recorder', '-o', str(bag),
-                             '--topics', TOPIC, '--max-chunk-interval', interval],
+                             '--topics', topic, '--max-chunk-interval', interval],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:
@@ -419,6 +425,7 @@ def _kill_step(node: Any, pub: Any, rate_hz: float, seconds: float, interval: st
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(10)
+    node.destroy_publisher(pub)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
     size = sum(f.stat().st_size for f in bag.glob('*.mcap'))
@@ -458,12 +465,8 @@ def _writer_cost(rate_hz: float, interval_ns: int, n: int, work: Path) -> tuple[
 def bench_kill(args: argparse.Namespace) -> None:
     import rclpy
     from rclpy.node import Node
-    from sensor_msgs.msg import JointState
-
-    from inertia_lab.ros.qos import SENSOR_STREAM
     rclpy.init()
     node = Node('bench_publisher')
-    pub = node.create_publisher(JointState, TOPIC, SENSOR_STREAM)
     print(f'4. a recorder killed with SIGKILL after {args.kill_seconds:g} s: data lost before '
           'the kill, --max-chunk-interval 1 (default) beside 0 (chunks closed by size only, '
           '1 MiB), then recovered with bag recover')
@@ -473,7 +476,7 @@ def bench_kill(args: argparse.Namespace) -> None:
     with tempfile.TemporaryDirectory(prefix='bench_kill_') as tmp:
         work = Path(tmp)
         for rate in (10.0, 100.0, 1000.0, 10000.0):
-            row = [_kill_step(node, pub, rate, args.kill_seconds, interval, work)
+            row = [_kill_step(node, rate, args.kill_seconds, interval, work)
                    for interval in ('1', '0')]
             worst = max(worst, row[0][0])
             cells = [f'{lost:>12.3f} {kept:>6}/{sent:<6} {cpu:>6.2f} {size:>9}'
