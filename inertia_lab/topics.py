@@ -72,7 +72,7 @@ TOPICS: tuple[Topic, ...] = (
           'Marked mass (kg) of the weight in the box, as the engineer loaded it.'),
     Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'status', '(every node)',
           'Node state and sample counters, once per lab second.'),
-    # -- gravitational estimator (issue: gravitational estimator) -----------------------------
+    # -- gravitational estimator -----------------------------
     Topic('/estimates/gravitational/epsilon', 'std_msgs/msg/Float64', 'status',
           'gravitational_estimator',
           'Running angular acceleration (rad/s²) of the phase being fitted (plot it live).'),
@@ -99,7 +99,7 @@ TOPICS: tuple[Topic, ...] = (
           'latched', 'gravitational_estimator',
           'Per gear with two or more drop masses: joint fit across its runs (shared I, M_c, '
           'c), same keys as joint_fit.'),
-    # -- three-wire pendulum (issue: pendulum) -------------------------------------------------
+    # -- three-wire pendulum -------------------------------------------------
     Topic('/pendulum/imu/data', 'sensor_msgs/msg/Imu', 'sensor', 'gx1_imu',
           '3DM-GX1 on the platform (REP-145): orientation from yaw, angular velocity '
           '(z = twist rate, rad/s), linear acceleration with gravity (m/s²), covariances.'),
@@ -126,7 +126,7 @@ TOPICS: tuple[Topic, ...] = (
     Topic('/estimates/pendulum/reduced', 'diagnostic_msgs/msg/DiagnosticStatus', 'latched',
           'pendulum_estimator',
           'Parts reduced to the drive sprocket: I_pr (Eq. 26) and I_EP (Eq. 27).'),
-    # -- coefficient of inertia masses (issue: delta_estimator) --------------------------------
+    # -- coefficient of inertia masses --------------------------------
     Topic('/estimates/delta/gears', 'diagnostic_msgs/msg/DiagnosticArray', 'latched',
           'delta_estimator',
           'δ per gear I-IV in hydromechanical operation (Eq. 37, first line) at the operating '
@@ -144,7 +144,7 @@ TOPICS: tuple[Topic, ...] = (
                                     ('v', 'v', 'Eq. 13/14', 'v (m/s)'))
       for gear in ('I', 'II', 'III', 'IV')),
 
-    # -- starting process (issue: vehicle_dynamics, indirect δ) ---------------------------------
+    # -- starting process ---------------------------------
     Topic('/vehicle/throttle', 'std_msgs/msg/Float64', 'status', '(user)',
           'Accelerator pedal position in [0, 1] (subscribed by vehicle_dynamics; outside: '
           'refused with a warning, the last valid value holds).'),

@@ -48,3 +48,19 @@ def test_colcon_build_installs_nodes_marker_and_config(tmp_path: Path) -> None:
     assert (share / 'ament_index' / 'resource_index' / 'packages' / 'inertia_lab').is_file()
     assert (share / 'inertia_lab' / 'package.xml').is_file()
     assert (share / 'inertia_lab' / 'config' / 'lab.yaml').is_file()
+
+
+def test_the_project_speaks_of_itself_not_of_its_tracker() -> None:
+    # README, docs, config, code, scripts and tests say what a thing is, not which work item
+    # brought it ('issue 9', '(issue: uncertainty)')
+    import re
+    word = 'iss' + 'ue'                   # spelt apart so that this file does not match itself
+    pattern = re.compile(rf'\b{word}\s*[0-9]+|\({word}[:\s]', re.IGNORECASE)
+    paths = [ROOT / 'README.md', *ROOT.glob('docs/**/*.md'), *ROOT.glob('config/*.yaml'),
+             *ROOT.glob('inertia_lab/**/*.py'), *ROOT.glob('scripts/*'),
+             *ROOT.glob('test/**/*.py')]
+    found = [f'{p.relative_to(ROOT)}:{n}: {line.strip()}'
+             for p in paths if p.is_file()
+             for n, line in enumerate(p.read_text(errors='replace').splitlines(), 1)
+             if pattern.search(line)]
+    assert not found, '\n'.join(found)

@@ -239,7 +239,7 @@ class DropResult:
     ``friction_torque_n_m`` is Eq. 21 with the chosen method; ``n_samples`` accepted samples
     of the run; ``rejected`` rejected samples of the run, per reason.
 
-    Sensor faults (issue 9): ``faults`` names, comma-separated, the faults detected in the run
+    Sensor faults: ``faults`` names, comma-separated, the faults detected in the run
     ('dropout', 'stuck_counts', 'count_jump', 'stamp_jitter', 'duplicate_stamp',
     'non_monotonic_stamp'; '' = none); a run a fault invalidates has ``valid`` False and the
     fault in ``reason``. ``u_i_echiv_kg_m2`` is the standard uncertainty of ``i_echiv_kg_m2``
@@ -349,7 +349,7 @@ class DropEstimator:
         self._tail_w_ns = int(c.tail_window_s * _NS)
         self._tail_wait_ns_f = self._tail_w_ns + 2 * c.guard_s * _NS
         self._lag: deque[list] = deque()      # recent entries in RUNDOWN (tail criterion)
-        # sensor faults (issue 9; inertia_lab.estimation.stream_faults)
+        # sensor faults (inertia_lab.estimation.stream_faults)
         self._step = CountStepTest(c.jump_counts)
         self._frozen = FrozenCountTest(c.stuck_factor, c.resolution_rad)
         self._scatter = IntervalScatter()
@@ -643,7 +643,7 @@ class DropEstimator:
                 self._rd.remove(self._t(b[0]), self._dir * b[1], self._dir * b[2])
                 b[3] = 0
 
-    # -- sensor faults (issue 9) ---------------------------------------------------------------
+    # -- sensor faults ---------------------------------------------------------------
     def _running(self) -> bool:
         ph = self._phase
         return ph is _FALLING or ph is _RUNDOWN or ph is _TAIL

@@ -39,7 +39,7 @@ from inertia_lab.estimation.drop import (
 )
 from inertia_lab.estimation.segmentation import REJECT_REASONS
 from inertia_lab.estimation.text import value_text
-# -- joint fit (issue: gravitational joint fit) ---------------------------------------------
+# -- joint fit ---------------------------------------------
 from inertia_lab.estimation.joint_fit import (
     JointFitConfig,
     JointFitResult,
@@ -192,7 +192,7 @@ class GravitationalSession:
         events = self._feed(stamp_ns, p, v)
         if p == p and p - p == 0.0:              # finite (cheaper than math.isfinite here)
             self.last_count = round(p / self._q)
-            # joint fit: keep the run's (stamp, position) samples (issue: joint fit)
+            # joint fit: keep the run's (stamp, position) samples
             if self._jf_on and stamp_ns > self._jf_last_ns:
                 self._jf_stamps.append(stamp_ns)
                 self._jf_pos.append(p)
@@ -254,7 +254,7 @@ class GravitationalSession:
                 self.results.append(e)
                 self._jf_finish(e)
 
-    # -- joint fit (issue: gravitational joint fit) ---------------------------------------------
+    # -- joint fit ---------------------------------------------
     # Memory: between drops at most ``_JF_IDLE`` samples are kept (the rest before a release);
     # during a drop every accepted sample until its DropResult (bounded by max_fall_s +
     # max_rundown_s: 90 000 samples at 100 Hz, ~1.4 MB as Python ints/floats); after the run
@@ -456,7 +456,7 @@ def classical_values(c: Any) -> dict[str, str]:
 
 
 def fault_values(s: GravitationalSession) -> dict[str, str]:
-    """The sensor-fault keys of the estimator's ``/diagnostics`` status (issue 9):
+    """The sensor-fault keys of the estimator's ``/diagnostics`` status:
     ``fault_<kind>`` per :data:`~inertia_lab.estimation.drop.FAULT_KINDS` (dropouts longer
     than max_dropout_s, stuck-count and count-jump events, runs with jittered stamps,
     duplicated and out-of-order stamps rejected), ``faults_total``, ``faults_since_last_run``
@@ -498,7 +498,7 @@ def diagnostic_values(s: GravitationalSession) -> dict[str, str]:
     return out
 
 
-# -- joint fit key/value layouts (issue: gravitational joint fit) ------------------------------
+# -- joint fit key/value layouts ------------------------------
 #: Keys of ``/estimates/gravitational/joint_fit`` (one run) and of each status of
 #: ``/estimates/gravitational/joint_fit_gears`` (one gear, runs jointly).
 JOINT_FIT_KEYS: tuple[str, ...] = (

@@ -33,7 +33,7 @@ interval (``inertia_corrected_u_kg_m2``, ``inertia_corrected_ci95_low/high_kg_m2
 ``part_inertia_exact_kg_m2``, ``part_inertia_corrected_u_kg_m2`` and ci95), from the period's
 u (samples' scatter vs standard error) and the amplitude's.
 
-Sensor faults (issue 9; :mod:`~inertia_lab.estimation.stream_faults`). A dropout (gap longer
+Sensor faults (:mod:`~inertia_lab.estimation.stream_faults`). A dropout (gap longer
 than ``max_gap_s``) or a NaN rate in a sample makes it invalid (the tracker's reason); a
 saturated gyro (flat tops at the clip level, or at ``gyro_range_rad_s``) anywhere between a
 sample's first and last crossing, or a step of the gyro bias inside it (the per-oscillation
@@ -188,7 +188,7 @@ class SessionCounts:
     partial_discarded: int = 0
     series_complete: int = 0
     last_invalid_reason: str = ''
-    # sensor faults (issue 9)
+    # sensor faults
     saturation_events: int = 0
     saturated_samples: int = 0
     bias_steps: int = 0
@@ -238,7 +238,7 @@ class PendulumSession:
         self._pending: dict[str, list[_Sample]] = {}
         self._series: dict[str, _Series] = {}
         self._series_count: dict[str, int] = {}
-        # sensor faults (issue 9)
+        # sensor faults
         self._flat = FlatTopDetector(config.motion_threshold_rad_s, config.gyro_range_rad_s)
         self._saturated: list[tuple[int, int, float, int]] = []     # this swing's flat tops
         self._rest_bias = RestBiasMonitor(config.bias_step_min_rad_s)
@@ -483,7 +483,7 @@ class PendulumSession:
                 row['platform_series_index'] = str(self._series[PLATFORM_ITEM].index)
         return row
 
-    # -- sensor faults (issue 9) -----------------------------------------------------------
+    # -- sensor faults -----------------------------------------------------------
     def _sample_fault(self, ps: PeriodSample) -> str:
         """Why a sample the tracker found valid is not (saturation, bias step), or ''."""
         start, end = ps.start_ns or 0, ps.end_ns or 0

@@ -1,4 +1,4 @@
-"""Sensor faults seen from the signal alone (issue 9, item 2). Pure: no rclpy, no simulator.
+"""Sensor faults seen from the signal alone. Pure: no rclpy, no simulator.
 
 Encoder stream (used by :class:`~inertia_lab.estimation.drop.DropEstimator`):
 

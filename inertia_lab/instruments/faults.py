@@ -1,4 +1,4 @@
-"""Sensor-fault injection for the simulated instruments (issue 9, item 2). Pure: no ROS;
+"""Sensor-fault injection for the simulated instruments. Pure: no ROS;
 randomness only from a ``numpy.random.Generator``, so a seed gives the same faults every time.
 
 The faults act on what an instrument produces, in the order a real fault would:

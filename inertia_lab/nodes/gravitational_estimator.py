@@ -102,13 +102,13 @@ class GravitationalEstimatorNode(Node):
         self._classical_pub = self.create_publisher(DiagnosticArray,
                                                     '/estimates/gravitational/classical',
                                                     LATCHED)
-        # joint fit (issue: gravitational joint fit), beside the paper's result
+        # joint fit, beside the paper's result
         self._joint_pub = self.create_publisher(DiagnosticStatus,
                                                 '/estimates/gravitational/joint_fit', LATCHED)
         self._joint_gears_pub = self.create_publisher(
             DiagnosticArray, '/estimates/gravitational/joint_fit_gears', LATCHED)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
-        # -- crashes and time (issue 9) ----------------------------------------------------
+        # -- crashes and time ----------------------------------------------------
         self._state = StateFile(str(p['state_file']), 'gravitational_estimator')
         saved = self._state.load()                                   # ConfigError: exit 2
         self._saved_results: list[dict] = []
@@ -188,7 +188,7 @@ class GravitationalEstimatorNode(Node):
                 self._on_phase(e)
                 self._diagnostics()     # the phase as of this sample, before lab time goes on
 
-    # -- crashes and time (issue 9) ------------------------------------------------------------
+    # -- crashes and time ------------------------------------------------------------
     def _resume(self, saved: dict) -> None:
         """Pick up what the previous instance left in the state file."""
         try:
@@ -369,7 +369,7 @@ class GravitationalEstimatorNode(Node):
         text = f'{s.phase}, gear {s.gear or "unknown"}, {len(s.results)} runs'
         events = watch.text()
         values = diagnostic_values(s)
-        faults = fault_status(s)                 # sensor faults (issue 9): WARN, say which
+        faults = fault_status(s)                 # sensor faults: WARN, say which
         if faults:
             level = 'warn'
             text = f'{text}; {faults}'

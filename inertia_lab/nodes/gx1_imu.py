@@ -11,7 +11,7 @@ rest (refused while it swings, or until it has rested ``min_rest_s`` after a sto
 (Trigger) catches the platform and brings it to rest at zero twist. Parameters ``part``
 ('platform' or a catalog part) and ``initial_twist_deg`` can be changed between swings
 (refused during one); every other parameter only at start. The ``fault_*`` parameters inject
-sensor faults into /pendulum/imu/data (issue 9; :mod:`inertia_lab.instruments.faults`;
+sensor faults into /pendulum/imu/data (:mod:`inertia_lab.instruments.faults`;
 default none); the truth topics stay exact.
 """
 
@@ -207,11 +207,11 @@ class Gx1ImuNode(Node):
             self._run_samples += n
         batch = self._gx1.sample(phi, rate, accel_up)
         gyro, keep = batch.gyro_rad_s, None
-        if self._faults is not None:             # sensor faults (issue 9)
+        if self._faults is not None:             # sensor faults
             keep, gyro = self._faults.apply(stamps, gyro,
                                             self._release_ns if self._run_id else None)
         # serialized here in one numpy pass and published as bytes: about half the CPU of
-        # filling an Imu per sample and letting rclpy serialize it (issue 5)
+        # filling an Imu per sample and letting rclpy serialize it
         raws = encode_imus(FRAME_ID, stamps, batch.orientation_xyzw,
                            batch.orientation_covariance, gyro,
                            batch.angular_velocity_covariance, batch.accel_m_s2,

@@ -102,7 +102,7 @@ class PendulumEstimatorNode(Node):
     def _diagnostics(self) -> None:
         s = self._session
         counts = s.counts.as_dict()
-        faults = s.fault_status()               # sensor faults (issue 9): WARN, say which
+        faults = s.fault_status()               # sensor faults: WARN, say which
         level = 'warn' if s.counts.samples_invalid or s.item is None or faults else 'ok'
         state = 'swinging' if s.moving else 'at rest'
         text = f'{state}, item {s.item or "unknown"}'

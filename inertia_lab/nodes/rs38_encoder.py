@@ -5,7 +5,7 @@ ground truth on /sim/rig/joint_states, /sim/rig/phase and /sim/rig/run (for test
 report only). Subscribes /transmission/gear and /transmission/shift_in_progress. Service
 ~/release (std_srvs/Trigger) drops the weight. ``drop_mass_kg`` may be changed between runs
 (``ros2 param set`` style, through the parameter services). The ``fault_*`` parameters inject
-sensor faults into the published stream (issue 9; :mod:`inertia_lab.instruments.faults`;
+sensor faults into the published stream (:mod:`inertia_lab.instruments.faults`;
 default none); the truth topics stay exact.
 """
 
@@ -99,7 +99,7 @@ class RS38EncoderNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._progress = ProgressReporter(self, Role.PRODUCER, tuple(self._published))
         self._phase_pub.publish(String(data=self._phase.value))
-        # crashes (issue 9): a run the previous instance did not finish is lost, not faked
+        # crashes: a run the previous instance did not finish is lost, not faked
         self._state = StateFile(str(self._params['state_file']), 'rs38_encoder')
         self._lost: list[int] = []
         self._lost_pending = False
@@ -292,7 +292,7 @@ class RS38EncoderNode(Node):
                     'rate_hz': self._encoder_cfg.rate_hz, **self._fault_values(),
                     'lost_runs': ','.join(str(k) for k in self._lost)})))
 
-    # -- crashes (issue 9) ---------------------------------------------------------------------
+    # -- crashes ---------------------------------------------------------------------
     def _resume(self, saved: dict | None) -> None:
         """Continue the numbering of the previous instance; if it stopped in the middle of a
         run, that run is lost: published as such on /sim/rig/run, never continued (the rig

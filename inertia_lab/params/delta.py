@@ -90,7 +90,7 @@ DELTA_SPECS: tuple[ParamSpec, ...] = (
               **_GIVEN),
     ParamSpec('fallback_i_ep_kg_m2', 0.0, 'I_EP used when the pendulum has not measured every '
               'engine-side part (0 = none; "I_EP from config")', 'kg·m²', **_GIVEN),
-    # -- GUM budget inputs (issue: uncertainty; inertia_lab.estimation.uncertainty) ---------
+    # -- GUM budget inputs (inertia_lab.estimation.uncertainty) ---------
     ParamSpec('u_vehicle_mass_rel', 0.01, 'Relative standard uncertainty of M_a '
               '(illustrative)', '', low=0.0, high=0.5),
     ParamSpec('u_track_mass_rel', 0.01, 'Relative standard uncertainty of m_s (illustrative)',

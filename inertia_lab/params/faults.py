@@ -1,4 +1,4 @@
-"""Parameters of sensor-fault injection (simulators) and detection (estimators), issue 9.
+"""Parameters of sensor-fault injection (simulators) and detection (estimators).
 
 Injection (default: no fault): ``ENCODER_FAULT_SPECS`` of ``rs38_encoder`` and
 ``IMU_FAULT_SPECS`` of ``gx1_imu``, turned into the pure configs of

@@ -59,7 +59,7 @@ GRAVITATIONAL_SPECS: tuple[ParamSpec, ...] = (
               'time)', 's', **_POS),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics updates (lab time)', 's',
               **_POS),
-    # -- joint fit (issue: gravitational joint fit) -----------------------------------------
+    # -- joint fit -----------------------------------------
     ParamSpec('joint_fit_enabled', True,
               'Fit the whole-run model (beside Eq. 22) at the end of each run'),
     ParamSpec('joint_fit_position_noise_rad', 0.0, 'Extra white position noise of the '
@@ -71,7 +71,7 @@ GRAVITATIONAL_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('joint_fit_max_corr', 0.9995, 'Largest |corr(M_c, c)| the joint fit accepts '
               '(above: no speed range to separate them, paper fallback)', '', low=0.0,
               low_open=True, high=1.0),
-    # -- GUM budget inputs (issue: uncertainty; inertia_lab.estimation.uncertainty) ---------
+    # -- GUM budget inputs (inertia_lab.estimation.uncertainty) ---------
     ParamSpec('u_drop_mass_kg', 0.05, 'Standard uncertainty of the drop mass m (common to '
               'every drop; illustrative: a calibrated 600 kg mass to +-0.1 kg, rectangular)',
               'kg', low=0.0),
@@ -79,9 +79,9 @@ GRAVITATIONAL_SPECS: tuple[ParamSpec, ...] = (
               '(illustrative: rope-centre radius to +-0.2 mm)', 'm', low=0.0),
     ParamSpec('u_gravity_m_s2', 0.0005, 'Standard uncertainty of g (local value unknown: '
               'standard gravity within +-1 mm/s², rectangular)', 'm/s²', low=0.0),
-    # -- crashes and time (issue 9; inertia_lab.params.continuity) --------------------------
+    # -- crashes and time (inertia_lab.params.continuity) --------------------------
     STATE_FILE_SPEC,
     *TIME_SPECS,
-    # -- sensor faults (issue 9; inertia_lab.params.faults) ---------------------------------
+    # -- sensor faults (inertia_lab.params.faults) ---------------------------------
     *GRAVITATIONAL_FAULT_SPECS,
 )

@@ -79,8 +79,8 @@ RIG_SPECS: tuple[ParamSpec, ...] = (
               low=1, high=1_000_000),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics updates (lab time)', 's',
               **POSITIVE),
-    *ENCODER_FAULT_SPECS,     # sensor-fault injection (issue 9), default: none
-    STATE_FILE_SPEC,          # crashes (issue 9): a restart continues the run numbering
+    *ENCODER_FAULT_SPECS,     # sensor-fault injection, default: none
+    STATE_FILE_SPEC,          # crashes: a restart continues the run numbering
 )
 
 GEAR_SELECT_SPECS: tuple[ParamSpec, ...] = (

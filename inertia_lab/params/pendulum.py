@@ -87,7 +87,7 @@ PENDULUM_SIM_SPECS: tuple[ParamSpec, ...] = (
               low=1, high=1_000_000),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics updates (lab time)', 's',
               **_POS),
-    *IMU_FAULT_SPECS,         # sensor-fault injection (issue 9), default: none
+    *IMU_FAULT_SPECS,         # sensor-fault injection, default: none
 )
 
 PENDULUM_ESTIMATOR_SPECS: tuple[ParamSpec, ...] = (
@@ -116,7 +116,7 @@ PENDULUM_ESTIMATOR_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('u_rate_scale', 0.0, 'Relative standard uncertainty of the gyro scale factor, '
               'propagated to u(I) of the exact pendulum fit (0: the simulated gyro has none; '
               'set it for a real sensor)', '', low=0.0, high=0.5),
-    # -- GUM budget inputs (issue: uncertainty; inertia_lab.estimation.uncertainty) ---------
+    # -- GUM budget inputs (inertia_lab.estimation.uncertainty) ---------
     ParamSpec('u_platform_radius_m', 0.0005, 'Standard uncertainty of R (illustrative)', 'm',
               low=0.0),
     ParamSpec('u_disk_radius_m', 0.0005, 'Standard uncertainty of r (illustrative)', 'm',
@@ -129,7 +129,7 @@ PENDULUM_ESTIMATOR_SPECS: tuple[ParamSpec, ...] = (
               '(illustrative: weighed to 0.1 %)', '', low=0.0, high=0.5),
     ParamSpec('u_part_radius_m', 0.001, 'Standard uncertainty of a part rolling radius r_i in '
               'Eq. 26 (illustrative)', 'm', low=0.0),
-    *PENDULUM_FAULT_SPECS,    # sensor-fault detection (issue 9)
+    *PENDULUM_FAULT_SPECS,    # sensor-fault detection
 )
 
 

@@ -533,7 +533,7 @@ def build_report(bag: str | Path, out_dir: str | Path | None = None,
         fig('pendulum_periods.png', figure_periods(pend, out / 'pendulum_periods.png'),
             'Figure 26 analogue: period of every sample (points) and the series mean (line)')
 
-    # -- paper method vs this lab's method (issue: uncertainty)
+    # -- paper method vs this lab's method
     lines += ["## Paper method vs this lab's method", '',
               'Paper: Eq. 22 mean per gear, Eq. 35/36 small angle per part. This lab: the '
               'gravitational joint fit and the exact damped pendulum fit; u and the 95 % '
@@ -561,7 +561,7 @@ def build_report(bag: str | Path, out_dir: str | Path | None = None,
         fig('delta_gears.png', figure_delta_gears(data.delta_gears, out / 'delta_gears.png'),
             'Figure 27 analogue: δ per gear')
 
-    # -- the starting run (issue: starting process)
+    # -- the starting run
     start = read_starting_run(bag, pfile)
     drawn_start: dict[str, str] = {}
     if start is not None:

@@ -192,7 +192,7 @@ def table6_md(result: Mapping[str, Any], truth: Mapping[str, float] | None = Non
     return md_table(head, body)
 
 
-# -- paper method vs this lab's method (issue: uncertainty) ----------------------------------
+# -- paper method vs this lab's method ----------------------------------
 def _ci(lo: Any, hi: Any) -> str:
     a, b = to_float(lo), to_float(hi)
     return DASH if a is None or b is None else f'[{a:.6g}, {b:.6g}]'

@@ -1,4 +1,4 @@
-"""Crash and time scenarios (issue 9, items 1 and 4): the real nodes as processes, one fault.
+"""Crash and time scenarios: the real nodes as processes, one fault.
 
 Each scenario function takes a fresh work directory (logs, state files, bags go there) and
 returns a list of :class:`Outcome` rows, one per fault: what was done, whether the lab

@@ -1,4 +1,4 @@
-"""Sensor-fault scenarios (issue 9, item 2), offline: no ROS, no processes. Pure.
+"""Sensor-fault scenarios, offline: no ROS, no processes. Pure.
 
 Each scenario simulates one run with the lab's own physics and instrument models (the rig and
 the RS-38 for a drop, the three-wire pendulum and the 3DM-GX1 for a swing), injects one fault

@@ -1,4 +1,4 @@
-"""Sensor faults seen by the estimator cores from the signal alone (issue 9, item 2).
+"""Sensor faults seen by the estimator cores from the signal alone.
 
 Encoder faults are made by hand on the closed-form synthetic drops of synthetic.py (not by the
 lab's injector or simulator); IMU faults on the lab's pendulum + 3DM-GX1 stream, by hand. Each

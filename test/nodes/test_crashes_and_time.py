@@ -1,4 +1,4 @@
-"""Crashes and time (issue 9, items 1 and 4; README "Crashes and time"): nodes SIGKILLed in the
+"""Crashes and time (README "Crashes and time"): nodes SIGKILLed in the
 middle of a run and restarted, lab time stalling and jumping back, each node its own process.
 
 The scenarios are :mod:`inertia_lab.scenarios.crash_time` (the fault report runs the same

@@ -1,4 +1,4 @@
-"""Sensor faults end to end (issue 9, item 2): a simulator node started with a fault parameter,
+"""Sensor faults end to end: a simulator node started with a fault parameter,
 its estimator node beside it, each its own process. The fault shows in the estimator's
 /diagnostics (the counter, level WARN, the message naming it) and the affected estimate is
 published invalid with the fault in its reason. Bad fault parameters stop a node at start.
