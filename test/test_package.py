@@ -51,8 +51,8 @@ def test_colcon_build_installs_nodes_marker_and_config(tmp_path: Path) -> None:
 
 
 def test_the_project_speaks_of_itself_not_of_its_tracker() -> None:
-    # README, docs, config, code, scripts and tests say what a thing is, not which work item
-    # brought it ('issue 9', '(issue: uncertainty)')
+    # README, docs, config, code, scripts and tests say what a thing is, not which numbered
+    # work item of the tracker brought it
     import re
     word = 'iss' + 'ue'                   # spelt apart so that this file does not match itself
     pattern = re.compile(rf'\b{word}\s*[0-9]+|\({word}[:\s]', re.IGNORECASE)
