@@ -14,7 +14,7 @@ def _cell(text: str) -> str:
 
 
 def render_tables() -> str:
-    """The README's generated section (between the BEGIN/END markers)."""
+    """The generated section of docs/reference.md (between the BEGIN/END markers)."""
     lines = ['### Topics', '', '| topic | type | QoS | publisher | meaning |',
              '|---|---|---|---|---|']
     for t in TOPICS:
@@ -38,6 +38,6 @@ def render_tables() -> str:
     return '\n'.join(lines)
 
 
-BEGIN = ('<!-- BEGIN GENERATED TABLES (scripts/gen_docs.py; test/test_readme.py keeps them in '
-         'sync) -->')
+BEGIN = ('<!-- BEGIN GENERATED TABLES (scripts/update_readme.py; test/test_readme.py keeps them '
+         'in sync) -->')
 END = '<!-- END GENERATED TABLES -->'

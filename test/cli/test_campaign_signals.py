@@ -1,6 +1,7 @@
 """SIGINT or SIGTERM to ``inertia-lab campaign`` in the middle of a drop: it stops every node,
 the recorder closes the bag (readable as it is, no ``bag recover``), nothing published is lost,
-nothing is left running, and the exit code says which signal (README "Crashes and time")."""
+nothing is left running, and the exit code says which signal (docs/faults.md, "Crashes and
+time")."""
 
 from __future__ import annotations
 

@@ -1,8 +1,8 @@
-"""Crashes and time (README "Crashes and time"): nodes SIGKILLed in the
+"""Crashes and time (docs/faults.md, "Crashes and time"): nodes SIGKILLed in the
 middle of a run and restarted, lab time stalling and jumping back, each node its own process.
 
 The scenarios are :mod:`inertia_lab.scenarios.crash_time` (the fault report runs the same
-functions); these tests hold them to what the README promises. The recorder killed with SIGKILL
+functions); these tests hold them to what docs/faults.md promises. The recorder killed with SIGKILL
 (its bag recoverable up to the crash) is ``test/tools/test_record_recover.py``; SIGINT/SIGTERM
 of the whole campaign is ``test/cli/test_campaign_signals.py``.
 """
