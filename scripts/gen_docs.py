@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""Print the README's topic, service and parameter tables from the code's registries.
+"""Print the topic, service and parameter tables of docs/reference.md from the code's registries.
 
     python scripts/gen_docs.py > /tmp/tables.md
 
-test/test_readme.py checks that README.md contains exactly these tables.
+test/test_readme.py checks that docs/reference.md contains exactly these tables
+(scripts/update_readme.py writes them there).
 """
 
 from __future__ import annotations
