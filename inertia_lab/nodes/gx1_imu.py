@@ -37,7 +37,7 @@ from inertia_lab.instruments.gx1 import Gx1Model
 from inertia_lab.params.faults import imu_faults_from
 from inertia_lab.params.pendulum import (PENDULUM_SIM_SPECS, PLATFORM_ITEM, catalog_from,
                                          gx1_from, resolve_catalog_path, trifilar_from)
-from inertia_lab.physics.trifilar import TrifilarConfig, TrifilarRun
+from inertia_lab.physics.trifilar import TrifilarConfig, TrifilarRun, released
 from inertia_lab.ros.cdr import encode_imus
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG, diagnostic_array, status
 from inertia_lab.lockstep import Role
@@ -169,7 +169,7 @@ class Gx1ImuNode(Node):
             return False, (f'the platform has rested {rested:.2f} s of lab time since the '
                            f'stop; min_rest_s = {min_rest:g} s')
         self._run_config = self._config
-        self._run = TrifilarRun(self._config)
+        self._run = released(self._config)      # a repeated swing: integrated once
         self._release_ns = now
         self._run_id += 1
         self._run_samples = 0

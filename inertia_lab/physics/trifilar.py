@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -39,7 +40,7 @@ from inertia_lab.errors import ConfigError
 __all__ = [
     'GRAVITY_M_S2', 'PAPER_PLATFORM_PERIOD_S', 'PLATFORM_INERTIA_KG_M2', 'TrifilarConfig',
     'TrifilarGeometry', 'TrifilarRun', 'TrifilarTrajectory', 'energy', 'exact_period',
-    'simulate', 'small_angle_period',
+    'released', 'simulate', 'small_angle_period',
 ]
 
 GRAVITY_M_S2 = 9.81
@@ -301,6 +302,14 @@ class TrifilarRun:
         geo = self.config.geometry
         z_ddot = geo.depth_curvature(phi) * w ** 2 + geo.depth_slope(phi) * acc
         return TrifilarTrajectory(tt, phi, w, acc, geo.depth(phi), z_ddot)
+
+
+@lru_cache(maxsize=8)
+def released(config: TrifilarConfig) -> TrifilarRun:
+    """The run of a release from rest at ``config``: the same object for the same config, so a
+    swing repeated from the same twist is integrated once. Bit for bit the same as a new run:
+    the segments are integrated on a fixed schedule, whatever times are asked for."""
+    return TrifilarRun(config)
 
 
 def simulate(config: TrifilarConfig, t: ArrayLike, **kwargs: float) -> TrifilarTrajectory:

@@ -115,3 +115,18 @@ def test_config_error_is_a_value_error_and_states_the_range() -> None:
 def test_exact_period_rejects_a_negative_amplitude() -> None:
     with pytest.raises(ConfigError, match='amplitude_rad'):
         exact_period(0.7, 13.7, TrifilarGeometry(), -0.1)
+
+
+def test_a_repeated_release_is_integrated_once_and_is_bit_for_bit_a_new_run() -> None:
+    from inertia_lab.physics.trifilar import TrifilarRun, released
+    cfg = TrifilarConfig(initial_twist_deg=21.5)
+    first = released(cfg)
+    assert released(TrifilarConfig(initial_twist_deg=21.5)) is first
+    assert released(TrifilarConfig(initial_twist_deg=20.0)) is not first
+    # asked in other pieces than a fresh run is, the cached run gives the same numbers
+    t = np.arange(0.0, 130.0, 0.01)
+    for k in range(0, t.size, 37):
+        first.evaluate(t[k:k + 37])
+    fresh = TrifilarRun(cfg).evaluate(t)
+    again = first.evaluate(t)
+    assert np.array_equal(again.phi, fresh.phi) and np.array_equal(again.phi_dot, fresh.phi_dot)
