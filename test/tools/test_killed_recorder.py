@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -21,17 +22,42 @@ from sensor_msgs.msg import JointState
 
 from inertia_lab.bag.reader import decode, read_info, read_messages
 from inertia_lab.ros.qos import SENSOR_STREAM
+from inertia_lab.ros.runner import spin_in_thread
 from test_record_recover import _wait_line
 from tools_support import finish, start
 
 ENCODER = '/drive_wheel/joint_states'
 #: Wall time recorded before the kill (s).
 RECORD_S = 5.0
+#: A DDS domain of these tests' own (200-229; the suite's is 100-199): a participant killed
+#: with SIGKILL stays known to its peers until its lease runs out, and must not slow the writers
+#: of the tests that follow.
+DOMAIN = str(200 + os.getpid() % 30)
 
 
 def _spawn(*args: str) -> subprocess.Popen[bytes]:
     return subprocess.Popen([sys.executable, '-m', *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, start_new_session=True)
+                            stderr=subprocess.STDOUT, start_new_session=True,
+                            env=dict(os.environ, ROS_DOMAIN_ID=DOMAIN))
+
+
+@pytest.fixture(scope='module')
+def node() -> Iterator[Node]:
+    """A node of this module's own, in its own domain, spinning in a background thread."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    context = Context()
+    rclpy.init(context=context, domain_id=int(DOMAIN))
+    node = Node('killed_recorder_test', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        with spin_in_thread(executor, period_s=0.02):
+            yield node
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
 
 
 def _record_and_kill(node: Node, bag: Path, rate_hz: float, interval: str) -> int:
@@ -57,6 +83,8 @@ def _record_and_kill(node: Node, bag: Path, rate_hz: float, interval: str) -> in
         kill_ns = time.time_ns()
         os.killpg(recorder.pid, signal.SIGKILL)
         recorder.wait(10)
+        os.killpg(encoder.pid, signal.SIGINT)     # the encoder ends cleanly
+        encoder.wait(20)
         return kill_ns
     finally:
         node.destroy_subscription(sub)
@@ -67,10 +95,10 @@ def _record_and_kill(node: Node, bag: Path, rate_hz: float, interval: str) -> in
 
 
 @pytest.mark.parametrize('rate_hz', [100.0, 10.0])
-def test_a_killed_recorder_loses_at_most_one_chunk_interval(ros_node: Node, tmp_path: Path,
+def test_a_killed_recorder_loses_at_most_one_chunk_interval(node: Node, tmp_path: Path,
                                                             rate_hz: float) -> None:
     bag = tmp_path / 'killed'
-    kill_ns = _record_and_kill(ros_node, bag, rate_hz, '1.0')
+    kill_ns = _record_and_kill(node, bag, rate_hz, '1.0')
     code, out, err = finish(start('bag', 'recover', str(bag)))
     assert code == 0, err
     assert 'could not be read' in out or 'nothing at the end was unreadable' in out, out
@@ -96,17 +124,17 @@ def test_a_killed_recorder_loses_at_most_one_chunk_interval(ros_node: Node, tmp_
     assert read_info(bag).counts[ENCODER] == len(messages)
 
 
-def test_size_only_chunks_lose_everything_at_10_hz(ros_node: Node, tmp_path: Path) -> None:
+def test_size_only_chunks_lose_everything_at_10_hz(node: Node, tmp_path: Path) -> None:
     bag = tmp_path / 'size_only'
-    _record_and_kill(ros_node, bag, 10.0, '0')
+    _record_and_kill(node, bag, 10.0, '0')
     code, out, err = finish(start('bag', 'recover', str(bag)))
     assert code == 0, err
     assert out.startswith('recovered 0 messages'), out
 
 
-def test_info_analyze_and_play_read_a_recovered_bag(ros_node: Node, tmp_path: Path) -> None:
+def test_info_analyze_and_play_read_a_recovered_bag(node: Node, tmp_path: Path) -> None:
     bag = tmp_path / 'recovered'
-    _record_and_kill(ros_node, bag, 100.0, '1.0')
+    _record_and_kill(node, bag, 100.0, '1.0')
     code, out, err = finish(start('bag', 'recover', str(bag)))
     assert code == 0, err
     n = read_info(bag).counts[ENCODER]
