@@ -162,8 +162,10 @@ class GravitationalAnalyzer:
         given = load_node_parameters(path, 'gravitational_estimator')
         p = resolve(GRAVITATIONAL_SPECS, given, node='gravitational_estimator',
                     ignore=('use_sim_time',))
+        # the bag is read to its end: each gear's joint fit once, at the end (the same numbers)
         self.session = GravitationalSession(drop_config_from(p),
-                                            joint_fit=joint_fit_config_from(p))
+                                            joint_fit=joint_fit_config_from(p),
+                                            eager_gear_fits=False)
         self.params_file = path
         sample = self.session.on_sample
         self._dispatch: dict[str, Callable[[BagMessage], None]] = {

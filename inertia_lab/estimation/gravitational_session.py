@@ -129,10 +129,15 @@ class GravitationalSession:
     """
 
     def __init__(self, config: DropConfig | None = None, joint: str = JOINT,
-                 joint_fit: JointFitConfig | None = None) -> None:
+                 joint_fit: JointFitConfig | None = None, eager_gear_fits: bool = True) -> None:
         self.config = config if config is not None else DropConfig()
         self.joint = joint
         self._init_joint_fit(joint_fit)
+        #: True (live): a gear's joint fit is made again after each of its runs; False (a
+        #: bag read to its end): once per gear, at :meth:`finish`, the same fit of the same
+        #: runs (each gear fit starts from its runs' own fits, not from the previous gear fit)
+        self._eager_gear_fits = eager_gear_fits
+        self._gear_fits_due: dict[str, None] = {}
         self.estimator = DropEstimator(self.config)
         self._feed = self.estimator.feed          # per-sample path: bound once
         self._q = self.config.resolution_rad
@@ -208,6 +213,7 @@ class GravitationalSession:
         """End of the stream (end of a bag, node shutdown): a drop in progress ends invalid."""
         events = self.estimator.finish(self.last_stamp_ns)
         self._collect(events)
+        self._fit_due_gears()
         return events
 
     # -- continuity (crashes and time: inertia_lab.estimation.restart) --------------------------
@@ -323,11 +329,22 @@ class GravitationalSession:
                             (res.params[0], res.params[1], res.params[2], res.params[3],
                              res.params[4])))
         if len({x.mass_kg for x in runs}) >= 2:
-            self.gear_joint_fits[r.gear] = fit_runs(runs, cfg)
+            if self._eager_gear_fits:
+                self.gear_joint_fits[r.gear] = fit_runs(runs, cfg)
+            else:
+                self._gear_fits_due[r.gear] = None
+
+    def _fit_due_gears(self) -> None:
+        """The gear fits :attr:`_eager_gear_fits` = False left for the end, in the order the
+        gears first had two masses (the order the eager fits take in the dict)."""
+        due, self._gear_fits_due = self._gear_fits_due, {}
+        for gear in due:
+            self.gear_joint_fits[gear] = fit_runs(self._jf_runs[gear], self.joint_fit_config)
 
     def joint_fit_dict(self) -> dict[str, Any]:
         """JSON-able joint-fit results: ``{'runs': [summary + gear, paper I_echiv...],
         'gears': {gear: summary}}`` (summary: :meth:`JointFitResult.summary`)."""
+        self._fit_due_gears()
         runs = []
         for r, j in zip(self.results, self.joint_fits):
             d = {'run_index': r.run_index, 'gear': r.gear, 'mass_kg': r.mass_kg,

@@ -32,6 +32,7 @@ import numpy as np
 
 from inertia_lab.bag.reader import BagInfo, decode, read_info, read_messages
 from inertia_lab.errors import BagError, ConfigError
+from inertia_lab.report.figures import pyplot, save
 from inertia_lab.report.markdown import (delta_gears_md, md_table, methods_md, num,
                                          pendulum_periods_md,
                                          table3_md, table4_md, table5_md, table6_md, to_float)
@@ -189,12 +190,6 @@ def _pendulum_result(analysis: Mapping[str, Any], data: ReportData,
 
 
 # -- figures -----------------------------------------------------------------------------------
-def _plt() -> Any:
-    import matplotlib
-    matplotlib.use('Agg', force=True)
-    import matplotlib.pyplot as plt
-    return plt
-
 
 def _gear_key(g: str) -> tuple[int, str]:
     return (_GEAR_ORDER.index(g) if g in _GEAR_ORDER else len(_GEAR_ORDER), g)
@@ -238,7 +233,7 @@ def figure_omega(gear: str, runs: Sequence[Mapping[str, Any]], data: ReportData,
             panels.append((r, int(start), sel))
     if not panels:
         return False
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(len(panels), 1, figsize=(9, 3.2 * len(panels)), squeeze=False,
                              sharex=False)
     for ax, (r, t0, sel) in zip(axes[:, 0], panels):
@@ -268,8 +263,7 @@ def figure_omega(gear: str, runs: Sequence[Mapping[str, Any]], data: ReportData,
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc='upper right')
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path)
     return True
 
 
@@ -280,7 +274,7 @@ def figure_i_echiv(grav: Mapping[str, Any], truth: Mapping[str, float], path: Pa
              is not None or g in grav.get('classical', {})]
     if not gears:
         return False
-    plt = _plt()
+    plt = pyplot()
     x = np.arange(len(gears))
     nan = float('nan')
     mean = [to_float(grav['gears'].get(g, {}).get('mean_kg_m2')) or nan for g in gears]
@@ -306,8 +300,7 @@ def figure_i_echiv(grav: Mapping[str, Any], truth: Mapping[str, float], path: Pa
     ax.grid(True, axis='y', alpha=0.3)
     ax.legend(fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path)
     return True
 
 
@@ -323,7 +316,7 @@ def figure_periods(pend: Mapping[str, Any], path: Path) -> bool:
         return False
     means = {str(r.get('item')): to_float(r.get('mean_period_s'))
              for r in pend.get('table') or []}
-    plt = _plt()
+    plt = pyplot()
     items = list(by_item)
     fig, axes = plt.subplots(len(items), 1, figsize=(8, 2.8 * len(items)), squeeze=False)
     for ax, item in zip(axes[:, 0], items):
@@ -341,8 +334,7 @@ def figure_periods(pend: Mapping[str, Any], path: Path) -> bool:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path)
     return True
 
 
@@ -351,7 +343,7 @@ def figure_delta_curves(curves: Mapping[str, tuple[np.ndarray, np.ndarray]], xla
     """Figures 8/9 analogue: δ against the turbine speed or the vehicle speed, per gear."""
     if not curves:
         return False
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for gear in sorted(curves, key=_gear_key):
         x, d = curves[gear]
@@ -362,8 +354,7 @@ def figure_delta_curves(curves: Mapping[str, tuple[np.ndarray, np.ndarray]], xla
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path)
     return True
 
 
@@ -383,7 +374,7 @@ def figure_delta_gears(statuses: Sequence[tuple[str, Mapping[str, str]]], path: 
     bars = [(g, d) for g, d in bars if d is not None]
     if not bars:
         return False
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.bar([str(g) for g, _ in bars], [d for _, d in bars], color='tab:green')
     for k, (_, d) in enumerate(bars):
@@ -393,8 +384,7 @@ def figure_delta_gears(statuses: Sequence[tuple[str, Mapping[str, str]]], path: 
     ax.set_title('Coefficient of inertia masses per gear')
     ax.grid(True, axis='y', alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path)
     return True
 
 

@@ -22,6 +22,7 @@ from inertia_lab.estimation.delta import DRIVING_GEARS
 from inertia_lab.estimation.starting_run import (LOCKED_LABEL, SAMPLE_TOPICS, TOPICS,
                                                  StartingRunResult, StartingRunSession,
                                                  published_shifts)
+from inertia_lab.report.figures import pyplot, save
 from inertia_lab.report.markdown import DASH, md_table, num
 
 __all__ = ['COMPARISON_HEADERS', 'FIGURE_T', 'FIGURE_V', 'HEADING', 'comparison_rows',
@@ -85,12 +86,6 @@ def read_starting_run(bag: str | Path, params_file: str | Path | None = None
 
 
 # -- figures -----------------------------------------------------------------------------------
-def _plt() -> Any:
-    import matplotlib
-    matplotlib.use('Agg', force=True)
-    import matplotlib.pyplot as plt
-    return plt
-
 
 def _labels(r: StartingRunResult) -> np.ndarray:
     """Row label of each sample: its gear, ``IVm`` where locked."""
@@ -104,7 +99,7 @@ def figure_indirect_delta_t(r: StartingRunResult, path: Path) -> bool:
     and the shift instants. False if no sample has a δ."""
     if not r.samples or not np.isfinite(r.delta).any():
         return False
-    plt = _plt()
+    plt = pyplot()
     t = r.t_s - r.t0_s
     fig, (ax, axv) = plt.subplots(2, 1, figsize=(10, 7), sharex=True,
                                   gridspec_kw={'height_ratios': [3, 1.4]})
@@ -146,8 +141,7 @@ def figure_indirect_delta_t(r: StartingRunResult, path: Path) -> bool:
     axv.set_ylabel('v (m/s)')
     axv.grid(True, alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path)
     return True
 
 
@@ -156,7 +150,7 @@ def figure_indirect_delta_v(r: StartingRunResult, path: Path) -> bool:
     measured inertias (Figure 9), δ_IVm where locked. False if no sample has a δ."""
     if not r.samples or not np.isfinite(r.delta).any():
         return False
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(9, 5))
     labels = _labels(r)
     for gear in (*DRIVING_GEARS, LOCKED_LABEL):
@@ -186,8 +180,7 @@ def figure_indirect_delta_v(r: StartingRunResult, path: Path) -> bool:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path)
     return True
 
 

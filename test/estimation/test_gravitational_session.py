@@ -128,3 +128,24 @@ def test_the_config_comes_from_the_estimators_own_parameters() -> None:
     cfg = drop_config_from(p)
     assert cfg.resolution_rad == pytest.approx(2 * math.pi / 2000)
     assert (cfg.r_m, cfg.landing_k, cfg.h_m) == (0.3, 5.0, 5.0)
+
+
+def test_gear_fits_left_for_the_end_equal_the_ones_made_after_each_run() -> None:
+    # analyze reads a bag to its end: each gear's joint fit once, the same as the live
+    # session's last one (every gear fit starts from its runs' own fits)
+    out = []
+    for eager in (True, False):
+        session = GravitationalSession(eager_gear_fits=eager)
+        session.on_gear('IV')
+        t0 = 1000.0
+        for k, mass in enumerate((600.0, 500.0, 600.0)):
+            session.on_drop_mass(mass)
+            d = make_drop('IV', m=mass, noise_counts=0.1, seed=k, t0_s=t0)
+            for x in zip(d.stamps.tolist(), d.position.tolist(), d.velocity.tolist()):
+                session.on_joint_state(joint_state(*x))
+            t0 = float(d.stamps[-1]) * 1e-9 + 1.0
+        session.finish()
+        out.append(json.dumps([session.to_dict(), session.joint_fit_dict()], sort_keys=True,
+                              default=repr))
+        assert 'IV' in session.gear_joint_fits and session.gear_joint_fits['IV'].valid
+    assert out[0] == out[1]
