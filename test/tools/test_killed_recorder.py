@@ -22,9 +22,8 @@ from sensor_msgs.msg import JointState
 
 from inertia_lab.bag.reader import decode, read_info, read_messages
 from inertia_lab.ros.qos import SENSOR_STREAM
-from inertia_lab.ros.runner import spin_in_thread
 from test_record_recover import _wait_line
-from tools_support import finish, start
+from tools_support import finish, spinning_node, start
 
 ENCODER = '/drive_wheel/joint_states'
 #: Wall time recorded before the kill (s).
@@ -44,20 +43,8 @@ def _spawn(*args: str) -> subprocess.Popen[bytes]:
 @pytest.fixture(scope='module')
 def node() -> Iterator[Node]:
     """A node of this module's own, in its own domain, spinning in a background thread."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-    context = Context()
-    rclpy.init(context=context, domain_id=int(DOMAIN))
-    node = Node('killed_recorder_test', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    try:
-        with spin_in_thread(executor, period_s=0.02):
-            yield node
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
+    with spinning_node('killed_recorder_test', int(DOMAIN)) as n:
+        yield n  # type: ignore[misc]
 
 
 def _record_and_kill(node: Node, bag: Path, rate_hz: float, interval: str) -> int:

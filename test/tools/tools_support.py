@@ -5,6 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -35,16 +36,20 @@ def finish(proc: subprocess.Popen[str], timeout: float = 30.0) -> tuple[int, str
     return proc.returncode, out, err
 
 
-@pytest.fixture(scope='package')
-def ros_node() -> Iterator[object]:
-    """An rclpy node of the test, spinning in a background thread (its own context)."""
+@contextmanager
+def spinning_node(name: str, domain_id: int | None = None) -> Iterator[object]:
+    """An rclpy node in a context of its own (in ``domain_id``, default the environment's),
+    spinning in a background thread."""
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     context = Context()
-    rclpy.init(context=context)
-    node = Node('tools_test', context=context)
+    if domain_id is None:
+        rclpy.init(context=context)
+    else:
+        rclpy.init(context=context, domain_id=domain_id)
+    node = Node(name, context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     try:
@@ -53,3 +58,10 @@ def ros_node() -> Iterator[object]:
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+@pytest.fixture(scope='package')
+def ros_node() -> Iterator[object]:
+    """An rclpy node of the test, spinning in a background thread (its own context)."""
+    with spinning_node('tools_test') as node:
+        yield node
