@@ -234,6 +234,11 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
         group.start('gravitational_estimator', 'inertia_lab.nodes.gravitational_estimator',
                     ros)
         group.start('delta_estimator', 'inertia_lab.nodes.delta_estimator', ros)
+
+        def start_pendulum() -> None:
+            for name in ('gx1_imu', 'pendulum_estimator'):
+                if name not in group.processes:
+                    group.start(name, f'inertia_lab.nodes.{name}', ros)
         drops = [plan['drop_mass_kg']] * plan['drops_per_gear'] \
             + [plan['classical_mass_kg']] * plan['classical_drops_per_gear']
         if plan['gears'] and drops:
@@ -247,10 +252,11 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
             _hold_lab_time(operator, group, sim_time)
             operator.wait_recorded('rs38_encoder', RECORDED_TIMEOUT_S)
             operator.wait_recorded('gear_select', RECORDED_TIMEOUT_S)
+            if plan['pendulum_items']:
+                start_pendulum()        # lab time is held: its start-up overlaps the rig's stop
             group.stop_many(['rs38_encoder', 'gear_select'])
         if plan['pendulum_items']:
-            group.start('gx1_imu', 'inertia_lab.nodes.gx1_imu', ros)
-            group.start('pendulum_estimator', 'inertia_lab.nodes.pendulum_estimator', ros)
+            start_pendulum()
             pendulum_speed = float(plan['pendulum_speed_factor'])
             if sim_time:
                 _set_speed(operator, pendulum_speed, 'the pendulum')
@@ -263,9 +269,9 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
         if plan['starting_run']:
             _hold_lab_time(operator, group, sim_time)
             operator.wait_recorded('gx1_imu', RECORDED_TIMEOUT_S)
-            group.stop('gx1_imu')           # nothing swings any more
+            # nothing swings any more: gx1_imu stops while the vehicle's nodes start
             lab0 = _starting_run(plan, params_file, sim_time, say, group, ros, operator,
-                                 result, lab0)
+                                 result, lab0, retire=lambda: group.stop('gx1_imu'))
         result.lab_s = operator.now_s() - lab0 if lab0 is not None else 0.0
         _check(group)
     finally:
@@ -451,7 +457,7 @@ def _set_rotating_masses(params_file: Path, masses: Mapping[str, float]) -> None
 
 def _starting_run(plan: dict[str, Any], params_file: Path, sim_time: bool, say: Any,
                   group: Any, ros: list[str], operator: Any, result: CampaignResult,
-                  lab0: float | None) -> float | None:
+                  lab0: float | None, retire: Any = None) -> float | None:
     """The vehicle's start (Section 4, Figure 12): vehicle_dynamics with the measured rotating
     masses and the pedal at ``starting_throttle`` from its first instant, indirect_delta_estimator
     beside it, until the top gear and the target speed (and the lock-up, if the vehicle has one)
@@ -470,6 +476,8 @@ def _starting_run(plan: dict[str, Any], params_file: Path, sim_time: bool, say: 
                 [*ros, '-p', f'vehicle_params_file:={params_file}',
                  '-p', f'throttle:={throttle!r}'])
     group.start('indirect_delta_estimator', 'inertia_lab.nodes.indirect_delta_estimator', ros)
+    if retire is not None:
+        retire()                        # the nodes of the last phase, while these start up
     speed = float(plan['starting_speed_factor']) if sim_time else 1.0
     if sim_time:
         _set_speed(operator, speed, 'the starting run')
