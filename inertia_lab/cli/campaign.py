@@ -245,7 +245,7 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
             group.start('gear_select', 'inertia_lab.nodes.gear_select', ros)
             group.start('rs38_encoder', 'inertia_lab.nodes.rs38_encoder', ros)
             _wait_ready(operator, group, sim_time)
-            lab0 = operator.now_s()
+            lab0 = operator.instant_s()
             say(f'gravitational tests; lab time runs {pace(speed)}' if sim_time
                 else 'gravitational tests (real time)')
             _gravitational(plan, drops, speed, say, group, operator, result)
@@ -261,7 +261,7 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
             if sim_time:
                 _set_speed(operator, pendulum_speed, 'the pendulum')
             _wait_ready(operator, group, sim_time)
-            lab0 = operator.now_s() if lab0 is None else lab0
+            lab0 = operator.instant_s() if lab0 is None else lab0
             say(f'three-wire pendulum; lab time runs {pace(pendulum_speed)}' if sim_time
                 else 'three-wire pendulum (real time)')
             _pendulum(plan, pendulum_speed if sim_time else 1.0, say, group, operator)
@@ -272,7 +272,7 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
             # nothing swings any more: gx1_imu stops while the vehicle's nodes start
             lab0 = _starting_run(plan, params_file, sim_time, say, group, ros, operator,
                                  result, lab0, retire=lambda: group.stop('gx1_imu'))
-        result.lab_s = operator.now_s() - lab0 if lab0 is not None else 0.0
+        result.lab_s = operator.instant_s() - lab0 if lab0 is not None else 0.0
         _check(group)
     finally:
         result.wall_s = time.monotonic() - wall0
@@ -482,7 +482,7 @@ def _starting_run(plan: dict[str, Any], params_file: Path, sim_time: bool, say: 
     if sim_time:
         _set_speed(operator, speed, 'the starting run')
     _wait_ready(operator, group, sim_time)
-    lab0 = operator.now_s() if lab0 is None else lab0
+    lab0 = operator.instant_s() if lab0 is None else lab0
     start = operator.now_s()
     gears = list(vehicle['shift.gears'])
     lockup = float(vehicle['lockup.speed_ratio']) > 0 and gears[-1] == 'IV'

@@ -300,6 +300,11 @@ class LabOperator(Node):
         """Lab time (s)."""
         return self.get_clock().now().nanoseconds * 1e-9
 
+    def instant_s(self) -> float:
+        """The lab instant the operator holds lab time at (its cursor, s), or lab time when it
+        holds none: where the campaign is in lab time, whatever /clock has reached so far."""
+        return self.cursor_ns * 1e-9 if self.cursor_ns is not None else self.now_s()
+
     def now_ns(self) -> int:
         """Lab time (ns)."""
         return self.get_clock().now().nanoseconds

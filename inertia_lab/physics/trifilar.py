@@ -275,7 +275,7 @@ class TrifilarRun:
         return np.array([w, _accel(self.config, phi, w, math)])
 
     def _extend(self, t_needed: float) -> None:
-        while self._t_end < t_needed:
+        while self._t_end < t_needed or not self._sols:    # t = 0 alone needs a segment too
             t1 = self._t_end + max(self._segment, 0.0)
             sol = solve_ivp(self._fun, (self._t_end, t1), self._state, method='DOP853',
                             rtol=self._rtol, atol=self._atol, dense_output=True)

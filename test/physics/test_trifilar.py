@@ -130,3 +130,11 @@ def test_a_repeated_release_is_integrated_once_and_is_bit_for_bit_a_new_run() ->
     fresh = TrifilarRun(cfg).evaluate(t)
     again = first.evaluate(t)
     assert np.array_equal(again.phi, fresh.phi) and np.array_equal(again.phi_dot, fresh.phi_dot)
+
+
+def test_the_release_instant_alone_can_be_evaluated() -> None:
+    # a node's first batch after a release may hold the release instant only (t = 0)
+    from inertia_lab.physics.trifilar import TrifilarRun
+    cfg = TrifilarConfig(initial_twist_deg=21.5)
+    tr = TrifilarRun(cfg).evaluate([0.0])
+    assert tr.phi[0] == pytest.approx(math.radians(21.5)) and tr.phi_dot[0] == 0.0
