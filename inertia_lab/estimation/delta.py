@@ -37,38 +37,25 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import ArrayLike
+from scipy.interpolate import CubicSpline
+from scipy.optimize import minimize_scalar
 
 from inertia_lab.errors import ConfigError, InertiaLabError
-
-if TYPE_CHECKING:
-    from scipy.interpolate import CubicSpline
 
 __all__ = [
     'DRIVING_GEARS', 'LOCKED_GEAR', 'MIN_TABLE_POINTS', 'ConverterCharacteristic',
     'DeltaUnavailable', 'GearDelta', 'GearTrain', 'LockedDelta', 'Stage', 'VehicleConfig',
     'delta_curve_speed', 'delta_curve_turbine', 'delta_gear', 'delta_locked', 'delta_of_speed',
     'delta_of_turbine_speed', 'eq9_delta_locked', 'eq10_delta', 'eq13_turbine_speed',
-    'cubic_spline', 'eq13_vehicle_speed', 'eq14_delta', 'eq37_delta', 'locked_chain_inertia',
+    'eq13_vehicle_speed', 'eq14_delta', 'eq37_delta', 'locked_chain_inertia',
 ]
 
 #: Gears in which the vehicle drives (δ is defined); N is not one of them.
 DRIVING_GEARS: tuple[str, ...] = ('I', 'II', 'III', 'IV')
 #: The gear of mechanical operation with the converter locked (δ_IVm).
 LOCKED_GEAR = 'IV'
-
-
-def cubic_spline(x: ArrayLike, y: ArrayLike) -> CubicSpline:
-    """scipy's not-a-knot :class:`~scipy.interpolate.CubicSpline` through ``(x, y)``.
-    Imported here: scipy.interpolate costs every node process ~0.4 s at start, and only the
-    δ stages draw splines."""
-    from scipy.interpolate import CubicSpline
-    return CubicSpline(x, y)
-
-
 #: Fewest points of a converter table (a cubic spline through fewer is no cubic at all).
 MIN_TABLE_POINTS = 4
 
@@ -263,7 +250,7 @@ class ConverterCharacteristic:
     @cached_property
     def pump_spline(self) -> CubicSpline:
         """n_ps(n_t) = interp(cspline(n_t, n_p), n_t) (Eq. 12), rpm -> rpm."""
-        return cubic_spline(self.turbine_speed_rpm, self.pump_speed_rpm)
+        return CubicSpline(self.turbine_speed_rpm, self.pump_speed_rpm)
 
     @cached_property
     def pump_slope_spline(self) -> CubicSpline:
@@ -273,7 +260,7 @@ class ConverterCharacteristic:
     @cached_property
     def transformation_spline(self) -> CubicSpline:
         """K_hs(n_t) (Eq. 12), rpm -> -."""
-        return cubic_spline(self.turbine_speed_rpm, self.transformation_ratio)
+        return CubicSpline(self.turbine_speed_rpm, self.transformation_ratio)
 
     def check_in_range(self, n_t_rpm: float, name: str = 'n_t_rpm') -> float:
         """``n_t_rpm`` if within the table, else :class:`ConfigError` naming ``name``."""
@@ -308,7 +295,6 @@ class ConverterCharacteristic:
         eff = self.efficiency(grid)
         k = int(np.argmax(eff))
         a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
-        from scipy.optimize import minimize_scalar     # here: ~0.3 s less at every node start
         res = minimize_scalar(lambda x: -float(self.efficiency(x)), bounds=(a, b),
                               method='bounded', options={'xatol': 1e-6})
         return float(res.x) if -float(res.fun) >= float(eff[k]) else float(grid[k])
@@ -554,8 +540,8 @@ def delta_of_speed(vehicle: VehicleConfig, gear: str, i_pr_kg_m2: float, i_ep_kg
     _check_inertias(i_pr_kg_m2, i_ep_kg_m2, i_tr_kg_m2)
     r = vehicle.sprocket_radius_m
     v_k = eq13_vehicle_speed(np.asarray(conv.turbine_speed_rpm), r, i_cd)
-    n_ps = cubic_spline(v_k, conv.pump_speed_rpm)
-    k_hs = cubic_spline(v_k, conv.transformation_ratio)
+    n_ps = CubicSpline(v_k, conv.pump_speed_rpm)
+    k_hs = CubicSpline(v_k, conv.transformation_ratio)
     v = np.asarray(v_m_s, dtype=float)
     return np.asarray(eq14_delta(vehicle.mass_kg, vehicle.track_mass_kg, r, i_pr_kg_m2,
                                  i_tr_kg_m2, i_cd, eta_cd, i_ep_kg_m2, k_hs(v),

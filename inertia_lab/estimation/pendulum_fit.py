@@ -39,6 +39,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq
+from scipy.stats import t as student_t
 
 from inertia_lab.errors import ConfigError
 
@@ -206,7 +208,6 @@ def inertia_model(period_s: float, mass_kg: float, rates: ArrayLike, geo: Geomet
         return float(wt @ exact_period(i, mass_kg, geo, a)) * damp - period_s
 
     try:
-        from scipy.optimize import brentq              # here: ~0.3 s less at every node start
         return float(brentq(f, 0.3 * i0, 1.05 * i0, xtol=1e-15 * i0, rtol=1e-15, maxiter=200))
     except ValueError as err:
         raise ConfigError('no inertia reproduces the period; check period, mass and '
@@ -321,13 +322,7 @@ def fit_inertia(period_s: float, mass_kg: float, rate_amplitudes: Sequence[float
     # Welch-Satterthwaite: the period's u has ``period_dof`` degrees of freedom
     cp = contrib.get('period', 0.0)
     dof = u ** 4 / (cp ** 4 / period_dof) if cp > 0 and math.isfinite(period_dof) else math.inf
-    if math.isfinite(dof):
-        # imported here: scipy.stats costs every node process ~0.4 s at start, and only a
-        # finished series needs it
-        from scipy.stats import t as student_t
-        k = float(student_t.ppf(0.975, dof))
-    else:
-        k = Z95
+    k = float(student_t.ppf(0.975, dof)) if math.isfinite(dof) else Z95
     amps = rate_to_amplitude(w_rates, inertia, mass_kg, geo)
     small = mass_kg * geo.gravity_m_s2 * geo.rr * period_s ** 2 / (
         4 * math.pi ** 2 * geo.wire_length_m)                                   # Eq. 35
