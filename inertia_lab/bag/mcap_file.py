@@ -22,12 +22,18 @@ from typing import Protocol
 
 import zstandard
 
-__all__ = ['MAGIC', 'McapFile']
+__all__ = ['MAGIC', 'OP_CHANNEL', 'OP_CHUNK', 'OP_DATA_END', 'OP_MESSAGE', 'OP_SCHEMA',
+           'RECORD_HEADER', 'McapFile']
 
 MAGIC = b'\x89MCAP0\r\n'
 _HEADER, _FOOTER, _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _MESSAGE_INDEX, _CHUNK_INDEX = range(1, 9)
 _STATISTICS, _METADATA, _METADATA_INDEX, _SUMMARY_OFFSET, _DATA_END = range(0x0B, 0x10)
 #: Record header of a Message: opcode, length, channel id, sequence, log time, publish time.
+#: The opcodes a reader of this writer's records needs (``bag recover``).
+OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK, OP_DATA_END = (_SCHEMA, _CHANNEL, _MESSAGE, _CHUNK,
+                                                            _DATA_END)
+#: Every record's header: opcode (u8), body length (u64).
+RECORD_HEADER = struct.Struct('<BQ')
 _MESSAGE_HEAD = struct.Struct('<BQHIQQ')
 _MESSAGE_FIXED = 2 + 4 + 8 + 8
 _U32 = struct.Struct('<I')

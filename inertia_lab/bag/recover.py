@@ -21,15 +21,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from inertia_lab.bag.mcap_file import (MAGIC, OP_CHANNEL, OP_CHUNK, OP_DATA_END, OP_MESSAGE,
+                                       OP_SCHEMA, RECORD_HEADER)
 from inertia_lab.errors import BagError
 
 __all__ = ['FileSalvage', 'recover_bag', 'salvage', 'salvage_file']
 
 
-#: MCAP opcodes read here (https://mcap.dev/spec).
-_SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _DATA_END = 0x03, 0x04, 0x05, 0x06, 0x0F
-_MAGIC = b'\x89MCAP0\r\n'
-_RECORD = struct.Struct('<BQ')
+#: Records as this lab's MCAP writer lays them out (https://mcap.dev/spec).
 _CHUNK_HEAD = struct.Struct('<QQQI')
 _MESSAGE_HEAD = struct.Struct('<HIQQ')
 
@@ -64,7 +63,7 @@ class _Records:
 
     def feed(self, opcode: int, body: memoryview) -> None:
         """One complete record (ValueError/struct.error/UnicodeDecodeError if malformed)."""
-        if opcode == _SCHEMA:
+        if opcode == OP_SCHEMA:
             sid, = struct.unpack_from('<H', body, 0)
             name, o = _text(body, 2)
             _, o = _text(body, o)                                   # encoding
@@ -73,14 +72,14 @@ class _Records:
             if len(data) != n:
                 raise ValueError('schema data beyond its record')
             self.schemas[sid] = (name, data.decode('utf8', 'replace'))
-        elif opcode == _CHANNEL:
+        elif opcode == OP_CHANNEL:
             cid, sid = struct.unpack_from('<HH', body, 0)
             topic, o = _text(body, 4)
             _, o = _text(body, o)                                   # message encoding
             meta = _string_map(body, o)
             self.channels[cid] = (topic, sid, self._offered_qos(
                 meta.get('offered_qos_profiles', '')))
-        elif opcode == _MESSAGE:
+        elif opcode == OP_MESSAGE:
             cid, _, log_time, _ = _MESSAGE_HEAD.unpack_from(body, 0)
             channel = self.channels.get(cid)
             if channel is None:
@@ -115,12 +114,12 @@ def _inner_records(records: memoryview, sink: _Records) -> int:
     """Feed the complete records of a chunk's records section; return the bytes they took
     (less than ``len(records)`` if the last record is cut off)."""
     o = 0
-    while o + _RECORD.size <= len(records):
-        opcode, length = _RECORD.unpack_from(records, o)
-        if o + _RECORD.size + length > len(records):
+    while o + RECORD_HEADER.size <= len(records):
+        opcode, length = RECORD_HEADER.unpack_from(records, o)
+        if o + RECORD_HEADER.size + length > len(records):
             break
-        sink.feed(opcode, records[o + _RECORD.size:o + _RECORD.size + length])
-        o += _RECORD.size + length
+        sink.feed(opcode, records[o + RECORD_HEADER.size:o + RECORD_HEADER.size + length])
+        o += RECORD_HEADER.size + length
     return o
 
 
@@ -155,26 +154,26 @@ def salvage_file(file: Path) -> FileSalvage:
     out = FileSalvage()
     sink = _Records(out)
     data = memoryview(file.read_bytes())
-    o, closed = len(_MAGIC), False
-    if bytes(data[:o]) != _MAGIC:
+    o, closed = len(MAGIC), False
+    if bytes(data[:o]) != MAGIC:
         out.end, out.unread_bytes = 'not an MCAP file', len(data)
         return out
     while o < len(data):
-        if o + _RECORD.size > len(data):
+        if o + RECORD_HEADER.size > len(data):
             out.end = 'stopped at an incomplete record header'
             break
-        opcode, length = _RECORD.unpack_from(data, o)
-        body = data[o + _RECORD.size:o + _RECORD.size + length]
+        opcode, length = RECORD_HEADER.unpack_from(data, o)
+        body = data[o + RECORD_HEADER.size:o + RECORD_HEADER.size + length]
         if len(body) < length:
             out.end = f'stopped at an incomplete record (opcode 0x{opcode:02x})'
-            if opcode == _CHUNK:
+            if opcode == OP_CHUNK:
                 try:
                     out.from_partial_chunk = _partial_chunk(body, sink)
                 except (ValueError, struct.error, UnicodeDecodeError):
                     pass
             break
         try:
-            if opcode == _CHUNK:
+            if opcode == OP_CHUNK:
                 _, _, size, crc = _CHUNK_HEAD.unpack_from(body, 0)
                 compression, p = _text(body, _CHUNK_HEAD.size)
                 n, = struct.unpack_from('<Q', body, p)
@@ -190,8 +189,8 @@ def salvage_file(file: Path) -> FileSalvage:
                     out.corrupt_chunks += 1
                 elif _inner_records(records, sink) != len(records):
                     raise ValueError('a record runs past the end of its chunk')
-            elif opcode == _DATA_END:
-                o += _RECORD.size + length
+            elif opcode == OP_DATA_END:
+                o += RECORD_HEADER.size + length
                 closed = True
                 break
             else:
@@ -200,7 +199,7 @@ def salvage_file(file: Path) -> FileSalvage:
                 OverflowError, MemoryError) as exc:
             out.end = f'stopped at an incomplete record ({type(exc).__name__})'
             break
-        o += _RECORD.size + length
+        o += RECORD_HEADER.size + length
     if out.end == 'complete' and not closed:
         out.end = 'stopped at the end of the file, before its Data End record (not closed)'
     if out.end != 'complete':
@@ -245,7 +244,7 @@ def recover_bag(path: str | Path) -> str:
     ends, unread, partial, corrupt = [], 0, 0, 0
     for file in files:
         with file.open('rb') as stream:
-            if stream.read(8) != _MAGIC:
+            if stream.read(8) != MAGIC:
                 raise BagError(f'{file}: not an MCAP file')
         got = salvage_file(file)
         messages.extend(got.messages)

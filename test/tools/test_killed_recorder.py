@@ -88,9 +88,9 @@ def test_a_killed_recorder_loses_at_most_one_chunk_interval(node: Node, tmp_path
     kill_ns = _record_and_kill(node, bag, rate_hz, '1.0')
     code, out, err = finish(start('bag', 'recover', str(bag)))
     assert code == 0, err
-    assert 'could not be read' in out or 'nothing at the end was unreadable' in out, out
     messages = list(read_messages(bag))
     assert messages, out
+    assert out.startswith(f'recovered {len(messages)} messages on 1 topic(s)'), out
     stamps = []
     for msg in messages:                       # none is corrupt: every one decodes
         assert msg.topic == ENCODER
