@@ -354,7 +354,7 @@ def bench_analyze(args: argparse.Namespace) -> None:
 
     from inertia_lab.bag.reader import read_messages
     from inertia_lab.bag.writer import default_typestore
-    from inertia_lab.cli.analyze import analyze_bag
+    from inertia_lab.offline.run import analyze_bag
     spec = importlib.util.spec_from_file_location('bench_gravitational',
                                                   ROOT / 'scripts' / 'bench_gravitational.py')
     assert spec is not None and spec.loader is not None

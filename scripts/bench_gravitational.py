@@ -8,7 +8,7 @@
    masses), all fed to one :class:`GravitationalSession`; per gear the error vs the true
    inertia of both methods (and of Eq. 22 with the paper's velocity line fit).
 2. Throughput: the same samples written to a synthetic MCAP bag with BagWriter, then
-   :func:`inertia_lab.cli.analyze.analyze_bag` timed (samples/s, bag read + decode + session);
+   :func:`inertia_lab.offline.run.analyze_bag` timed (samples/s, bag read + decode + session);
    also the session alone.
 
 3. With ``--live``: the highest encoder rate the live node keeps up with without loss.
@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from inertia_lab.bag.writer import BagWriter, default_typestore
-from inertia_lab.cli.analyze import analyze_bag
+from inertia_lab.offline.run import analyze_bag
 from inertia_lab.estimation.gravitational_session import GravitationalSession, drop_config_from
 from inertia_lab.instruments.rs38 import EncoderConfig, RS38Encoder
 from inertia_lab.params import load_node_parameters, resolve

@@ -42,8 +42,8 @@ from inertia_lab.errors import BagError
 if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
 
-__all__ = ['BagInfo', 'BagMessage', 'TopicInfo', 'bag_files', 'decode', 'natural_key',
-           'offered_qos', 'read_info', 'read_messages']
+__all__ = ['BagInfo', 'BagMessage', 'LogTimeSpan', 'TopicInfo', 'bag_files', 'decode',
+           'log_time_span', 'natural_key', 'offered_qos', 'read_info', 'read_messages']
 
 #: What reading a corrupt MCAP file raises (OverflowError, MemoryError: a length field far
 #: beyond the file, which a read then tries to allocate).
@@ -456,3 +456,62 @@ def decode(msgtype: str, raw: bytes | memoryview, typestore: Typestore | None = 
         raise BagError(f'message type {msgtype} is unknown to the typestore') from None
     except (AssertionError, ValueError, IndexError, struct.error, SerdeError) as exc:
         raise BagError(f'cannot decode a {msgtype} message ({_reason(exc)})') from None
+
+
+# -- the span of log times ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class LogTimeSpan:
+    """The log times of a bag's messages: the first and last that are > 0 (ns; None if
+    none), and how many are logged at 0 or before (recorded before lab time began)."""
+
+    first_ns: int | None = None
+    last_ns: int | None = None
+    unstamped: int = 0
+
+    def merged(self, log_times: Iterable[int]) -> LogTimeSpan:
+        """This span extended by more log times (ns)."""
+        first, last, unstamped = self.first_ns, self.last_ns, self.unstamped
+        for t in log_times:
+            if t <= 0:
+                unstamped += 1
+            else:
+                first = t if first is None else min(first, t)
+                last = t if last is None else max(last, t)
+        return LogTimeSpan(first, last, unstamped)
+
+
+def log_time_span(path: str | Path) -> LogTimeSpan:
+    """The :class:`LogTimeSpan` of every message of the bag at ``path``. From the chunk
+    indexes where they tell it (a chunk that starts after 0 holds no unstamped message);
+    only the chunks that start at 0, or a file without chunk indexes, are read.
+
+    Raises:
+        BagError: the bag cannot be read.
+    """
+    info = read_info(path)
+    span = LogTimeSpan()
+    for file in info.files:
+        with ExitStack() as stack:
+            try:
+                stream = _open(stack, file)
+                reader = make_reader(stream)
+                plan = _chunk_plan(reader, stream, None, {})
+            except _CORRUPT as exc:
+                raise BagError(f'{file}: not a readable MCAP file ({_reason(exc)})') from None
+            if plan is None:
+                span = span.merged(m.log_time_ns for m in read_messages(file))
+                continue
+            chunks, channels, known = plan
+            starting_at_zero = []
+            for index in chunks:
+                if index.message_start_time > 0:
+                    span = span.merged((index.message_start_time, index.message_end_time))
+                else:
+                    starting_at_zero.append(index)
+            try:
+                span = span.merged(m.log_time_ns for m in _iter_chunks(
+                    stream, starting_at_zero, channels, known, None, Counter()))
+            except _CORRUPT as exc:
+                raise BagError(f'{file}: truncated or corrupt MCAP file ({_reason(exc)})'
+                               ) from None
+    return span

@@ -24,9 +24,9 @@ from pathlib import Path
 from typing import Any
 
 from inertia_lab.errors import ConfigError, InertiaLabError, LabTimeoutError, OperatorError
-from inertia_lab.cli.analyze import BAG_PARAMS_NAME
+from inertia_lab.offline.params import BAG_PARAMS_NAME
 from inertia_lab.cli.signals import deferred, interruptible
-from inertia_lab.params import load_node_parameters, resolve
+from inertia_lab.params import default_params_file, load_node_parameters, resolve
 from inertia_lab.params.yamlfile import dump_parameters, safe_load
 from inertia_lab.params.nodes import CAMPAIGN_SPECS
 from inertia_lab.ros.env import ros_environment
@@ -34,7 +34,6 @@ from inertia_lab.topics import PROGRESS_REPORTERS, SIMULATORS, TOPICS
 
 __all__ = ['CampaignResult', 'add_arguments', 'run_campaign']
 
-DEFAULT_PARAMS = Path('config/lab.yaml')
 #: Wall time (s) between two looks at the recorder's counts while lab time is held, and the
 #: longest wait for them to settle before nodes are stopped anyway.
 QUIESCENCE_POLL_S = 0.25
@@ -115,13 +114,6 @@ def _speed(text: str) -> float:
     return value
 
 
-def _default_params() -> Path:
-    if DEFAULT_PARAMS.exists():
-        return DEFAULT_PARAMS
-    from ament_index_python.packages import get_package_share_directory
-    return Path(get_package_share_directory('inertia_lab')) / 'config' / 'lab.yaml'
-
-
 #: The campaign's ceilings of lab time per wall time, one per phase (0: as fast as the lab
 #: can go); --speed and --real-time set them all.
 SPEED_PARAMS = ('gravitational_speed_factor', 'pendulum_speed_factor', 'starting_speed_factor')
@@ -134,7 +126,7 @@ def pace(speed: float) -> str:
 
 def run_campaign(args: argparse.Namespace) -> CampaignResult:
     """Run the campaign described by ``args``; raise InertiaLabError on failure."""
-    params_file = args.params_file or _default_params()
+    params_file = args.params_file or default_params_file()
     given = load_node_parameters(params_file, 'campaign')
     if args.gears is not None:
         given['gears'] = args.gears
@@ -816,7 +808,7 @@ def _wait_ready(operator: Any, group: Any, sim_time: bool) -> None:
 def main_campaign(args: argparse.Namespace) -> int:
     """CLI body: run and print the summary (on failure, what was published and recorded)."""
     from inertia_lab.cli.summary import print_campaign_summary, print_loss_table
-    from inertia_lab.report.builder import build_report
+    from inertia_lab.report.pipeline import analyze_and_report
     try:
         result = run_campaign(args)
     except InertiaLabError as err:
@@ -827,7 +819,7 @@ def main_campaign(args: argparse.Namespace) -> int:
             except InertiaLabError as why:
                 print(f'(no loss table: {why})')
         raise
-    analysis = print_campaign_summary(result, sys.stdout)   # analysed once, for both
-    report = build_report(result.bag, params_file=result.params_file, analysis=analysis)
-    print(f'report: {report}  (again from the bag: inertia-lab report {result.bag})')
+    post = analyze_and_report(result.bag, result.params_file)   # analysed once, for both
+    print_campaign_summary(result, post, sys.stdout)
+    print(f'report: {post.report}  (again from the bag: inertia-lab report {result.bag})')
     return 0

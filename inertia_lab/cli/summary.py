@@ -7,11 +7,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
 from inertia_lab.bag.reader import read_info, read_messages
-from inertia_lab.cli.analyze import decode_joint_state
+from inertia_lab.offline.analyzers import decode_joint_state
+from inertia_lab.estimation.starting_run import StartingRunResult
+from inertia_lab.offline.starting import rotating_masses
+from inertia_lab.report.starting import format_starting_run
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG
 
 if TYPE_CHECKING:
     from inertia_lab.cli.campaign import CampaignResult
+    from inertia_lab.report.pipeline import AnalysisAndReport
 
 __all__ = ['PUBLISHED_TAG', 'live_vs_offline', 'print_campaign_summary', 'print_loss_table',
            'published_counts', 'recorded_in_runs']
@@ -42,9 +46,11 @@ def recorded_in_runs(bag: Path, runs: list[dict[str, str]]) -> list[int]:
     return counts
 
 
-def print_campaign_summary(result: CampaignResult, out: TextIO) -> dict[str, Any]:
-    """Print the per-run table and the published-vs-recorded table; return the offline
-    analysis of the bag (``analyze_bag``'s result, for the report)."""
+def print_campaign_summary(result: CampaignResult, post: AnalysisAndReport,
+                           out: TextIO) -> None:
+    """Print the per-run table, the published-vs-recorded table, the offline analysis of
+    the bag (``post``, from :func:`~inertia_lab.report.pipeline.analyze_and_report`) and the
+    starting run."""
     info = read_info(result.bag)
     recorded = recorded_in_runs(result.bag, result.runs)
     out.write('\nPer run (simulator account; estimates come from the estimators)\n')
@@ -56,13 +62,12 @@ def print_campaign_summary(result: CampaignResult, out: TextIO) -> dict[str, Any
                   f'{float(run["rundown_time_s"]):>11.3f} '
                   f'{run["encoder_samples_in_run"]:>12} {rec:>9}\n')
     print_loss_table(result.bag, out, info.counts)
-    analysis = _print_estimates(result, out)
-    _print_starting_run(result, out)
+    _print_estimates(result, post, out)
+    _print_starting_run(result, post.inputs.start, out)
     ratio = result.lab_s / result.wall_s if result.wall_s > 0 else float('nan')
     out.write(f'\nlab time {result.lab_s:.1f} s, wall time {result.wall_s:.1f} s, '
               f'{ratio:.1f}x real time; bag {result.bag} '
               f'({info.message_count} messages)\n')
-    return analysis
 
 
 def print_loss_table(bag: Path, out: TextIO, recorded: dict[str, int] | None = None) -> None:
@@ -96,28 +101,24 @@ def live_vs_offline(live: list[dict[str, str]], offline: dict[str, Any]) -> tupl
     return compared, worst
 
 
-def _print_estimates(result: CampaignResult, out: TextIO) -> dict[str, Any]:
+def _print_estimates(result: CampaignResult, post: AnalysisAndReport, out: TextIO) -> None:
     """Every analyzer's tables from the bag (truth and error % from the bag's /sim/ topics),
     and the check that the live gravitational estimates equal the offline ones."""
-    from inertia_lab.cli.analyze import run_analyzers, truth_from_bag
-    analysis, analyzers = run_analyzers(result.bag, result.params_file, None)
-    truth = truth_from_bag(result.bag)
-    truth['delta'] = true_delta(analyzers, truth)
-    for analyzer in analyzers:
+    analysis = post.analysis
+    truth = dict(post.truth)
+    truth['delta'] = true_delta(post.stages, truth)
+    for analyzer in post.stages:
         text = analyzer.format_text(analysis[analyzer.name], truth.get(analyzer.name))
         out.write('\n' + text + '\n')
     compared, worst = live_vs_offline(result.estimates, analysis['gravitational'])
     out.write(f'\nlive gravitational_estimator vs offline `inertia-lab analyze` of the bag: '
               f'{compared} runs, largest relative difference {worst:.1e}\n')
-    return analysis
 
 
-def _print_starting_run(result: CampaignResult, out: TextIO) -> None:
+def _print_starting_run(result: CampaignResult, run: StartingRunResult | None,
+                        out: TextIO) -> None:
     """δ(t) by Eq. 15 from the bag against δ from the measured inertias, and the starting
     performance (nothing without a starting run in the bag)."""
-    from inertia_lab.report.starting import (format_starting_run, read_starting_run,
-                                             rotating_masses)
-    run = read_starting_run(result.bag, result.params_file)
     if run is None:
         return
     out.write('\n' + format_starting_run(run, rotating_masses(result.params_file)) + '\n')

@@ -22,7 +22,7 @@ from inertia_lab.estimation.indirect_delta import IndirectDeltaConfig
 from inertia_lab.instruments.hydraulics import PressureCurve, PressureModel
 from inertia_lab.params.delta import DELTA_SPECS, vehicle_from
 from inertia_lab.params.spec import ParamSpec, resolve
-from inertia_lab.params.yamlfile import load_node_parameters
+from inertia_lab.params.yamlfile import default_params_file, load_node_parameters
 from inertia_lab.physics.vehicle import (ConverterMap, EngineMap, Resistances, RotatingMasses,
                                          ShiftSchedule, VehicleModel)
 
@@ -118,20 +118,9 @@ INDIRECT_DELTA_SPECS: tuple[ParamSpec, ...] = (
 )
 
 
-def _default_params_file() -> Path:
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        share = Path(get_package_share_directory('inertia_lab')) / 'config' / 'lab.yaml'
-        if share.is_file():
-            return share
-    except Exception:  # noqa: BLE001 - not installed as an ament package: use the source tree
-        pass
-    return Path(__file__).resolve().parents[2] / 'config' / 'lab.yaml'
-
-
 def load_vehicle_section(path: str, section: str = 'delta_estimator') -> dict[str, Any]:
     """The resolved δ-estimator parameters (the vehicle) of ``section`` in ``path``."""
-    file = Path(path) if path else _default_params_file()
+    file = Path(path) if path else default_params_file()
     values = load_node_parameters(file, section)
     if not values:
         raise ConfigError(f"parameter file {file} has no '{section}' section (the vehicle)")

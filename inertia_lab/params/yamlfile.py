@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from inertia_lab.errors import ConfigError
+from inertia_lab.params.spec import ParamSpec, resolve
 
 __all__ = ['dump_parameters', 'flatten', 'load_node_parameters', 'safe_load']
 
@@ -130,3 +132,37 @@ def dump_parameters(doc: dict[str, Any]) -> str:
     """YAML text of a parameter-file document that both rcl and :func:`safe_load` read back
     to the same values."""
     return yaml.dump(doc, Dumper=_QuotingDumper, sort_keys=False, allow_unicode=True)
+
+
+#: The lab's parameter file, relative to the directory a command runs in.
+LOCAL_PARAMS = Path('config/lab.yaml')
+
+
+def default_params_file() -> Path:
+    """The lab's default parameter file: ``config/lab.yaml`` in the current directory if
+    there is one (a checkout), else the installed package's share copy, else the source
+    tree's."""
+    if LOCAL_PARAMS.is_file():
+        return LOCAL_PARAMS
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        share = Path(get_package_share_directory('inertia_lab')) / 'config' / 'lab.yaml'
+        if share.is_file():
+            return share
+    except Exception:  # noqa: BLE001 - not installed as an ament package: the source tree
+        pass
+    return Path(__file__).resolve().parents[2] / 'config' / 'lab.yaml'
+
+
+def node_parameters(specs: Iterable[ParamSpec], path: str | Path | None,
+                    node: str) -> dict[str, Any]:
+    """The resolved parameters of ``node`` (its section of the file at ``path``, default
+    :func:`default_params_file`) against ``specs``, ``use_sim_time`` ignored: what the node
+    itself would run with.
+
+    Raises:
+        ConfigError: the file cannot be read, or a value is outside its allowed range.
+    """
+    file = Path(path) if path is not None else default_params_file()
+    return dict(resolve(specs, load_node_parameters(file, node), node=node,
+                        ignore=('use_sim_time',)))

@@ -1,7 +1,7 @@
 """``inertia-lab report``: a human-readable report of one recorded bag (markdown + PNG figures).
 
 Estimates come only from what the instruments published: the offline analyzers of
-:func:`~inertia_lab.cli.analyze.analyze_bag` (encoder, gear and drop-mass topics for the
+:func:`~inertia_lab.offline.run.analyze_bag` (encoder, gear and drop-mass topics for the
 gravitational method; the 3DM-GX1 and the item topic for the pendulum), the encoder stream for
 the ω(t) figures, the ``/estimates/delta/...`` topics for δ and the ``/vehicle/...`` signals of a
 starting run for δ(t) by Eq. 15 (:mod:`inertia_lab.report.starting`). The ``/sim/...`` topics are
@@ -23,26 +23,35 @@ from __future__ import annotations
 
 import os
 from collections import defaultdict
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from inertia_lab.bag.reader import BagInfo, decode, read_info, read_messages
+from inertia_lab.bag.reader import BagInfo, decode, log_time_span, read_info, read_messages
 from inertia_lab.errors import BagError, ConfigError
 from inertia_lab.report.figures import pyplot, save
 from inertia_lab.report.markdown import (delta_gears_md, md_table, methods_md, num,
                                          pendulum_periods_md,
                                          table3_md, table4_md, table5_md, table6_md, to_float)
 from inertia_lab.report.starting import (FIGURE_T, FIGURE_V, figure_indirect_delta_t,
-                                         figure_indirect_delta_v, read_starting_run,
-                                         rotating_masses, starting_run_md)
-from inertia_lab.report.tables import error_pct, truth_from_rig_runs
+                                         figure_indirect_delta_v, starting_run_md)
+from inertia_lab.estimation.gravitational_session import JOINT
+from inertia_lab.estimation.pendulum_session import SessionConfig, analyze_pendulum
+from inertia_lab.estimation.starting_run import StartingRunResult
+from inertia_lab.offline.analyzers import decode_joint_state
+from inertia_lab.offline.params import params_file as resolve_params_file
+from inertia_lab.offline.starting import read_starting_run, rotating_masses
+from inertia_lab.offline.tables import error_pct, truth_from_rig_runs
+from inertia_lab.params import node_parameters
+from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS
 
 __all__ = ['DELTA_CURVE_N_T', 'DELTA_CURVE_V', 'DELTA_GEARS', 'ENCODER_TOPIC', 'ReportData',
-           'build_report', 'default_out_dir', 'scan_bag']
+           'ReportInputs', 'default_out_dir', 'figure_jobs', 'read_report_inputs', 'report_dir',
+           'scan_bag', 'write_report']
 
 ENCODER_TOPIC = '/drive_wheel/joint_states'
 RIG_TRUTH_TOPIC = '/sim/rig/run'
@@ -119,8 +128,6 @@ def _curve(msg: Any, topic: str) -> tuple[np.ndarray, np.ndarray]:
 def scan_bag(path: str | Path, info: BagInfo, *, pendulum_messages: bool = False) -> ReportData:
     """One pass over the bag: encoder velocity, truth runs, δ topics, log-time span; with
     ``pendulum_messages`` also the decoded pendulum inputs (for :func:`analyze_pendulum`)."""
-    from inertia_lab.cli.analyze import decode_joint_state
-    from inertia_lab.estimation.gravitational_session import JOINT
     out = ReportData()
     ts: list[int] = []
     ws: list[float] = []
@@ -128,17 +135,7 @@ def scan_bag(path: str | Path, info: BagInfo, *, pendulum_messages: bool = False
     if pendulum_messages:
         wanted |= {IMU_TOPIC, ITEM_TOPIC}
     wanted |= {t for t in info.topics if t.startswith((DELTA_CURVE_N_T, DELTA_CURVE_V))}
-    first: int | None = None
-    last: int | None = None
-    unstamped = 0
-    for m in read_messages(path):
-        if m.log_time_ns <= 0:
-            unstamped += 1
-        else:
-            first = m.log_time_ns if first is None else min(first, m.log_time_ns)
-            last = m.log_time_ns if last is None else max(last, m.log_time_ns)
-        if m.topic not in wanted:
-            continue
+    for m in read_messages(path, topics=wanted & set(info.topics)):
         if m.topic == ENCODER_TOPIC:
             sec, nsec, names, _pos, vel = decode_joint_state(m.data)
             if JOINT in names:
@@ -163,18 +160,14 @@ def scan_bag(path: str | Path, info: BagInfo, *, pendulum_messages: bool = False
             out.delta_v[m.topic[len(DELTA_CURVE_V):]] = _curve(msg, m.topic)
     out.encoder_t_ns = np.asarray(ts, dtype=np.int64)
     out.encoder_omega = np.asarray(ws, dtype=float)
-    out.first_ns, out.last_ns, out.unstamped = first, last, unstamped
+    span = log_time_span(path)
+    out.first_ns, out.last_ns, out.unstamped = span.first_ns, span.last_ns, span.unstamped
     return out
 
 
 # -- pendulum result ---------------------------------------------------------------------------
 def _pendulum_params(params_file: str | Path | None) -> dict[str, Any]:
-    from inertia_lab.cli.analyze import _params_file
-    from inertia_lab.params import load_node_parameters, resolve
-    from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS
-    given = load_node_parameters(_params_file(params_file), 'pendulum_estimator')
-    return dict(resolve(PENDULUM_ESTIMATOR_SPECS, given, node='pendulum_estimator',
-                        ignore=('use_sim_time',)))
+    return node_parameters(PENDULUM_ESTIMATOR_SPECS, params_file, 'pendulum_estimator')
 
 
 def _pendulum_result(analysis: Mapping[str, Any], data: ReportData,
@@ -183,7 +176,6 @@ def _pendulum_result(analysis: Mapping[str, Any], data: ReportData,
     from :func:`analyze_pendulum` over the scanned messages."""
     if 'pendulum' in analysis:
         return dict(analysis['pendulum'])
-    from inertia_lab.estimation.pendulum_session import SessionConfig, analyze_pendulum
     a = analyze_pendulum(data.pendulum_messages, SessionConfig.from_params(params))
     return {'samples': a.samples, 'series': a.series, 'table': list(a.table),
             'reduced': a.reduced, 'counts': a.counts.as_dict()}
@@ -428,45 +420,120 @@ def _header(bag: Path, info: BagInfo, data: ReportData, params_file: Path,
     return out
 
 
-def build_report(bag: str | Path, out_dir: str | Path | None = None,
-                 params_file: str | Path | None = None,
-                 analysis: dict[str, Any] | None = None) -> Path:
-    """Write ``report.md`` and its figures for the bag at ``bag`` into ``out_dir`` (default
-    :func:`default_out_dir`); return the path of ``report.md``. ``analysis``: the bag's
-    ``analyze_bag`` result with the same parameter file, if the caller has it already.
+@dataclass
+class ReportInputs:
+    """What the report reads from the bag besides the analyzers' results."""
+
+    bag: Path
+    params_file: Path
+    info: BagInfo
+    data: ReportData
+    start: StartingRunResult | None
+
+
+def read_report_inputs(bag: str | Path, params_file: str | Path | None = None, *,
+                       pendulum_messages: bool = False) -> ReportInputs:
+    """The bag's description, one pass over its report topics (:func:`scan_bag`) and its
+    starting run; the parameter file as given, else the bag's own, else the default.
 
     Raises:
-        BagError: the bag does not exist or cannot be read; the output cannot be written.
-        ConfigError: the parameter file is invalid.
+        BagError: the bag does not exist or cannot be read.
+        ConfigError: the parameter file does not exist or is invalid.
     """
-    from inertia_lab.cli.analyze import _params_file, analyze_bag, bag_params_file
     bag = Path(bag)
     info = read_info(bag)                          # BagError if missing / not a bag
-    # the parameters the lab ran with (stored in the bag by the campaign), else the default
-    pfile = _params_file(params_file or bag_params_file(bag))
+    pfile = resolve_params_file(params_file, bag)
     if not pfile.is_file():
         raise ConfigError(f'parameter file {pfile} does not exist')
+    data = scan_bag(bag, info, pendulum_messages=pendulum_messages)
+    return ReportInputs(bag, pfile, info, data, read_starting_run(bag, pfile))
+
+
+def _omega_figure(gear: str) -> str:
+    return 'omega_' + (''.join(c if c.isalnum() else '_' for c in gear) or 'unknown') + '.png'
+
+
+def _runs_by_gear(grav: Mapping[str, Any]) -> dict[str, list[Mapping[str, Any]]]:
+    by_gear: dict[str, list[Mapping[str, Any]]] = defaultdict(list)
+    for r in grav.get('runs', []):
+        by_gear[str(r.get('gear'))].append(r)
+    return {g: by_gear[g] for g in sorted(by_gear, key=_gear_key)}
+
+
+def _pendulum_measured(inputs: ReportInputs, pend: Mapping[str, Any]) -> bool:
+    return bool(pend.get('samples') or pend.get('table') or inputs.info.counts.get(IMU_TOPIC))
+
+
+def _delta_in_bag(data: ReportData) -> bool:
+    return bool(data.delta_gears or data.delta_n_t or data.delta_v)
+
+
+def figure_jobs(inputs: ReportInputs, analysis: Mapping[str, Any],
+                out: Path) -> dict[str, Callable[[], bool]]:
+    """Every figure of the report as an independent step, by file name (the ω panels, the
+    heaviest, first): each draws its PNG into ``out`` and says whether it drew one."""
+    data, start = inputs.data, inputs.start
+    grav = analysis.get('gravitational') or {}
+    pend = _pendulum_result(analysis, data, _pendulum_params(inputs.params_file))
+    jobs: dict[str, Callable[[], bool]] = {}
+    for gear, runs in _runs_by_gear(grav).items():
+        name = _omega_figure(gear)
+        jobs[name] = partial(figure_omega, gear, runs, data, out / name)
+    jobs['i_echiv.png'] = partial(figure_i_echiv, grav, data.rig_truth(), out / 'i_echiv.png')
+    if _pendulum_measured(inputs, pend):
+        jobs['pendulum_periods.png'] = partial(figure_periods, pend, out / 'pendulum_periods.png')
+    if _delta_in_bag(data):
+        jobs['delta_turbine_speed.png'] = partial(
+            figure_delta_curves, data.delta_n_t, 'turbine speed n_t (rpm)',
+            'Figure 8 analogue: δ against the turbine speed', out / 'delta_turbine_speed.png')
+        jobs['delta_vehicle_speed.png'] = partial(
+            figure_delta_curves, data.delta_v, 'vehicle speed v (m/s)',
+            'Figure 9 analogue: δ against the vehicle speed', out / 'delta_vehicle_speed.png')
+        jobs['delta_gears.png'] = partial(figure_delta_gears, data.delta_gears,
+                                          out / 'delta_gears.png')
+    if start is not None:
+        jobs[FIGURE_T] = partial(figure_indirect_delta_t, start, out / FIGURE_T)
+        jobs[FIGURE_V] = partial(figure_indirect_delta_v, start, out / FIGURE_V)
+    return jobs
+
+
+def report_dir(bag: str | Path, out_dir: str | Path | None) -> Path:
+    """``out_dir`` (default :func:`default_out_dir`), created.
+
+    Raises:
+        BagError: it cannot be created.
+    """
     out = Path(out_dir) if out_dir is not None else default_out_dir(bag)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise BagError(f'cannot create the report directory {out}: {exc}') from None
+    return out
 
-    if analysis is None:
-        analysis = analyze_bag(bag, pfile)
+
+def write_report(inputs: ReportInputs, analysis: Mapping[str, Any], made: Mapping[str, bool],
+                 out: Path) -> Path:
+    """Write ``out/report.md`` from the inputs, the analysis and the figures drawn
+    (:func:`figure_jobs`' names → drawn); return its path.
+
+    Raises:
+        BagError: it cannot be written.
+    """
+    bag, info, data, pfile, start = (inputs.bag, inputs.info, inputs.data, inputs.params_file,
+                                     inputs.start)
     grav = analysis.get('gravitational') or {}
-    data = scan_bag(bag, info, pendulum_messages='pendulum' not in analysis)
     pparams = _pendulum_params(pfile)
     pend = _pendulum_result(analysis, data, pparams)
     rig_truth = data.rig_truth()
     own_truth, total_truth = data.pendulum_truth()
+    pendulum_measured = _pendulum_measured(inputs, pend)
+    delta_in_bag = _delta_in_bag(data)
+    omega = {gear: _omega_figure(gear) for gear in _runs_by_gear(grav)}
 
     lines = _header(bag, info, data, pfile, grav, pparams)
-    figs: list[str] = []
 
-    def fig(name: str, made: bool, caption: str) -> None:
-        if made:
-            figs.append(name)
+    def fig(name: str, caption: str) -> None:
+        if made.get(name):
             lines.extend([f'![{caption}]({name})', '', f'_{caption}_', ''])
 
     # -- gravitational
@@ -483,26 +550,17 @@ def build_report(bag: str | Path, out_dir: str | Path | None = None,
               '### Table 3 analogue: equivalent inertia, classical method (Eq. 19)', '',
               table3_md(grav, rig_truth), '']
     lines += ['### Figures 20/21 analogue: ω(t) with the fitted lines', '']
-    by_gear: dict[str, list[Mapping[str, Any]]] = defaultdict(list)
-    for r in grav.get('runs', []):
-        by_gear[str(r.get('gear'))].append(r)
-    drawn = False
-    for gear in sorted(by_gear, key=_gear_key):
-        safe = ''.join(c if c.isalnum() else '_' for c in gear) or 'unknown'
-        made = figure_omega(gear, by_gear[gear], data, out / f'omega_{safe}.png')
-        drawn |= made
-        fig(f'omega_{safe}.png', made,
-            f'Gear {gear}: encoder ω(t) of each run, the ε1 (fall) and ε2 (run-down) line '
-            'fits over their fitted spans, the landing and the excluded tail')
-    if not drawn:
+    for gear, name in omega.items():
+        fig(name, f'Gear {gear}: encoder ω(t) of each run, the ε1 (fall) and ε2 (run-down) '
+                  'line fits over their fitted spans, the landing and the excluded tail')
+    if not any(made.get(name) for name in omega.values()):
         lines += ['_No drop in the bag._', '']
-    fig('i_echiv.png', figure_i_echiv(grav, rig_truth, out / 'i_echiv.png'),
-        'I_echiv per gear: Eq. 22 mean ± std, Eq. 19 and the truth')
+    fig('i_echiv.png', 'I_echiv per gear: Eq. 22 mean ± std, Eq. 19 and the truth')
 
     # -- pendulum
     lines += ['## Three-wire pendulum', '']
     counts = pend.get('counts') or {}
-    if not pend.get('samples') and not pend.get('table') and not info.counts.get(IMU_TOPIC):
+    if not pendulum_measured:
         lines += ['Not measured: the bag holds no `/pendulum/imu/data`.', '']
     else:
         lines += [f'{counts.get("imu_messages", 0)} IMU messages, {counts.get("swings", 0)} '
@@ -520,7 +578,7 @@ def build_report(bag: str | Path, out_dir: str | Path | None = None,
                       f'I_pr = {num(reduced.get("I_pr_kg_m2"), ".5g")} kg·m², '
                       f'I_EP = {num(reduced.get("I_EP_kg_m2"), ".5g")} kg·m² '
                       f'({reduced.get("status", "")}).', '']
-        fig('pendulum_periods.png', figure_periods(pend, out / 'pendulum_periods.png'),
+        fig('pendulum_periods.png',
             'Figure 26 analogue: period of every sample (points) and the series mean (line)')
 
     # -- paper method vs this lab's method
@@ -533,39 +591,28 @@ def build_report(bag: str | Path, out_dir: str | Path | None = None,
 
     # -- delta
     lines += ['## Coefficient of inertia masses δ', '']
-    if not (data.delta_gears or data.delta_n_t or data.delta_v):
+    if not delta_in_bag:
         lines += ['Not in the bag (no `/estimates/delta/...` topics).', '']
     else:
         lines += ['### δ per gear (`/estimates/delta/gears`)', '',
                   delta_gears_md(data.delta_gears), '']
         fig('delta_turbine_speed.png',
-            figure_delta_curves(data.delta_n_t, 'turbine speed n_t (rpm)',
-                                'Figure 8 analogue: δ against the turbine speed',
-                                out / 'delta_turbine_speed.png'),
             'Figure 8 analogue: δ against the turbine speed, per gear')
-        fig('delta_vehicle_speed.png',
-            figure_delta_curves(data.delta_v, 'vehicle speed v (m/s)',
-                                'Figure 9 analogue: δ against the vehicle speed',
-                                out / 'delta_vehicle_speed.png'),
-            'Figure 9 analogue: δ against the vehicle speed, per gear')
-        fig('delta_gears.png', figure_delta_gears(data.delta_gears, out / 'delta_gears.png'),
-            'Figure 27 analogue: δ per gear')
+        fig('delta_vehicle_speed.png', 'Figure 9 analogue: δ against the vehicle speed, per gear')
+        fig('delta_gears.png', 'Figure 27 analogue: δ per gear')
 
     # -- the starting run
-    start = read_starting_run(bag, pfile)
     drawn_start: dict[str, str] = {}
-    if start is not None:
-        if figure_indirect_delta_t(start, out / FIGURE_T):
-            drawn_start[FIGURE_T] = (
-                'Figure 12 analogue: δ(t) by Eq. 15 during the start (gaps and shading: '
-                'masked moments), δ from the measured inertias at the same speed, δ per gear '
-                '(Eq. 37, as Figure 27) and δ_IVm over each gear’s span; below, v(t) and the '
-                'shift instants')
-        if figure_indirect_delta_v(start, out / FIGURE_V):
-            drawn_start[FIGURE_V] = ('δ against the vehicle speed: the Eq. 15 samples of each '
-                                     'gear over δ(v) of the measured inertias (Figure 9), '
-                                     'δ_IVm where locked')
-    figs += list(drawn_start)
+    if made.get(FIGURE_T):
+        drawn_start[FIGURE_T] = (
+            'Figure 12 analogue: δ(t) by Eq. 15 during the start (gaps and shading: '
+            'masked moments), δ from the measured inertias at the same speed, δ per gear '
+            '(Eq. 37, as Figure 27) and δ_IVm over each gear’s span; below, v(t) and the '
+            'shift instants')
+    if made.get(FIGURE_V):
+        drawn_start[FIGURE_V] = ('δ against the vehicle speed: the Eq. 15 samples of each '
+                                 'gear over δ(v) of the measured inertias (Figure 9), '
+                                 'δ_IVm where locked')
     lines += starting_run_md(start, rotating_masses(pfile), drawn_start)
 
     report = out / 'report.md'

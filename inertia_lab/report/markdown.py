@@ -2,11 +2,11 @@
 
 The gravitational tables take the JSON-able result of
 :meth:`~inertia_lab.estimation.gravitational_session.GravitationalSession.to_dict` (the
-``gravitational`` entry of :func:`~inertia_lab.cli.analyze.analyze_bag`), the pendulum tables
+``gravitational`` entry of :func:`~inertia_lab.offline.run.analyze_bag`), the pendulum tables
 the ``pendulum`` entry (``samples``, ``series``, ``table``, ``reduced``, ``counts``; the
 key/value text layouts of :mod:`inertia_lab.estimation.pendulum_session`). ``truth`` maps a gear
 or an item to its true inertia (kg·m²) and adds the truth and error % columns (the same
-:func:`~inertia_lab.report.tables.error_pct` as the text tables). A value that is unknown is
+:func:`~inertia_lab.offline.tables.error_pct` as the text tables). A value that is unknown is
 printed as ``–``.
 """
 
@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from inertia_lab.report.tables import error_pct
+from inertia_lab.offline.tables import error_pct
 
 __all__ = ['DASH', 'delta_gears_md', 'md_table', 'methods_md', 'num', 'pendulum_periods_md',
            'table3_md', 'table4_md', 'table5_md', 'table6_md', 'to_float']

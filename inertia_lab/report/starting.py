@@ -2,10 +2,11 @@
 δ from the measured inertias (δ(v), Eq. 13/14; δ per gear, Eq. 37, as Figure 27; δ_IVm), their
 differences per gear, the starting performance and the rotating masses the vehicle ran with.
 
-Everything comes from the bag (:func:`read_starting_run`: the recorded ``/vehicle/...`` signals,
-``/estimates/indirect_delta/...`` and ``/estimates/delta/...``) through
-:class:`~inertia_lab.estimation.starting_run.StartingRunSession`; the parameter file gives the
-mask settings of ``indirect_delta_estimator`` and the rotating masses of ``vehicle_dynamics``.
+Everything comes from the bag, read by :mod:`inertia_lab.offline.starting` (the recorded
+``/vehicle/...`` signals, ``/estimates/indirect_delta/...`` and ``/estimates/delta/...``
+through :class:`~inertia_lab.estimation.starting_run.StartingRunSession`); the parameter file
+gives the mask settings of ``indirect_delta_estimator`` and the rotating masses of
+``vehicle_dynamics``.
 """
 
 from __future__ import annotations
@@ -13,76 +14,24 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from inertia_lab.bag.reader import decode, read_info, read_messages
 from inertia_lab.estimation.delta import DRIVING_GEARS
-from inertia_lab.estimation.starting_run import (LOCKED_LABEL, SAMPLE_TOPICS, TOPICS,
-                                                 StartingRunResult, StartingRunSession,
-                                                 published_shifts)
+from inertia_lab.estimation.starting_run import LOCKED_LABEL, StartingRunResult, published_shifts
+from inertia_lab.offline.starting import MASS_KEYS
 from inertia_lab.report.figures import pyplot, save
 from inertia_lab.report.markdown import DASH, md_table, num
 
 __all__ = ['COMPARISON_HEADERS', 'FIGURE_T', 'FIGURE_V', 'HEADING', 'comparison_rows',
            'figure_indirect_delta_t', 'figure_indirect_delta_v', 'format_starting_run',
-           'mass_rows', 'performance_rows', 'read_starting_run', 'rotating_masses',
-           'starting_run_md']
+           'mass_rows', 'performance_rows', 'starting_run_md']
 
 HEADING = '## Indirect δ(t) (Eq. 15, as Figure 12)'
 FIGURE_T = 'indirect_delta_t.png'
 FIGURE_V = 'indirect_delta_v.png'
 _COLOURS = {'I': 'tab:blue', 'II': 'tab:orange', 'III': 'tab:green', 'IV': 'tab:red',
             LOCKED_LABEL: 'tab:purple'}
-_MASS_KEYS = (*((f'inertias.i_tr.{g}_kg_m2', f'I_TR_{g}_kg_m2', f'I_TR gear {g}')
-                for g in DRIVING_GEARS),
-              ('inertias.i_pr_kg_m2', 'I_pr_kg_m2', 'I_pr (Eq. 26)'),
-              ('inertias.i_ep_kg_m2', 'I_EP_kg_m2', 'I_EP (Eq. 27)'))
-
-
-def _indirect_params(params_file: str | Path | None) -> dict[str, Any]:
-    from inertia_lab.cli.analyze import _params_file
-    from inertia_lab.params import load_node_parameters, resolve
-    from inertia_lab.params.vehicle import INDIRECT_DELTA_SPECS
-    given = load_node_parameters(_params_file(params_file), 'indirect_delta_estimator')
-    return dict(resolve(INDIRECT_DELTA_SPECS, given, node='indirect_delta_estimator',
-                        ignore=('use_sim_time',)))
-
-
-def rotating_masses(params_file: str | Path | None) -> dict[str, float]:
-    """The ``inertias.*`` parameters of ``vehicle_dynamics`` in the parameter file (a campaign
-    writes the measured ones there before the start), by parameter name; {} if unreadable."""
-    from inertia_lab.cli.analyze import _params_file
-    from inertia_lab.errors import ConfigError
-    from inertia_lab.params import load_node_parameters, resolve
-    from inertia_lab.params.vehicle import VEHICLE_SPECS
-    try:
-        given = load_node_parameters(_params_file(params_file), 'vehicle_dynamics')
-        p = resolve(VEHICLE_SPECS, given, node='vehicle_dynamics', ignore=('use_sim_time',))
-    except ConfigError:
-        return {}
-    return {name: float(p[name]) for name, _, _ in _MASS_KEYS}
-
-
-def read_starting_run(bag: str | Path, params_file: str | Path | None = None
-                      ) -> StartingRunResult | None:
-    """The starting run recorded in ``bag`` (None if the bag holds no ``/vehicle/...``
-    sample); ``params_file`` default: the one stored in the bag, else the default config.
-
-    Raises:
-        BagError: the bag cannot be read.
-        ConfigError: the ``indirect_delta_estimator`` section is invalid.
-    """
-    from inertia_lab.cli.analyze import bag_params_file
-    info = read_info(bag)
-    if not any(info.counts.get(t) for t in SAMPLE_TOPICS):
-        return None
-    p = _indirect_params(params_file or bag_params_file(bag))
-    session = StartingRunSession(p['min_abs_accel_m_s2'], p['shift_guard_s'])
-    for m in read_messages(bag, topics=[t for t in TOPICS if t in info.topics]):
-        session.feed(m.topic, decode(m.msgtype, m.data))
-    return session.result()
 
 
 # -- figures -----------------------------------------------------------------------------------
@@ -232,7 +181,7 @@ def performance_rows(r: StartingRunResult) -> list[list[str]]:
 def mass_rows(r: StartingRunResult, masses: Mapping[str, float]) -> list[list[str]]:
     """(quantity, vehicle_dynamics, measured, source) of each rotating mass."""
     rows = []
-    for name, key, label in _MASS_KEYS:
+    for name, key, label in MASS_KEYS:
         ran, measured = masses.get(name), r.measured_inertias.get(key)
         same = ran is not None and measured is not None and \
             math.isclose(ran, measured, rel_tol=1e-9)

@@ -46,9 +46,9 @@ from numpy.typing import ArrayLike
 
 from inertia_lab.errors import InertiaLabError
 
-__all__ = ['CdrError', 'ImuCdrError', 'JointStateCdrError', 'decode_imu_rate',
-           'decode_joint_state', 'encode_imus', 'encode_joint_states', 'imu_size',
-           'joint_state_size']
+__all__ = ['CdrError', 'ImuCdrError', 'JointStateCdrError', 'JointStateFields', 'decode_imu_rate',
+           'decode_joint_state', 'decode_joint_state_fields', 'encode_imus', 'encode_joint_states',
+           'imu_size', 'joint_state_size']
 
 _CDR_LE = b'\x00\x01\x00\x00'
 _DOUBLES = 37
@@ -256,3 +256,82 @@ def decode_joint_state(raw: bytes | memoryview) -> tuple[int, float, float]:
     except struct.error:
         raise JointStateCdrError('truncated sensor_msgs/JointState message') from None
     raise JointStateCdrError('not a single-joint sensor_msgs/JointState message')
+
+
+_TIME = struct.Struct('<iI')
+JointStateFields = tuple[int, int, list[str], tuple[float, ...], tuple[float, ...]]
+
+
+class _LayoutCache:
+    """The layout of the last JointState decoded by :func:`decode_joint_state_fields`:
+    ``(bytes[12:end], Struct, position count, names, velocity count)``. The messages of one
+    topic share a layout (frame_id, names, array lengths); a message whose bytes 12..end are
+    the same has the same offsets, so one precompiled unpack reads it (several times faster
+    than parsing the layout again, with the same values)."""
+
+    layout: tuple[bytes, struct.Struct, int, tuple[str, ...], int] | None = None
+
+
+def decode_joint_state_fields(raw: bytes | memoryview) -> JointStateFields:
+    """``(sec, nanosec, name, position, velocity)`` of any little-endian CDR
+    ``sensor_msgs/msg/JointState`` (any number of joints), with :mod:`struct`: about ten
+    times faster than a generic decoder, and the same IEEE doubles.
+
+    Raises:
+        JointStateCdrError: big-endian, truncated or malformed data (a generic decoder may
+            still read a big-endian message).
+    """
+    b = raw if type(raw) is bytes else bytes(raw)
+    layout = _LayoutCache.layout
+    if layout is not None:
+        prefix, st, k, names, k_vel = layout
+        try:
+            if b[1] == 1 and b.startswith(prefix, 12):
+                v = st.unpack_from(b, 4)
+                if v[k + 2] == k_vel:
+                    return v[0], v[1], list(names), v[2:k + 2], v[k + 3:]
+        except (IndexError, struct.error):
+            pass
+    try:
+        return _parse_joint_state(b)
+    except (ValueError, IndexError, struct.error, UnicodeDecodeError) as err:
+        raise JointStateCdrError(f'not a little-endian CDR sensor_msgs/JointState: {err}'
+                                 ) from None
+
+
+def _parse_joint_state(b: bytes) -> JointStateFields:
+    if b[1] != 1:                             # not CDR_LE
+        raise ValueError('not little-endian CDR')
+    sec, nanosec = _TIME.unpack_from(b, 4)
+    o = 12                                    # frame_id: uint32 length (incl. NUL) + bytes
+    n = _U32.unpack_from(b, o)[0]
+    o += 4 + n
+    o += -(o - 4) % 4
+    count = _U32.unpack_from(b, o)[0]
+    o += 4
+    names = []
+    for _ in range(count):
+        o += -(o - 4) % 4
+        n = _U32.unpack_from(b, o)[0]
+        names.append(b[o + 4:o + 3 + n].decode())
+        o += 4 + n
+    arrays = []
+    marks = []                                # (offset of the count, offset of the data)
+    for _ in range(2):
+        o += -(o - 4) % 4
+        k = _U32.unpack_from(b, o)[0]
+        c = o
+        o += 4
+        if k:
+            o += -(o - 4) % 8
+        marks.append((c, o, k))
+        arrays.append(struct.unpack_from(f'<{k}d', b, o))
+        o += 8 * k
+    if o > len(b):
+        raise ValueError('truncated')
+    (c0, d0, k0), (c1, d1, k1) = marks
+    end = c0 + 4                              # bytes 12..end fix every offset up to the data
+    fmt = (f'<iI{c0 + 4 - 12}x' + f'{d0 - c0 - 4}x{k0}d' + f'{c1 - d0 - 8 * k0}x'
+           + f'I{d1 - c1 - 4}x{k1}d')
+    _LayoutCache.layout = (b[12:end], struct.Struct(fmt), k0, tuple(names), k1)
+    return sec, nanosec, names, arrays[0], arrays[1]

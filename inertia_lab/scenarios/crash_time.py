@@ -37,6 +37,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from inertia_lab.params.yamlfile import default_params_file
+
 __all__ = ['Outcome', 'campaign_signal', 'clock_stall_and_jump_back',
            'estimator_restart_mid_run', 'looped_replay', 'simulator_restart_mid_run']
 
@@ -62,14 +64,6 @@ class Outcome:
         """(fault, detected yes/no, estimate, lost) for a report table."""
         return (self.fault, 'yes' if self.detected else 'no', self.estimate,
                 '-' if self.lost is None else str(self.lost))
-
-
-def _params_file() -> Path:
-    source = Path(__file__).resolve().parents[2] / 'config' / 'lab.yaml'
-    if source.exists():
-        return source
-    from ament_index_python.packages import get_package_share_directory
-    return Path(get_package_share_directory('inertia_lab')) / 'config' / 'lab.yaml'
 
 
 def _watcher_class() -> type:
@@ -140,7 +134,7 @@ class Lab:
         self.dir = Path(workdir)
         self.dir.mkdir(parents=True, exist_ok=True)
         self.speed = float(speed)
-        self.params = _params_file()
+        self.params = default_params_file()
         self.group = ProcessGroup(self.dir / 'logs', dict(os.environ))
         self.bag = self.dir / 'bag' if record else None
         self.op: Any = None
@@ -759,7 +753,7 @@ def campaign_signal(workdir: Path, sig: int = signal.SIGINT) -> list[Outcome]:
     bag = workdir / 'bag'
     logs = workdir / 'bag_logs'
     proc = subprocess.Popen([sys.executable, '-m', 'inertia_lab.cli.main', 'campaign',
-                             '--params-file', str(_params_file()), '-o', str(bag),
+                             '--params-file', str(default_params_file()), '-o', str(bag),
                              *CAMPAIGN_ARGS], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, start_new_session=True)
     try:

@@ -15,9 +15,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'estimation'))
 from synthetic import make_drop  # noqa: E402
 
 from inertia_lab.bag.writer import BagWriter, default_typestore  # noqa: E402
-from inertia_lab.cli.analyze import analyze_bag, decode_joint_state  # noqa: E402
+from inertia_lab.offline.analyzers import decode_joint_state  # noqa: E402
+from inertia_lab.offline.run import analyze_bag  # noqa: E402
 from inertia_lab.cli.main import main  # noqa: E402
-from inertia_lab.report.tables import format_gravitational  # noqa: E402
+from inertia_lab.offline.tables import format_gravitational  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 NS = 1_000_000_000

@@ -54,7 +54,7 @@ def test_live_estimates_are_within_one_percent_of_the_truth(campaign: CampaignRe
 
 def test_offline_analysis_of_the_bag_equals_the_live_estimates(
         campaign: CampaignResult) -> None:
-    from inertia_lab.cli.analyze import analyze_bag
+    from inertia_lab.offline.run import analyze_bag
     from inertia_lab.cli.summary import live_vs_offline
     offline = analyze_bag(campaign.bag, ROOT / 'config' / 'lab.yaml')['gravitational']
     compared, worst = live_vs_offline(campaign.estimates, offline)
@@ -129,7 +129,7 @@ def test_every_message_decodes_with_rosbags_and_with_mcap_ros2(
 
 def test_the_pendulum_series_of_each_item_lands_within_its_accuracy(
         campaign: CampaignResult) -> None:
-    from inertia_lab.cli.analyze import analyze_bag, truth_from_bag
+    from inertia_lab.offline.run import analyze_bag, truth_from_bag
     rows = {row['item']: row for row in analyze_bag(campaign.bag)['pendulum']['table']}
     truth = truth_from_bag(campaign.bag)['pendulum']
     assert set(rows) == set(PENDULUM_ITEMS)
@@ -147,7 +147,7 @@ def test_the_bag_carries_the_parameters_the_lab_ran_with(campaign: CampaignResul
 
 def test_delta_published_live_equals_the_offline_delta_and_the_true_one(
         campaign: CampaignResult) -> None:
-    from inertia_lab.cli.analyze import run_analyzers, truth_from_bag
+    from inertia_lab.offline.run import run_analyzers, truth_from_bag
     from inertia_lab.cli.summary import true_delta
     live = {}
     for msg in read_messages(campaign.bag, topics=['/estimates/delta/gears']):
@@ -164,7 +164,7 @@ def test_delta_published_live_equals_the_offline_delta_and_the_true_one(
 
 
 def test_the_report_holds_the_published_estimates(campaign: CampaignResult) -> None:
-    from inertia_lab.report.builder import build_report
+    from inertia_lab.report.pipeline import build_report
     out = build_report(campaign.bag)
     report = out.read_text()
     for estimate in campaign.estimates:
@@ -180,7 +180,7 @@ def test_lab_time_covers_every_run(campaign: CampaignResult) -> None:
 
 def test_offline_pendulum_series_equal_the_live_ones_recorded_in_the_bag(
         campaign: CampaignResult) -> None:
-    from inertia_lab.cli.analyze import analyze_bag
+    from inertia_lab.offline.run import analyze_bag
     live = [{kv.key: kv.value for kv in decode(m.msgtype, m.data).values}
             for m in read_messages(campaign.bag, topics=['/estimates/pendulum/series'])]
     offline = analyze_bag(campaign.bag)['pendulum']['series']
@@ -227,7 +227,7 @@ def test_the_starting_run_drives_the_vehicle_with_the_measured_rotating_masses(
 
 def test_the_indirect_delta_of_the_start_is_in_the_bag_and_compared(
         campaign: CampaignResult) -> None:
-    from inertia_lab.report.starting import read_starting_run
+    from inertia_lab.offline.starting import read_starting_run
     run = read_starting_run(campaign.bag)
     assert run is not None and not run.error and run.incomplete == 0
     # every δ the live estimator published is (bitwise) one of the offline δ(t); on a loaded

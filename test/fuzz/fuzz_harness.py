@@ -78,7 +78,8 @@ def unpack_bag(data: bytes) -> tuple[bytes | None, list[tuple[str, bytes]]]:
 class _BagTarget:
     def __init__(self) -> None:
         from inertia_lab.bag import reader, recover
-        from inertia_lab.cli import analyze, bagtools
+        from inertia_lab.cli import bagtools
+        from inertia_lab.offline import analyzers as analyze
         from inertia_lab.errors import BagError
         self.reader, self.recover, self.bagtools = reader, recover, bagtools
         self.analyze, self.error = analyze, BagError

@@ -25,13 +25,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'estimation'))
 from synthetic import make_drop  # noqa: E402
 
 from inertia_lab.bag.writer import BagWriter, default_typestore  # noqa: E402
-from inertia_lab.cli.analyze import analyze_bag  # noqa: E402
+from inertia_lab.offline.run import analyze_bag  # noqa: E402
 from inertia_lab.cli.main import main  # noqa: E402
 from inertia_lab.errors import BagError  # noqa: E402
 from inertia_lab.estimation.parts import load_parts_catalog  # noqa: E402
 from inertia_lab.instruments.gx1 import Gx1Config, Gx1Model  # noqa: E402
 from inertia_lab.physics.trifilar import TrifilarConfig, TrifilarRun  # noqa: E402
-from inertia_lab.report.builder import build_report, default_out_dir  # noqa: E402
+from inertia_lab.report.builder import default_out_dir  # noqa: E402
+from inertia_lab.report.pipeline import build_report  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 PARAMS = ROOT / 'config' / 'lab.yaml'
