@@ -36,13 +36,15 @@ from ruamel.yaml import YAML
 from ruamel.yaml.error import YAMLError
 import yaml as pyyaml
 
+from inertia_lab.bag.mcap_file import MAGIC
 from inertia_lab.bag.writer import default_typestore
 from inertia_lab.errors import BagError
 
 if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
 
-__all__ = ['BagInfo', 'BagMessage', 'LogTimeSpan', 'TopicInfo', 'bag_files', 'decode',
+__all__ = ['BagInfo', 'BagMessage', 'LogTimeSpan', 'TopicInfo', 'bag_files',
+           'check_files_complete', 'decode',
            'log_time_span', 'natural_key', 'offered_qos', 'read_info', 'read_messages']
 
 #: What reading a corrupt MCAP file raises (OverflowError, MemoryError: a length field far
@@ -515,3 +517,25 @@ def log_time_span(path: str | Path) -> LogTimeSpan:
                 raise BagError(f'{file}: truncated or corrupt MCAP file ({_reason(exc)})'
                                ) from None
     return span
+
+
+def check_files_complete(files: Any) -> None:
+    """BagError if an (uncompressed) MCAP file does not end with the MCAP magic (truncated:
+    its recorder was killed before closing it)."""
+    for file in files:
+        file = Path(file)
+        if file.suffix != '.mcap':
+            continue
+        try:
+            with file.open('rb') as stream:
+                head = stream.read(8)
+                size = file.stat().st_size
+                stream.seek(max(0, size - 8))
+                tail = stream.read(8)
+        except OSError as exc:
+            raise BagError(f'{file}: cannot read ({exc.strerror})') from None
+        if head != MAGIC:
+            raise BagError(f'{file}: not an MCAP file')
+        if size < 16 or tail != MAGIC:
+            raise BagError(f'{file}: truncated MCAP file (recording not closed?); try '
+                           f'`inertia-lab bag recover`')

@@ -2,7 +2,7 @@
 
 - ``info BAG``: files, size, duration, start/end, per topic type, count, offered QoS and
   serialization, and the recorder's loss counters (``custom_data``) when the bag has them.
-- ``play BAG``: :mod:`inertia_lab.bag.player`.
+- ``play BAG``: :mod:`inertia_lab.nodes.player`.
 - ``record``: the ``recorder`` node (:mod:`inertia_lab.nodes.recorder`) with ros2-like flags.
 - ``recover BAG``: :mod:`inertia_lab.bag.recover` (a bag whose recorder was killed).
 """
@@ -14,11 +14,7 @@ import datetime
 from pathlib import Path
 from typing import Any
 
-from inertia_lab.errors import BagError
-
 __all__ = ['add_arguments', 'format_info', 'main_bag']
-
-_MAGIC = b'\x89MCAP0\r\n'
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -31,7 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     info.set_defaults(func=main_info)
 
     play = sub.add_parser('play', help='publish the messages of a bag')
-    from inertia_lab.bag import player
+    from inertia_lab.nodes import player
     player.add_arguments(play)
     play.set_defaults(func=player.main_play)
 
@@ -67,28 +63,6 @@ def _time(ns: int) -> str:
            f'({ns // 1_000_000_000}.{ns % 1_000_000_000:09d})'
 
 
-def check_files_complete(files: Any) -> None:
-    """BagError if an (uncompressed) MCAP file does not end with the MCAP magic (truncated:
-    its recorder was killed before closing it)."""
-    for file in files:
-        file = Path(file)
-        if file.suffix != '.mcap':
-            continue
-        try:
-            with file.open('rb') as stream:
-                head = stream.read(8)
-                size = file.stat().st_size
-                stream.seek(max(0, size - 8))
-                tail = stream.read(8)
-        except OSError as exc:
-            raise BagError(f'{file}: cannot read ({exc.strerror})') from None
-        if head != _MAGIC:
-            raise BagError(f'{file}: not an MCAP file')
-        if size < 16 or tail != _MAGIC:
-            raise BagError(f'{file}: truncated MCAP file (recording not closed?); try '
-                           f'`inertia-lab bag recover`')
-
-
 def load_custom_data(path: Path) -> dict[str, Any]:
     """``custom_data`` of ``path/metadata.yaml`` ({} if none)."""
     meta = path / 'metadata.yaml'
@@ -108,7 +82,7 @@ def load_custom_data(path: Path) -> dict[str, Any]:
 def format_info(path: Path) -> str:
     """The text ``bag info`` prints."""
     from inertia_lab.bag.loss import format_loss, parse_loss
-    from inertia_lab.bag.reader import read_info
+    from inertia_lab.bag.reader import check_files_complete, read_info
     from inertia_lab.ros.introspect import describe_qos
     info = read_info(path)
     check_files_complete(info.files)

@@ -19,12 +19,12 @@ import shutil
 import sys
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from inertia_lab.errors import ConfigError, InertiaLabError, LabTimeoutError, OperatorError
 from inertia_lab.offline.params import BAG_PARAMS_NAME
+from inertia_lab.cli.result import CampaignResult
 from inertia_lab.cli.signals import deferred, interruptible
 from inertia_lab.params import default_params_file, load_node_parameters, resolve
 from inertia_lab.params.yamlfile import dump_parameters, safe_load
@@ -50,23 +50,6 @@ WRITER_MATCH_TIMEOUT_S = 10.0
 SWING_QUANTUM_S = 1.0
 #: Wall seconds after which a wait for a state that a live node never shows fails anyway.
 WALL_BACKSTOP_S = 120.0
-
-
-@dataclass
-class CampaignResult:
-    """What a campaign produced."""
-
-    bag: Path
-    runs: list[dict[str, str]] = field(default_factory=list)
-    wall_s: float = 0.0
-    lab_s: float = 0.0
-    published: dict[str, int] = field(default_factory=dict)
-    estimates: list[dict[str, str]] = field(default_factory=list)
-    params_file: Path | None = None
-    #: The starting run: 'performance' (/vehicle/starting_performance), 'indirect_delta'
-    #: (its status), 'rotating_masses' (parameter → value), 'sources' (parameter →
-    #: 'measured' | 'config'), 'reached' (bool), 'wall_s'; {} without a starting run.
-    starting: dict[str, Any] = field(default_factory=dict)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -13,7 +13,7 @@ __all__ = ['build_parser', 'main']
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     from inertia_lab.cli import analyze, campaign, report
-    from inertia_lab.cli.argtypes import LabArgumentParser
+    from inertia_lab.params.argtypes import LabArgumentParser
     parser = LabArgumentParser(
         prog='inertia-lab', description='Emulated tracked-vehicle inertia test lab (ROS 2).')
     sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')

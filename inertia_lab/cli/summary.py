@@ -7,14 +7,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
 from inertia_lab.bag.reader import read_info, read_messages
-from inertia_lab.offline.analyzers import decode_joint_state
+from inertia_lab.cli.result import CampaignResult
 from inertia_lab.estimation.starting_run import StartingRunResult
+from inertia_lab.offline.analyzers import decode_joint_state
 from inertia_lab.offline.starting import rotating_masses
 from inertia_lab.report.starting import format_starting_run
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG
 
 if TYPE_CHECKING:
-    from inertia_lab.cli.campaign import CampaignResult
     from inertia_lab.report.pipeline import AnalysisAndReport
 
 __all__ = ['PUBLISHED_TAG', 'live_vs_offline', 'print_campaign_summary', 'print_loss_table',

@@ -23,7 +23,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any, NoReturn
 
-from inertia_lab.cli.argtypes import positive_float, positive_int
+from inertia_lab.params.argtypes import positive_float, positive_int
 from inertia_lab.errors import InertiaLabError
 
 __all__ = ['add_arguments', 'one_line_errors', 'rate_stats']

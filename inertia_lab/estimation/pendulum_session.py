@@ -51,15 +51,15 @@ from __future__ import annotations
 
 import math
 import statistics
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.text import value_text
 from inertia_lab.estimation.parts import PartsCatalog
-from inertia_lab.estimation.pendulum_fit import (Z95, PendulumFitResult, combine_period,
-                                                 fit_inertia, period_stderr)
+from inertia_lab.estimation.pendulum_fit import (Z95, Geometry, PendulumFitResult,
+                                                 combine_period, fit_inertia, period_stderr)
 from inertia_lab.estimation.period import PeriodConfig, PeriodLive, PeriodSample, PeriodTracker
 from inertia_lab.estimation.reduction import (ChainPart, WheelGroup, reduce_engine_side,
                                               reduce_running_gear)
@@ -67,7 +67,6 @@ from inertia_lab.estimation.stream_faults import (FlatTopDetector, RestBiasMonit
                                                   peak_bias_step)
 from inertia_lab.estimation.trifilar import (corrected_inertia_from_rate, mean_period,
                                              part_inertia, small_angle_inertia)
-from inertia_lab.physics.trifilar import TrifilarGeometry
 
 __all__ = ['GYRO_RANGE_RAD_S', 'IMU_TOPIC', 'INPUT_TOPICS', 'ITEM_TOPIC', 'PLATFORM_ITEM',
            'REDUCED_KEYS',
@@ -116,7 +115,7 @@ _f = value_text
 class SessionConfig:
     """Geometry (m), platform mass (kg), catalog, detector and series settings."""
 
-    geometry: TrifilarGeometry
+    geometry: Geometry
     catalog: PartsCatalog
     platform_mass_kg: float = 13.7
     period: PeriodConfig = field(default_factory=PeriodConfig)
@@ -139,17 +138,6 @@ class SessionConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ConfigError(f"parameter '{name}' = {v!r} must be > 0")
-
-    @classmethod
-    def from_params(cls, p: Mapping[str, Any]) -> SessionConfig:
-        """From resolved ``pendulum_estimator`` parameters (see PENDULUM_ESTIMATOR_SPECS)."""
-        from inertia_lab.params.pendulum import catalog_from, geometry_from, period_config_from
-        return cls(geometry_from(p), catalog_from(p), float(p['platform_mass_kg']),
-                   period_config_from(p), int(p['samples_per_series']),
-                   float(p['motion_threshold_rad_s']), float(p['rest_duration_s']),
-                   float(p.get('u_rate_scale', 0.0)),
-                   float(p.get('gyro_range_rad_s', GYRO_RANGE_RAD_S)),
-                   float(p.get('bias_step_min_rad_s', 0.005)))
 
     def mass_of(self, item: str) -> float:
         """Mass that swings with ``item`` on the platform: m_p or m_p-i = m_p + m_i (kg)."""

@@ -4,10 +4,12 @@ The paper's route (Eq. 33-36) is the small-angle formula with the wire length l 
 biased twice: the restoring stiffness uses the vertical height z0 = sqrt(L^2 - (R - r)^2), not
 L (-0.13 % on I for the paper's rig), and the release at 20-25 deg lengthens the period
 (+1.6 % / +2.5 % on I at 20 / 25 deg). :func:`corrected_inertia` and
-:func:`corrected_inertia_from_rate` invert the exact large-amplitude period of
-``inertia_lab.physics.trifilar`` instead. Light damping (zeta ~ 1e-3) shifts the period by
-~zeta^2 / 2 < 1e-6 and is neglected; its effect through the decaying amplitude is handled by
-averaging the exact period over the per-oscillation amplitudes.
+:func:`corrected_inertia_from_rate` invert the exact large-amplitude period instead: the
+estimator's own (:func:`inertia_lab.estimation.pendulum_fit.exact_period`), written apart
+from the simulator's (``inertia_lab.physics.trifilar``); a test compares the two. Light
+damping (zeta ~ 1e-3) shifts the period by ~zeta^2 / 2 < 1e-6 and is neglected; its effect
+through the decaying amplitude is handled by averaging the exact period over the
+per-oscillation amplitudes.
 """
 
 from __future__ import annotations
@@ -20,13 +22,13 @@ import numpy as np
 from scipy.optimize import brentq
 
 from inertia_lab.errors import ConfigError
-from inertia_lab.physics.trifilar import TrifilarGeometry, exact_period
+from inertia_lab.estimation.pendulum_fit import Geometry, exact_period
 
 __all__ = ['CorrectedInertia', 'amplitude_from_peak_rate', 'corrected_inertia',
            'corrected_inertia_from_rate', 'mean_period', 'part_inertia', 'period_from_time',
            'small_angle_inertia']
 
-_DEFAULT_GEOMETRY = TrifilarGeometry()
+_DEFAULT_GEOMETRY = Geometry()
 
 
 def _positive(name: str, value: float) -> float:
@@ -50,20 +52,20 @@ def mean_period(periods_s: Sequence[float]) -> float:
 
 
 def small_angle_inertia(period_s: float, mass_kg: float,
-                        geometry: TrifilarGeometry = _DEFAULT_GEOMETRY) -> float:
+                        geometry: Geometry = _DEFAULT_GEOMETRY) -> float:
     """Alexa et al. 2020, Eq. 35: I = m g r R T^2 / (4 pi^2 l), with l = L as printed (kg m^2).
 
     Use it for I_p (platform mass, T_p) and for I_p-i (assembly mass m_p-i, T_p-i).
     """
     _positive('period_s', period_s)
     _positive('mass_kg', mass_kg)
-    return (mass_kg * geometry.gravity_m_s2 * geometry.rR * period_s ** 2
+    return (mass_kg * geometry.gravity_m_s2 * geometry.rr * period_s ** 2
             / (4 * math.pi ** 2 * geometry.wire_length_m))
 
 
 def part_inertia(platform_period_s: float, platform_mass_kg: float, assembly_period_s: float,
                  assembly_mass_kg: float,
-                 geometry: TrifilarGeometry = _DEFAULT_GEOMETRY) -> float:
+                 geometry: Geometry = _DEFAULT_GEOMETRY) -> float:
     """Alexa et al. 2020, Eq. 36: I_i = I_p-i - I_p (kg m^2), both from Eq. 35."""
     if not assembly_mass_kg > platform_mass_kg:
         raise ConfigError(f'assembly_mass_kg = {assembly_mass_kg!r} is invalid; allowed: '
@@ -90,7 +92,7 @@ def _solve(f, i_guess: float) -> float:
 
 
 def corrected_inertia(period_s: float, mass_kg: float, amplitude_rad: float | Sequence[float],
-                      geometry: TrifilarGeometry = _DEFAULT_GEOMETRY) -> float:
+                      geometry: Geometry = _DEFAULT_GEOMETRY) -> float:
     """Total inertia I (kg m^2) whose exact large-amplitude period, averaged over the given
     twist amplitudes (rad; one per oscillation, or a single value), equals ``period_s``.
 
@@ -103,21 +105,21 @@ def corrected_inertia(period_s: float, mass_kg: float, amplitude_rad: float | Se
     if np.any(amps >= geometry.max_twist_rad()):
         raise ConfigError(f'amplitude_rad = {amplitude_rad!r} is invalid; allowed: < '
                           f'{geometry.max_twist_rad():g} rad')
-    i0 = mass_kg * geometry.gravity_m_s2 * geometry.rR * period_s ** 2 / (
-        4 * math.pi ** 2 * geometry.vertical_height_m)
+    i0 = mass_kg * geometry.gravity_m_s2 * geometry.rr * period_s ** 2 / (
+        4 * math.pi ** 2 * geometry.z0)
     return _solve(lambda i: float(np.mean(exact_period(i, mass_kg, geometry, amps))) - period_s,
                   i0)
 
 
 def amplitude_from_peak_rate(peak_rate_rad_s: float | Sequence[float], inertia_kg_m2: float,
                              mass_kg: float,
-                             geometry: TrifilarGeometry = _DEFAULT_GEOMETRY) -> np.ndarray:
+                             geometry: Geometry = _DEFAULT_GEOMETRY) -> np.ndarray:
     """Twist amplitude (rad) from the peak rate w (rad/s) by energy: at phi = 0 the platform
     moves only in rotation, so 1/2 I w^2 = m g (z0 - z(a)). NaN where no amplitude fits."""
     w = np.atleast_1d(np.asarray(peak_rate_rad_s, dtype=float))
-    z0 = geometry.vertical_height_m
+    z0 = geometry.z0
     z = z0 - inertia_kg_m2 * w ** 2 / (2 * mass_kg * geometry.gravity_m_s2)
-    s2 = (z0 ** 2 - z ** 2) / (4 * geometry.rR)
+    s2 = (z0 ** 2 - z ** 2) / (4 * geometry.rr)
     with np.errstate(invalid='ignore'):
         return np.where((s2 >= 0) & (s2 < 1) & (z > 0), 2 * np.arcsin(np.sqrt(s2)), np.nan)
 
@@ -139,7 +141,7 @@ class CorrectedInertia:
 
 def corrected_inertia_from_rate(period_s: float, mass_kg: float,
                                 rate_amplitudes_rad_s: float | Sequence[float],
-                                geometry: TrifilarGeometry = _DEFAULT_GEOMETRY
+                                geometry: Geometry = _DEFAULT_GEOMETRY
                                 ) -> CorrectedInertia:
     """Amplitude-corrected total inertia from the gyro alone (kg m^2).
 
@@ -151,8 +153,8 @@ def corrected_inertia_from_rate(period_s: float, mass_kg: float,
     _positive('period_s', period_s)
     _positive('mass_kg', mass_kg)
     w = _amplitudes(rate_amplitudes_rad_s, 'rate_amplitudes_rad_s')
-    i0 = mass_kg * geometry.gravity_m_s2 * geometry.rR * period_s ** 2 / (
-        4 * math.pi ** 2 * geometry.vertical_height_m)
+    i0 = mass_kg * geometry.gravity_m_s2 * geometry.rr * period_s ** 2 / (
+        4 * math.pi ** 2 * geometry.z0)
     top = geometry.max_twist_rad() * 0.999
 
     def f(i: float) -> float:

@@ -21,8 +21,8 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64, String
 
 from inertia_lab.estimation.pendulum_session import (IMU_TOPIC, ITEM_TOPIC, PendulumEvent,
-                                                     PendulumSession, SessionConfig)
-from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS
+                                                     PendulumSession)
+from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, session_config_from
 from inertia_lab.ros.cdr import ImuCdrError, decode_imu_rate
 from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.lockstep import Role
@@ -43,7 +43,7 @@ class PendulumEstimatorNode(Node):
     def __init__(self) -> None:
         super().__init__('pendulum_estimator')
         params = declare_and_resolve(self, PENDULUM_ESTIMATOR_SPECS)
-        self._session = PendulumSession(SessionConfig.from_params(params))
+        self._session = PendulumSession(session_config_from(params))
         self._period_pub = self.create_publisher(Float64, '/estimates/pendulum/period', STATUS)
         self._sample_pub = self.create_publisher(DiagnosticStatus, '/estimates/pendulum/sample',
                                                  LATCHED)

@@ -55,7 +55,7 @@ from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,  
 from inertia_lab.bag.loss import CUSTOM_DATA_KEY as LOSS_KEY  # noqa: E402
 from inertia_lab.bag.loss import LossTracker, header_checker  # noqa: E402
 from inertia_lab.bag.writer import BagWriter, default_typestore  # noqa: E402
-from inertia_lab.cli.argtypes import LabArgumentParser  # noqa: E402
+from inertia_lab.params.argtypes import LabArgumentParser  # noqa: E402
 from inertia_lab.errors import BagError  # noqa: E402
 from inertia_lab.lockstep import Role  # noqa: E402
 from inertia_lab.ros import qos as lab_qos  # noqa: E402
@@ -122,7 +122,7 @@ def default_output(now: datetime.datetime | None = None) -> Path:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the recorder's options to ``parser`` (the node's and ``bag record``'s)."""
     from inertia_lab.bag.writer import COMPRESSIONS
-    from inertia_lab.cli.argtypes import non_negative_float, non_negative_int
+    from inertia_lab.params.argtypes import non_negative_float, non_negative_int
     parser.add_argument('-o', '--output', type=Path, default=None,
                         help='bag directory to create (must not exist); default '
                              'bags/inertia_lab_YYYYmmdd_HHMMSS')

@@ -20,11 +20,11 @@ from inertia_lab.estimation.gravitational_session import (
     drop_config_from,
     joint_fit_config_from,
 )
-from inertia_lab.estimation.pendulum_session import PendulumSession, SessionConfig
+from inertia_lab.estimation.pendulum_session import PendulumSession
 from inertia_lab.offline.tables import format_gravitational, format_table6
 from inertia_lab.params import node_parameters
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
-from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS
+from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, session_config_from
 from inertia_lab.ros import cdr
 
 __all__ = ['Analyzer', 'GravitationalAnalyzer', 'JointStateFields', 'PendulumAnalyzer',
@@ -132,7 +132,7 @@ class PendulumAnalyzer:
 
     def __init__(self, params_file: str | Path | None = None) -> None:
         p = node_parameters(PENDULUM_ESTIMATOR_SPECS, params_file, 'pendulum_estimator')
-        self.session = PendulumSession(SessionConfig.from_params(p))
+        self.session = PendulumSession(session_config_from(p))
         self.events: list[Any] = []
 
     def feed(self, msg: BagMessage) -> None:

@@ -14,8 +14,10 @@ from pathlib import Path
 from typing import Any
 
 from inertia_lab.errors import ConfigError
-from inertia_lab.estimation.pendulum_session import PLATFORM_ITEM
+from inertia_lab.estimation.pendulum_session import (GYRO_RANGE_RAD_S, PLATFORM_ITEM,
+                                                     SessionConfig)
 from inertia_lab.estimation.parts import DEFAULT_CATALOG, PartsCatalog, load_parts_catalog
+from inertia_lab.estimation.pendulum_fit import Geometry
 from inertia_lab.estimation.period import PeriodConfig
 from inertia_lab.instruments.gx1 import BIAS_MODELS, Gx1Config
 from inertia_lab.params.faults import IMU_FAULT_SPECS, PENDULUM_FAULT_SPECS
@@ -25,7 +27,7 @@ from inertia_lab.physics.trifilar import (GRAVITY_M_S2, PLATFORM_INERTIA_KG_M2, 
 
 __all__ = ['PENDULUM_ESTIMATOR_SPECS', 'PENDULUM_SIM_SPECS', 'PLATFORM_ITEM', 'catalog_from',
            'geometry_from', 'gx1_from', 'period_config_from', 'resolve_catalog_path',
-           'trifilar_from']
+           'session_config_from', 'trifilar_from']
 
 
 _POS = {'low': 0.0, 'low_open': True}
@@ -164,15 +166,16 @@ def catalog_from(p: Mapping[str, Any]) -> PartsCatalog:
             from None
 
 
-def geometry_from(p: Mapping[str, Any]) -> TrifilarGeometry:
-    """Pendulum geometry (m, m/s²) from resolved parameters; checks L > |R - r|."""
+def geometry_from(p: Mapping[str, Any]) -> Geometry:
+    """The pendulum geometry the estimators use (m, m/s²) from resolved parameters; checks
+    L > |R - r| and the rest as the simulator's geometry does."""
     big_r, small_r, length = (p['platform_radius_m'], p['disk_radius_m'], p['wire_length_m'])
     gap = abs(big_r - small_r)
     if not length > gap:
         raise ConfigError(f"parameter 'wire_length_m' = {length!r} m must be > "
                           f"|platform_radius_m - disk_radius_m| = {gap:g} m")
     try:
-        return TrifilarGeometry(big_r, small_r, length, p['gravity_m_s2'])
+        return Geometry.of(TrifilarGeometry(big_r, small_r, length, p['gravity_m_s2']))
     except ConfigError as err:
         raise _named(err) from None
 
@@ -211,3 +214,14 @@ def period_config_from(p: Mapping[str, Any]) -> PeriodConfig:
     return PeriodConfig(int(p['oscillations_per_sample']), p['hysteresis_rad_s'],
                         p['fit_half_window_s'], p['max_gap_s'], p['min_period_s'],
                         p['max_period_s'], p['max_interval_deviation'])
+
+
+def session_config_from(p: Mapping[str, Any]) -> SessionConfig:
+    """The pendulum session's settings from resolved ``pendulum_estimator`` parameters (see
+    :data:`PENDULUM_ESTIMATOR_SPECS`)."""
+    return SessionConfig(geometry_from(p), catalog_from(p), float(p['platform_mass_kg']),
+                         period_config_from(p), int(p['samples_per_series']),
+                         float(p['motion_threshold_rad_s']), float(p['rest_duration_s']),
+                         float(p.get('u_rate_scale', 0.0)),
+                         float(p.get('gyro_range_rad_s', GYRO_RANGE_RAD_S)),
+                         float(p.get('bias_step_min_rad_s', 0.005)))

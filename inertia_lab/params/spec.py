@@ -14,11 +14,10 @@ from dataclasses import dataclass
 from typing import Any, Union
 
 from inertia_lab.errors import ConfigError
+from inertia_lab.vehicle_data import GEARS
 
 __all__ = ['GEARS', 'ParamSpec', 'ParamValue', 'resolve']
 
-#: Gear states of the planetary gearbox (CVP), in the paper's order of testing labels.
-GEARS: tuple[str, ...] = ('N', 'I', 'II', 'III', 'IV')
 
 ParamValue = Union[bool, int, float, str, list[float], list[int], list[str]]
 

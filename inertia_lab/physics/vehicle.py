@@ -54,7 +54,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from inertia_lab.errors import ConfigError
-from inertia_lab.estimation.delta import DRIVING_GEARS, LOCKED_GEAR, VehicleConfig
+from inertia_lab.vehicle_data import DRIVING_GEARS, LOCKED_GEAR, VehicleConfig
 from inertia_lab.instruments.hydraulics import ClutchFill, PressureCurve
 
 __all__ = [

@@ -40,14 +40,14 @@ from inertia_lab.report.markdown import (delta_gears_md, md_table, methods_md, n
 from inertia_lab.report.starting import (FIGURE_T, FIGURE_V, figure_indirect_delta_t,
                                          figure_indirect_delta_v, starting_run_md)
 from inertia_lab.estimation.gravitational_session import JOINT
-from inertia_lab.estimation.pendulum_session import SessionConfig, analyze_pendulum
+from inertia_lab.estimation.pendulum_session import analyze_pendulum
 from inertia_lab.estimation.starting_run import StartingRunResult
 from inertia_lab.offline.analyzers import decode_joint_state
 from inertia_lab.offline.params import params_file as resolve_params_file
 from inertia_lab.offline.starting import read_starting_run, rotating_masses
 from inertia_lab.offline.tables import error_pct, truth_from_rig_runs
 from inertia_lab.params import node_parameters
-from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS
+from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, session_config_from
 
 __all__ = ['DELTA_CURVE_N_T', 'DELTA_CURVE_V', 'DELTA_GEARS', 'ENCODER_TOPIC', 'ReportData',
            'ReportInputs', 'default_out_dir', 'figure_jobs', 'read_report_inputs', 'report_dir',
@@ -176,7 +176,7 @@ def _pendulum_result(analysis: Mapping[str, Any], data: ReportData,
     from :func:`analyze_pendulum` over the scanned messages."""
     if 'pendulum' in analysis:
         return dict(analysis['pendulum'])
-    a = analyze_pendulum(data.pendulum_messages, SessionConfig.from_params(params))
+    a = analyze_pendulum(data.pendulum_messages, session_config_from(params))
     return {'samples': a.samples, 'series': a.series, 'table': list(a.table),
             'reduced': a.reduced, 'counts': a.counts.as_dict()}
 

@@ -41,6 +41,7 @@ from inertia_lab.estimation.drop import DropResult
 from inertia_lab.estimation.gravitational_session import GravitationalSession, drop_config_from
 from inertia_lab.estimation.joint_fit import JointFitConfig
 from inertia_lab.estimation.parts import load_parts_catalog
+from inertia_lab.estimation.pendulum_fit import Geometry
 from inertia_lab.estimation.pendulum_session import (PendulumEvent, PendulumSession,
                                                      SessionConfig)
 from inertia_lab.instruments.faults import (EncoderFaultInjector, EncoderFaults,
@@ -51,8 +52,7 @@ from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 from inertia_lab.params.nodes import DEFAULT_GEAR_LOADS
 from inertia_lab.params.spec import resolve
 from inertia_lab.physics.rig import STANDARD_GRAVITY, Drop, DropTrajectory, GearLoad
-from inertia_lab.physics.trifilar import (PLATFORM_INERTIA_KG_M2, TrifilarConfig,
-                                          TrifilarGeometry, TrifilarRun)
+from inertia_lab.physics.trifilar import PLATFORM_INERTIA_KG_M2, TrifilarConfig, TrifilarRun
 
 __all__ = ['SCENARIOS', 'EncoderRun', 'FaultOutcome', 'ImuRun', 'Scenario',
            'run_fault_scenario', 'run_fault_scenarios', 'simulate_drop', 'simulate_swing']
@@ -199,7 +199,7 @@ def simulate_swing(faults: ImuFaults | None = None, seed: int = 5, swing_s: floa
     """The empty platform released from 25 deg after ``rest_s`` (s) of rest, swinging
     ``swing_s`` (s: two samples of 20 oscillations), then at rest; the 3DM-GX1 at 100 Hz in
     chunks of ``chunk``, faulted by ``faults``; a pendulum session (2 samples per series)."""
-    session = PendulumSession(SessionConfig(TrifilarGeometry(), load_parts_catalog(),
+    session = PendulumSession(SessionConfig(Geometry(), load_parts_catalog(),
                                             samples_per_series=2))
     session.set_item('platform')
     model = Gx1Model(Gx1Config(), np.random.default_rng(seed))

@@ -19,7 +19,8 @@ from inertia_lab.estimation.period import PeriodConfig, estimate_period
 from inertia_lab.estimation.trifilar import (corrected_inertia_from_rate, mean_period,
                                              part_inertia, small_angle_inertia)
 from inertia_lab.instruments.gx1 import Gx1Config, Gx1Model
-from inertia_lab.physics.trifilar import TrifilarConfig, TrifilarGeometry, TrifilarRun
+from inertia_lab.estimation.pendulum_fit import Geometry
+from inertia_lab.physics.trifilar import TrifilarConfig, TrifilarRun
 
 T0_NS = 1_700_000_000_000_000_000
 DT_NS = 10_000_000
@@ -63,7 +64,7 @@ def of(events: list[PendulumEvent], kind: str) -> list[PendulumEvent]:
 
 
 def cfg(**kw: object) -> SessionConfig:
-    return SessionConfig(TrifilarGeometry(), CATALOG, **kw)  # type: ignore[arg-type]
+    return SessionConfig(Geometry(), CATALOG, **kw)
 
 
 def swing(item_mass: float = 0.0, item_inertia: float = 0.0) -> TrifilarConfig:
@@ -151,7 +152,7 @@ def test_every_part_measured_gives_i_pr_by_eq_26_and_i_ep_by_eq_27(tmp_path: Pat
         '  flywheel: {kind: engine_side, mass_kg: 45.0, inertia_kg_m2: 1.45, radius_m: 0.22,'
         ' chain: [[1.5, 0.95]]}\n')
     cat = load_parts_catalog(small)
-    session = PendulumSession(SessionConfig(TrifilarGeometry(), cat, samples_per_series=1))
+    session = PendulumSession(SessionConfig(Geometry(), cat, samples_per_series=1))
     stream = Stream(3)
     for item in ('platform', 'tensioning_wheel', 'flywheel'):
         session.feed_item(NS(data=item))

@@ -36,8 +36,8 @@ from inertia_lab.estimation.stream_faults import (CountStepTest, FlatTopDetector
                                                   IntervalScatter, RestBiasMonitor,
                                                   peak_bias_step)
 from inertia_lab.instruments.gx1 import Gx1Config, Gx1Model  # noqa: E402
-from inertia_lab.physics.trifilar import (TrifilarConfig, TrifilarGeometry,  # noqa: E402
-                                          TrifilarRun)
+from inertia_lab.estimation.pendulum_fit import Geometry  # noqa: E402
+from inertia_lab.physics.trifilar import TrifilarConfig, TrifilarRun  # noqa: E402
 
 NS_PER_S = 1_000_000_000
 
@@ -316,7 +316,7 @@ def imu_stream(seed: int = 5, rest: int = 300, n_swing: int = 14000,
 
 def pendulum(stamps: np.ndarray, rates: np.ndarray) -> tuple[list[PendulumEvent],
                                                              PendulumSession]:
-    session = PendulumSession(SessionConfig(TrifilarGeometry(), load_parts_catalog(),
+    session = PendulumSession(SessionConfig(Geometry(), load_parts_catalog(),
                                             samples_per_series=2))
     session.set_item('platform')
     events: list[PendulumEvent] = []
@@ -362,7 +362,7 @@ def test_saturation_of_the_first_peaks_only_invalidates_the_first_sample(imu_cle
 
 def test_readings_at_the_gyro_range_are_saturated(imu_clean) -> None:
     stamps, rates, _ = imu_clean
-    session = PendulumSession(SessionConfig(TrifilarGeometry(), load_parts_catalog(),
+    session = PendulumSession(SessionConfig(Geometry(), load_parts_catalog(),
                                             gyro_range_rad_s=0.8))
     session.set_item('platform')
     for s, r in zip(stamps[:460].tolist(), np.clip(rates[:460], -0.8, 0.8).tolist()):

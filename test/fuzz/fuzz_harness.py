@@ -235,7 +235,7 @@ def option_tokens(parser: Any) -> list[str]:
 
 class _CliTarget:
     def __init__(self) -> None:
-        from inertia_lab.bag import player
+        from inertia_lab.nodes import player
         from inertia_lab.cli.main import build_parser
         from inertia_lab.errors import InertiaLabError
         from inertia_lab.nodes import recorder

@@ -22,7 +22,7 @@ SECONDS_CAP = 45.0
 PLANTS = {
     'bag': 'import inertia_lab.bag.reader as m\nm.decode = lambda *a, **k: [][1]',
     'params': "import inertia_lab.params.yamlfile as m\nm.flatten = lambda t, p='': {}['x']",
-    'cli': 'import inertia_lab.cli.argtypes as m\n'
+    'cli': 'import inertia_lab.params.argtypes as m\n'
            "m.positive_int = m.non_negative_int = lambda text: {}['x']",
 }
 

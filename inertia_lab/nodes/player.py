@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from inertia_lab.cli.argtypes import non_negative_float, positive_float
+from inertia_lab.params.argtypes import non_negative_float, positive_float
 from inertia_lab.errors import BagError, InertiaLabError
 
 __all__ = ['NODE_NAME', 'PlayClock', 'add_arguments', 'main_play', 'parse_remaps']
@@ -248,7 +248,7 @@ def _first_time(info: Any, topics: dict[str, _Topic]) -> int:
 def main_play(args: argparse.Namespace) -> int:
     """``bag play BAG``."""
     from inertia_lab.bag.reader import read_info
-    from inertia_lab.cli.bagtools import check_files_complete
+    from inertia_lab.bag.reader import check_files_complete
     remaps = parse_remaps(args.remap)
     info = read_info(args.bag)
     check_files_complete(info.files)
