@@ -56,6 +56,7 @@ from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.gravitational import (
     G_STANDARD,
     equivalent_inertia_classical,
+    eq22_sensitivities,
     equivalent_inertia_computer_assisted,
     friction_torque_from_rundown,
 )
@@ -737,9 +738,7 @@ class DropEstimator:
         if se1 is None or se2 is None:
             return None
         cfg = self.config
-        den = eps1 - eps2
-        d1 = -self._run_mass * cfg.r_m * (cfg.g - eps2 * cfg.r_m) / (den * den)
-        d2 = i_echiv / den
+        d1, d2 = eq22_sensitivities(self._run_mass, cfg.r_m, cfg.g, eps1, eps2, i_echiv)
         u = math.hypot(d1 * se1, d2 * se2)
         return u if _isfinite(u) else None
 

@@ -8,10 +8,12 @@ raises :class:`inertia_lab.errors.ConfigError` naming it.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from inertia_lab.errors import ConfigError
 
 __all__ = [
+    'eq22', 'eq22_sensitivities',
     'G_STANDARD',
     'classical_acceleration',
     'classical_angular_acceleration',
@@ -41,6 +43,24 @@ def _positive(name: str, value: float) -> float:
     return v
 
 
+def eq22(m: Any, r: Any, g: Any, eps1: Any, eps2: Any) -> Any:
+    """Alexa et al. 2020, Eq. 22, unchecked and elementwise (floats or numpy arrays):
+    ``I = m r (g - eps1 r) / (eps1 - eps2)`` in kg·m² (m kg, r m, g m/s², eps rad/s²).
+    :func:`equivalent_inertia_computer_assisted` is the checked scalar form; every other use
+    of Eq. 22 in the lab calls this one."""
+    return m * r * (g - eps1 * r) / (eps1 - eps2)
+
+
+def eq22_sensitivities(m: Any, r: Any, g: Any, eps1: Any, eps2: Any,
+                       inertia: Any = None) -> tuple[Any, Any]:
+    """The partial derivatives of Eq. 22 (:func:`eq22`), elementwise, kg·m² per rad/s²:
+    ``dI/deps1 = -m r (g - eps2 r) / (eps1 - eps2)^2`` and ``dI/deps2 = I / (eps1 - eps2)``,
+    with ``inertia`` (I) if the caller has it, else Eq. 22."""
+    den = eps1 - eps2
+    i = eq22(m, r, g, eps1, eps2) if inertia is None else inertia
+    return -m * r * (g - eps2 * r) / (den * den), i / den
+
+
 def equivalent_inertia_computer_assisted(m_kg: float, r_m: float, eps1: float, eps2: float,
                                          g: float = G_STANDARD) -> float:
     """Equivalent moment of inertia reduced at the drive wheel, kg*m^2.
@@ -64,7 +84,7 @@ def equivalent_inertia_computer_assisted(m_kg: float, r_m: float, eps1: float, e
         raise ConfigError(f'`eps1` must be in (0, g / r) = (0, {g / r:.6g}) rad/s^2, got {eps1!r}')
     if e2 >= 0.0:
         raise ConfigError(f'`eps2` must be < 0 rad/s^2 (a deceleration), got {eps2!r}')
-    return m * r * (g - e1 * r) / (e1 - e2)
+    return float(eq22(m, r, g, e1, e2))
 
 
 def friction_torque_from_rundown(inertia_kg_m2: float, eps2: float) -> float:

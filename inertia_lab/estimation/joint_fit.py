@@ -48,6 +48,7 @@ from scipy.optimize import brentq, least_squares
 from scipy.special import ndtr
 
 from inertia_lab.errors import ConfigError
+from inertia_lab.estimation.gravitational import eq22
 
 __all__ = ['JointFitConfig', 'JointFitResult', 'RunData', 'coverage_half_width', 'drop_model',
            'fit_runs', 'initial_guess', 'prepare_run']
@@ -271,7 +272,7 @@ def initial_guess(run: RunData, r_m: float,
     tl = float(t[k])
     if not (a1 > 0 and a2 < 0 and a1 * r_m < g):
         return f'phases not separable (eps1 = {a1:.3g}, eps2 = {a2:.3g})'
-    inertia = run.mass_kg * r_m * (g - a1 * r_m) / (a1 - a2)
+    inertia = float(eq22(run.mass_kg, r_m, g, a1, a2))
     coulomb = -inertia * a2
     # release: the parabola through the landing point back to zero speed
     t0 = tl - float(v[k - w]) / a1

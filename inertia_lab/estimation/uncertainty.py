@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from inertia_lab.errors import ConfigError
+from inertia_lab.estimation.gravitational import eq22, eq22_sensitivities
 
 __all__ = ['Budget', 'Input', 'Term', 'UncertaintySettings', 'budget_delta', 'budget_eq22',
            'budget_joint_fit', 'budget_part', 'budget_reduced', 'lab_uncertainty',
@@ -126,11 +127,6 @@ def propagate(quantity: str, func: Callable[..., Any], inputs: Sequence[Input], 
 
 
 # -- gravitational ---------------------------------------------------------------------------
-def _eq22(m: Any, r: Any, g: Any, e1: Any, e2: Any) -> Any:
-    """Alexa et al. 2020, Eq. 22: I = m r (g - eps1 r) / (eps1 - eps2)."""
-    return m * r * (g - e1 * r) / (e1 - e2)
-
-
 def budget_eq22(quantity: str, runs: Sequence[Mapping[str, float]], *, u_mass_kg: float,
                 r_m: float, u_r_m: float, g: float, u_g: float,
                 rng: np.random.Generator | None = None, draws: int = 0) -> Budget:
@@ -145,10 +141,9 @@ def budget_eq22(quantity: str, runs: Sequence[Mapping[str, float]], *, u_mass_kg
     m = np.array([r_['mass_kg'] for r_ in runs])
     e1 = np.array([r_['eps1'] for r_ in runs])
     e2 = np.array([r_['eps2'] for r_ in runs])
-    vals = _eq22(m, r_m, g, e1, e2)
+    vals = eq22(m, r_m, g, e1, e2)
     # random part: slopes
-    d1 = -m * r_m * r_m / (e1 - e2) - vals / (e1 - e2)
-    d2 = vals / (e1 - e2)
+    d1, d2 = eq22_sensitivities(m, r_m, g, e1, e2, vals)
     u_slope = math.sqrt(float(np.sum((d1 * [r_['u_eps1'] for r_ in runs]) ** 2
                                      + (d2 * [r_['u_eps2'] for r_ in runs]) ** 2))) / n
     u_rep = float(np.std(vals, ddof=1)) / math.sqrt(n) if n > 1 else 0.0
@@ -157,7 +152,7 @@ def budget_eq22(quantity: str, runs: Sequence[Mapping[str, float]], *, u_mass_kg
     def f(dm: Any, r: Any, gg: Any, rnd_s: Any, rnd_r: Any) -> Any:
         mm = m[:, None] + np.asarray(dm)[None, ...] if np.ndim(dm) else m + dm
         e1_, e2_ = (e1[:, None], e2[:, None]) if np.ndim(dm) else (e1, e2)
-        return np.mean(_eq22(mm, r, gg, e1_, e2_), axis=0) + rnd_s + rnd_r
+        return np.mean(eq22(mm, r, gg, e1_, e2_), axis=0) + rnd_s + rnd_r
 
     inputs = [Input('drop mass m (common offset)', 0.0, u_mass_kg), Input('drum radius r', r_m,
               u_r_m), Input('gravity g', g, u_g),
@@ -183,7 +178,7 @@ def budget_joint_fit(quantity: str, fit: Mapping[str, Any], *, u_mass_kg: float,
     se = float(fit['se']['I'])
 
     def f(mm: Any, r: Any, d: Any) -> Any:
-        return _eq22(mm, r, g, e1, e2) - _eq22(m, r_m, g, e1, e2) + i0 + d
+        return eq22(mm, r, g, e1, e2) - eq22(m, r_m, g, e1, e2) + i0 + d
 
     return propagate(quantity, f, [Input('drop mass m', m, u_mass_kg),
                                    Input('drum radius r', r_m, u_r_m),

@@ -89,3 +89,21 @@ def test_eq19_rejects_equal_masses_and_a_zero_time_by_name():
         equivalent_inertia_classical(500.0, 500.0, 10.0, 9.0, R, 5.0)
     with pytest.raises(ConfigError, match='`t1_s`'):
         equivalent_inertia_classical(500.0, 600.0, 0.0, 9.0, R, 5.0)
+
+
+def test_eq22_elementwise_and_its_sensitivities_by_finite_differences() -> None:
+    import numpy as np
+
+    from inertia_lab.estimation.gravitational import eq22, eq22_sensitivities
+    m, r, g = np.array([300.0, 400.0, 600.0]), 0.2, 9.80665
+    e1, e2 = np.array([2.1, 2.6, 3.4]), np.array([-0.11, -0.12, -0.13])
+    got = eq22(m, r, g, e1, e2)
+    for k in range(3):
+        assert got[k] == equivalent_inertia_computer_assisted(m[k], r, e1[k], e2[k], g)
+    d1, d2 = eq22_sensitivities(m, r, g, e1, e2)
+    h = 1e-6
+    np.testing.assert_allclose(
+        d1, (eq22(m, r, g, e1 + h, e2) - eq22(m, r, g, e1 - h, e2)) / (2 * h), rtol=1e-7)
+    np.testing.assert_allclose(
+        d2, (eq22(m, r, g, e1, e2 + h) - eq22(m, r, g, e1, e2 - h)) / (2 * h), rtol=1e-7)
+    assert eq22_sensitivities(m, r, g, e1, e2, got)[1].tolist() == d2.tolist()
