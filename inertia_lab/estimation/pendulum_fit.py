@@ -45,7 +45,7 @@ from scipy.stats import t as student_t
 from inertia_lab.errors import ConfigError
 
 __all__ = ['Geometry', 'PendulumFitResult', 'Z95', 'combine_period', 'crossing_weights',
-           'exact_period', 'fit_inertia', 'fundamental_ratio', 'inertia_model',
+           'eq35_inertia', 'exact_period', 'fit_inertia', 'fundamental_ratio', 'inertia_model',
            'period_dof', 'period_stderr', 'rate_to_amplitude', 'smooth_amplitudes']
 
 Z95 = 1.959963984540054
@@ -85,6 +85,16 @@ class Geometry:
         c = (self.platform_radius_m ** 2 + self.disk_radius_m ** 2
              - self.wire_length_m ** 2) / (2 * self.rr)
         return math.pi if c <= -1 else math.acos(min(c, 1.0))
+
+
+def eq35_inertia(period_s: float, mass_kg: float, geo: Geometry,
+                 length_m: float | None = None) -> float:
+    """Alexa et al. 2020, Eq. 35, unchecked: ``I = m g r R T^2 / (4 pi^2 l)`` (kg m^2; T s,
+    m kg), with l = L as printed (``length_m`` None), or the length given: the vertical height
+    z0 gives the small-angle limit of :func:`exact_period`.
+    :func:`inertia_lab.estimation.trifilar.small_angle_inertia` is the checked form."""
+    length = geo.wire_length_m if length_m is None else length_m
+    return mass_kg * geo.gravity_m_s2 * geo.rr * period_s ** 2 / (4 * math.pi ** 2 * length)
 
 
 def exact_period(inertia: float, mass: float, geo: Geometry, amplitude: ArrayLike
@@ -198,7 +208,7 @@ def inertia_model(period_s: float, mass_kg: float, rates: ArrayLike, geo: Geomet
         raise ConfigError(f'rates = {rates!r} are invalid; allowed: finite, > 0')
     wt = np.full(w.size, 1.0 / w.size) if weights is None else np.asarray(weights, float)
     damp = 1.0 / math.sqrt(1.0 - zeta * zeta)
-    i0 = mass_kg * geo.gravity_m_s2 * geo.rr * period_s ** 2 / (4 * math.pi ** 2 * geo.z0)
+    i0 = eq35_inertia(period_s, mass_kg, geo, geo.z0)
 
     def f(i: float) -> float:
         a = rate_to_amplitude(w, i, mass_kg, geo)
@@ -324,8 +334,7 @@ def fit_inertia(period_s: float, mass_kg: float, rate_amplitudes: Sequence[float
     dof = u ** 4 / (cp ** 4 / period_dof) if cp > 0 and math.isfinite(period_dof) else math.inf
     k = float(student_t.ppf(0.975, dof)) if math.isfinite(dof) else Z95
     amps = rate_to_amplitude(w_rates, inertia, mass_kg, geo)
-    small = mass_kg * geo.gravity_m_s2 * geo.rr * period_s ** 2 / (
-        4 * math.pi ** 2 * geo.wire_length_m)                                   # Eq. 35
+    small = eq35_inertia(period_s, mass_kg, geo)
     return PendulumFitResult(inertia, u, inertia - k * u, inertia + k * u, small,
                              math.degrees(float(np.mean(amps))), zeta, period_s, u_period_s,
                              u_scale, contrib)

@@ -22,7 +22,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from inertia_lab.errors import ConfigError
-from inertia_lab.estimation.pendulum_fit import Geometry, exact_period
+from inertia_lab.estimation.pendulum_fit import Geometry, eq35_inertia, exact_period
 
 __all__ = ['CorrectedInertia', 'amplitude_from_peak_rate', 'corrected_inertia',
            'corrected_inertia_from_rate', 'mean_period', 'part_inertia', 'period_from_time',
@@ -59,8 +59,7 @@ def small_angle_inertia(period_s: float, mass_kg: float,
     """
     _positive('period_s', period_s)
     _positive('mass_kg', mass_kg)
-    return (mass_kg * geometry.gravity_m_s2 * geometry.rr * period_s ** 2
-            / (4 * math.pi ** 2 * geometry.wire_length_m))
+    return eq35_inertia(period_s, mass_kg, geometry)
 
 
 def part_inertia(platform_period_s: float, platform_mass_kg: float, assembly_period_s: float,
@@ -105,8 +104,7 @@ def corrected_inertia(period_s: float, mass_kg: float, amplitude_rad: float | Se
     if np.any(amps >= geometry.max_twist_rad()):
         raise ConfigError(f'amplitude_rad = {amplitude_rad!r} is invalid; allowed: < '
                           f'{geometry.max_twist_rad():g} rad')
-    i0 = mass_kg * geometry.gravity_m_s2 * geometry.rr * period_s ** 2 / (
-        4 * math.pi ** 2 * geometry.z0)
+    i0 = eq35_inertia(period_s, mass_kg, geometry, geometry.z0)
     return _solve(lambda i: float(np.mean(exact_period(i, mass_kg, geometry, amps))) - period_s,
                   i0)
 
@@ -153,8 +151,7 @@ def corrected_inertia_from_rate(period_s: float, mass_kg: float,
     _positive('period_s', period_s)
     _positive('mass_kg', mass_kg)
     w = _amplitudes(rate_amplitudes_rad_s, 'rate_amplitudes_rad_s')
-    i0 = mass_kg * geometry.gravity_m_s2 * geometry.rr * period_s ** 2 / (
-        4 * math.pi ** 2 * geometry.z0)
+    i0 = eq35_inertia(period_s, mass_kg, geometry, geometry.z0)
     top = geometry.max_twist_rad() * 0.999
 
     def f(i: float) -> float:

@@ -90,3 +90,14 @@ def test_corrected_inertia_from_simulated_sensor_data_is_within_0_3_percent(part
 def test_bad_arguments_raise_config_error(call) -> None:
     with pytest.raises(ConfigError):
         call()
+
+
+def test_eq35_once_with_l_as_printed_and_with_the_vertical_height() -> None:
+    from inertia_lab.estimation.pendulum_fit import Geometry, eq35_inertia
+    geo = Geometry()
+    # Alexa et al. 2020, Eq. 35 written out: m g r R T^2 / (4 pi^2 L)
+    by_hand = 13.7 * 9.81 * 0.18 * 0.345 * 3.0 ** 2 / (4 * math.pi ** 2 * 3.22)
+    assert eq35_inertia(3.0, 13.7, geo) == pytest.approx(by_hand, rel=1e-15)
+    assert small_angle_inertia(3.0, 13.7, geo) == eq35_inertia(3.0, 13.7, geo)
+    z0 = math.sqrt(3.22 ** 2 - (0.345 - 0.18) ** 2)
+    assert eq35_inertia(3.0, 13.7, geo, geo.z0) == pytest.approx(by_hand * 3.22 / z0, rel=1e-15)
