@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -12,42 +11,19 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'estimation'))
 
-from synthetic import make_drop  # noqa: E402
+from synthetic import write_drop_bag  # noqa: E402
 
-from inertia_lab.bag.writer import BagWriter, default_typestore  # noqa: E402
+from inertia_lab.bag.writer import default_typestore  # noqa: E402
 from inertia_lab.offline.analyzers import decode_joint_state  # noqa: E402
 from inertia_lab.offline.run import analyze_bag  # noqa: E402
 from inertia_lab.cli.main import main  # noqa: E402
 from inertia_lab.offline.tables import format_gravitational  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
-NS = 1_000_000_000
 
 
 def _bag(path: Path, *, close: bool = True, **writer_options) -> Path:
-    ts = default_typestore()
-    JS, Header, Time = (ts.types[t] for t in (
-        'sensor_msgs/msg/JointState', 'std_msgs/msg/Header', 'builtin_interfaces/msg/Time'))
-    d = make_drop('IV', noise_counts=0.1, seed=2)
-    bag = BagWriter(path, **writer_options).open()
-    try:
-        t0 = int(d.stamps[0])
-        bag.write('/transmission/gear', 'std_msgs/msg/String', t0 - 1,
-                  ts.serialize_cdr(ts.types['std_msgs/msg/String'](data='IV'),
-                                   'std_msgs/msg/String'))
-        bag.write('/rig/drop_mass', 'std_msgs/msg/Float64', t0 - 1,
-                  ts.serialize_cdr(ts.types['std_msgs/msg/Float64'](data=600.0),
-                                   'std_msgs/msg/Float64'))
-        for s, p, v in zip(d.stamps.tolist(), d.position.tolist(), d.velocity.tolist()):
-            m = JS(header=Header(stamp=Time(sec=s // NS, nanosec=s % NS), frame_id='rs38'),
-                   name=['drive_sprocket'], position=np.array([p]), velocity=np.array([v]),
-                   effort=np.array([math.nan]))
-            bag.write('/drive_wheel/joint_states', 'sensor_msgs/msg/JointState', s,
-                      ts.serialize_cdr(m, 'sensor_msgs/msg/JointState'))
-    finally:
-        if close:
-            bag.close()
-    return path
+    return write_drop_bag(path, close=close, seed=2, **writer_options)
 
 
 def test_the_fast_joint_state_decoder_agrees_with_the_typestore() -> None:

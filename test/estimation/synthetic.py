@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
@@ -89,3 +91,34 @@ def make_drop(gear: str = 'II', m: float = 600.0, rate_hz: float = 100.0, rest_s
     stamps = np.round(t * 1e9).astype(np.int64)
     return Drop(t, stamps, theta, omega, counts * Q, vel, release_t, t_land, t_stop, w_l,
                 w_l / (t_land - release_t))
+
+
+def write_drop_bag(path: Path, *, close: bool = True, seed: int = 2,
+                   **writer_options: Any) -> Path:
+    """A bag at ``path`` with one gear-IV drop of 600 kg (:func:`make_drop`, noise 0.1 counts):
+    ``/transmission/gear``, ``/rig/drop_mass`` and the encoder's JointStates. ``close=False``
+    leaves it as a killed recorder would; ``writer_options`` go to the BagWriter."""
+    from inertia_lab.bag.writer import BagWriter, default_typestore
+    ts = default_typestore()
+    JS, Header, Time = (ts.types[t] for t in (
+        'sensor_msgs/msg/JointState', 'std_msgs/msg/Header', 'builtin_interfaces/msg/Time'))
+    d = make_drop('IV', noise_counts=0.1, seed=seed)
+    ns = 1_000_000_000
+    bag = BagWriter(path, **writer_options).open()
+    try:
+        t0 = int(d.stamps[0])
+        for topic, kind, value in (('/transmission/gear', 'String', 'IV'),
+                                   ('/rig/drop_mass', 'Float64', 600.0)):
+            msgtype = f'std_msgs/msg/{kind}'
+            bag.write(topic, msgtype, t0 - 1,
+                      ts.serialize_cdr(ts.types[msgtype](data=value), msgtype))
+        for s, p, v in zip(d.stamps.tolist(), d.position.tolist(), d.velocity.tolist()):
+            m = JS(header=Header(stamp=Time(sec=s // ns, nanosec=s % ns), frame_id='rs38'),
+                   name=['drive_sprocket'], position=np.array([p]), velocity=np.array([v]),
+                   effort=np.array([math.nan]))
+            bag.write('/drive_wheel/joint_states', 'sensor_msgs/msg/JointState', s,
+                      ts.serialize_cdr(m, 'sensor_msgs/msg/JointState'))
+    finally:
+        if close:
+            bag.close()
+    return path

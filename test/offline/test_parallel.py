@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 import os
 import subprocess
 import sys
@@ -14,15 +13,13 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'estimation'))
 
-from synthetic import make_drop  # noqa: E402
+from synthetic import write_drop_bag  # noqa: E402
 
-from inertia_lab.bag.writer import BagWriter, default_typestore  # noqa: E402
 from inertia_lab.errors import BagError  # noqa: E402
 from inertia_lab.offline.parallel import run_side_by_side, usable_cpus  # noqa: E402
 from inertia_lab.offline.run import OfflineAnalysis, run_analyzers  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
-NS = 1_000_000_000
 
 
 def test_results_come_back_in_order_from_other_processes() -> None:
@@ -51,32 +48,8 @@ def test_usable_cpus_follows_the_affinity_mask() -> None:
     assert usable_cpus() == len(os.sched_getaffinity(0))
 
 
-def _bag(path: Path) -> Path:
-    ts = default_typestore()
-    JS, Header, Time = (ts.types[t] for t in (
-        'sensor_msgs/msg/JointState', 'std_msgs/msg/Header', 'builtin_interfaces/msg/Time'))
-    d = make_drop('IV', noise_counts=0.1, seed=5)
-    bag = BagWriter(path).open()
-    try:
-        t0 = int(d.stamps[0])
-        for topic, kind, value in (('/transmission/gear', 'String', 'IV'),
-                                   ('/rig/drop_mass', 'Float64', 600.0)):
-            msgtype = f'std_msgs/msg/{kind}'
-            bag.write(topic, msgtype, t0 - 1, ts.serialize_cdr(ts.types[msgtype](data=value),
-                                                               msgtype))
-        for s, p, v in zip(d.stamps.tolist(), d.position.tolist(), d.velocity.tolist()):
-            m = JS(header=Header(stamp=Time(sec=s // NS, nanosec=s % NS), frame_id='rs38'),
-                   name=['drive_sprocket'], position=np.array([p]), velocity=np.array([v]),
-                   effort=np.array([math.nan]))
-            bag.write('/drive_wheel/joint_states', 'sensor_msgs/msg/JointState', s,
-                      ts.serialize_cdr(m, 'sensor_msgs/msg/JointState'))
-    finally:
-        bag.close()
-    return path
-
-
 def test_the_analysis_side_by_side_is_the_analysis_one_after_the_other(tmp_path: Path) -> None:
-    bag = _bag(tmp_path / 'bag')
+    bag = write_drop_bag(tmp_path / 'bag', seed=5)
     params = ROOT / 'config' / 'lab.yaml'
     assert len(OfflineAnalysis(bag, params).feed_steps()) == 2      # disjoint topics
     forked, _ = run_analyzers(bag, params, workers=2)
