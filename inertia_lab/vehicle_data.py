@@ -18,17 +18,12 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize_scalar
 
 from inertia_lab.errors import ConfigError, InertiaLabError
+from inertia_lab.gears import DRIVING_GEARS, GEARS, LOCKED_GEAR
 
 __all__ = ['DRIVING_GEARS', 'GEARS', 'LOCKED_GEAR', 'MIN_TABLE_POINTS',
            'ConverterCharacteristic', 'DeltaUnavailable', 'GearTrain', 'Stage', 'VehicleConfig',
            'checked_inertia', 'finite']
 
-#: Gear states of the planetary gearbox (CVP), in the paper's order of testing labels.
-GEARS: tuple[str, ...] = ('N', 'I', 'II', 'III', 'IV')
-#: Gears in which the vehicle drives (δ is defined); N is not one of them.
-DRIVING_GEARS: tuple[str, ...] = ('I', 'II', 'III', 'IV')
-#: The gear of mechanical operation with the converter locked (δ_IVm).
-LOCKED_GEAR = 'IV'
 #: Fewest points of a converter table (a cubic spline through fewer is no cubic at all).
 MIN_TABLE_POINTS = 4
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.instruments.hydraulics import ClutchFill, PressureCurve
-from inertia_lab.vehicle_data import GEARS
+from inertia_lab.gears import GEARS
 
 __all__ = ['CommandResult', 'GearSelector', 'GearSelectorConfig', 'GearSelectorState']
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Any, Union
 
 from inertia_lab.errors import ConfigError
-from inertia_lab.vehicle_data import GEARS
+from inertia_lab.gears import GEARS
 
 __all__ = ['GEARS', 'ParamSpec', 'ParamValue', 'resolve']
 
