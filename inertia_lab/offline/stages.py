@@ -12,7 +12,8 @@ from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.delta_session import DeltaConfig, delta_from_results
 from inertia_lab.estimation.uncertainty import UncertaintySettings, lab_uncertainty
 from inertia_lab.offline.tables import format_delta
-from inertia_lab.params import node_parameters
+from inertia_lab.params import (default_params_file, load_node_parameters, node_parameters,
+                                resolve)
 from inertia_lab.params.delta import DELTA_SPECS, delta_config_from
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, catalog_from, geometry_from
@@ -32,8 +33,12 @@ class DeltaStage:
         self.config: DeltaConfig | None = None
         self.params: dict[str, Any] = {}
         self.error = ''
+        # an unreadable file is an error (as for the other stages); a section that is
+        # missing or invalid only means no δ
+        given = load_node_parameters(params_file or default_params_file(), 'delta_estimator')
         try:
-            self.params = node_parameters(DELTA_SPECS, params_file, 'delta_estimator')
+            self.params = dict(resolve(DELTA_SPECS, given, node='delta_estimator',
+                                       ignore=('use_sim_time',)))
             self.config = delta_config_from(self.params)
         except ConfigError as err:
             # No (valid) vehicle description: the inertias stand, δ is reported as not computed.

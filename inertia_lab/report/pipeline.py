@@ -56,11 +56,12 @@ def analyze_and_report(bag: str | Path, params_file: str | Path | None = None,
         raise ConfigError(f'parameter file {pfile} does not exist')
     run = OfflineAnalysis(bag, pfile)
     feed = run.feed_steps()
-    wants_pendulum = not any(a.name == 'pendulum' for a in run.analyzers)
+    needs_pendulum_messages = not any(a.name == 'pendulum' for a in run.analyzers)
 
     def own_pass() -> tuple[ReportInputs, dict[str, dict[str, float]]]:
-        return (read_report_inputs(bag, run.params_file, pendulum_messages=wants_pendulum),
-                truth_from_bag(bag))
+        inputs = read_report_inputs(bag, run.params_file,
+                                    pendulum_messages=needs_pendulum_messages)
+        return inputs, truth_from_bag(bag)
 
     *fed, (inputs, truth) = run_side_by_side([*feed, own_pass])
     analysis = run.collect(fed)

@@ -44,6 +44,18 @@ def test_a_step_that_raises_raises_here() -> None:
         run_side_by_side([lambda: 1, bad], workers=2)
 
 
+def test_a_child_dies_of_sigterm_and_leaves_ctrl_c_to_its_parent() -> None:
+    import signal
+    previous = signal.signal(signal.SIGTERM, lambda *_: None)   # a handler that does not exit
+    try:
+        got = run_side_by_side([lambda: (signal.getsignal(signal.SIGTERM) is signal.SIG_DFL,
+                                         signal.getsignal(signal.SIGINT) is signal.SIG_IGN)] * 2,
+                               workers=2)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert got == [(True, True), (True, True)]
+
+
 def test_usable_cpus_follows_the_affinity_mask() -> None:
     assert usable_cpus() == len(os.sched_getaffinity(0))
 
