@@ -81,16 +81,18 @@ def check_params_files(argv: list[str]) -> None:
 
 
 def spin(executor) -> None:  # type: ignore[no-untyped-def]
-    """Spin until shutdown.
+    """Spin until shutdown, in turns of 0.25 s (:func:`spin_turn`).
 
-    ``spin_once`` with a timeout, not ``spin()``: measured here, rclpy 7.1.6's
-    EventsExecutor.spin() busy-waits at 100 % of a core and ignores SIGINT/SIGTERM, and the
-    SingleThreadedExecutor misses a SIGTERM while its wait set has nothing to wake it.
+    Turns with a timeout, not ``spin()``: measured here, rclpy 7.1.6's EventsExecutor.spin()
+    busy-waits at 100 % of a core and ignores SIGINT/SIGTERM, and the SingleThreadedExecutor
+    misses a SIGTERM while its wait set has nothing to wake it. A turn of the EventsExecutor
+    handles its events in C++ (``spin_once`` crossed into Python for each one): on the default
+    campaign the two estimators took about a quarter less CPU.
     """
     import rclpy
     while rclpy.ok():
         try:
-            executor.spin_once(timeout_sec=0.25)
+            spin_turn(executor, 0.25)
         except Exception:
             # A callback that was running when SIGINT/SIGTERM shut the context down fails to
             # publish; that is the end of the run, not an error.
