@@ -12,13 +12,15 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
-from scipy.interpolate import CubicSpline
-from scipy.optimize import minimize_scalar
 
 from inertia_lab.errors import ConfigError, InertiaLabError
 from inertia_lab.gears import DRIVING_GEARS, GEARS, LOCKED_GEAR
+
+if TYPE_CHECKING:
+    from scipy.interpolate import CubicSpline
 
 __all__ = ['DRIVING_GEARS', 'GEARS', 'LOCKED_GEAR', 'MIN_TABLE_POINTS',
            'ConverterCharacteristic', 'DeltaUnavailable', 'GearTrain', 'Stage', 'VehicleConfig',
@@ -220,6 +222,8 @@ class ConverterCharacteristic:
     @cached_property
     def pump_spline(self) -> CubicSpline:
         """n_ps(n_t) = interp(cspline(n_t, n_p), n_t) (Eq. 12), rpm -> rpm."""
+        # imported here: a node that never interpolates the converter starts faster
+        from scipy.interpolate import CubicSpline
         return CubicSpline(self.turbine_speed_rpm, self.pump_speed_rpm)
 
     @cached_property
@@ -230,6 +234,8 @@ class ConverterCharacteristic:
     @cached_property
     def transformation_spline(self) -> CubicSpline:
         """K_hs(n_t) (Eq. 12), rpm -> -."""
+        # imported here: a node that never interpolates the converter starts faster
+        from scipy.interpolate import CubicSpline
         return CubicSpline(self.turbine_speed_rpm, self.transformation_ratio)
 
     def check_in_range(self, n_t_rpm: float, name: str = 'n_t_rpm') -> float:
@@ -242,8 +248,8 @@ class ConverterCharacteristic:
 
     def efficiency(self, n_t_rpm: float | np.ndarray) -> float | np.ndarray:
         """Converter efficiency η_h = K_hs(n_t) n_t / n_ps(n_t) (-)."""
-        return (self.transformation_spline(n_t_rpm) * np.asarray(n_t_rpm)
-                / self.pump_spline(n_t_rpm))
+        return cast('float | np.ndarray', self.transformation_spline(n_t_rpm)
+                    * np.asarray(n_t_rpm) / self.pump_spline(n_t_rpm))
 
     @cached_property
     def coupling_turbine_speed_rpm(self) -> float:
@@ -262,9 +268,11 @@ class ConverterCharacteristic:
         bounded scalar search (1e-6 rpm) around the best node."""
         lo, hi = self.turbine_speed_rpm[0], self.coupling_turbine_speed_rpm
         grid = np.linspace(lo, hi, 2001)
-        eff = self.efficiency(grid)
+        eff = cast(np.ndarray, self.efficiency(grid))    # an array for an array
         k = int(np.argmax(eff))
         a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+        # imported here: a node that never looks for the design point starts faster
+        from scipy.optimize import minimize_scalar
         res = minimize_scalar(lambda x: -float(self.efficiency(x)), bounds=(a, b),
                               method='bounded', options={'xatol': 1e-6})
         return float(res.x) if -float(res.fun) >= float(eff[k]) else float(grid[k])

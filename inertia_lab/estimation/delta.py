@@ -38,7 +38,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.vehicle_data import (DRIVING_GEARS, LOCKED_GEAR, MIN_TABLE_POINTS,
@@ -260,6 +259,8 @@ def delta_of_speed(vehicle: VehicleConfig, gear: str, i_pr_kg_m2: float, i_ep_kg
     _check_inertias(i_pr_kg_m2, i_ep_kg_m2, i_tr_kg_m2)
     r = vehicle.sprocket_radius_m
     v_k = eq13_vehicle_speed(np.asarray(conv.turbine_speed_rpm), r, i_cd)
+    # imported here: a node that never computes δ(v) starts faster
+    from scipy.interpolate import CubicSpline
     n_ps = CubicSpline(v_k, conv.pump_speed_rpm)
     k_hs = CubicSpline(v_k, conv.transformation_ratio)
     v = np.asarray(v_m_s, dtype=float)

@@ -50,7 +50,7 @@ from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass, fields
 from enum import Enum
-from typing import Union
+from typing import Any, Union
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.gravitational import (
@@ -72,6 +72,9 @@ from inertia_lab.estimation.stream_faults import CountStepTest, FrozenCountTest,
 __all__ = ['ClassicalGearStats', 'DropConfig', 'DropEstimator', 'DropResult', 'Event',
            'FAULT_KINDS', 'FitUpdate', 'GearStats', 'GearSummary', 'Phase', 'PhaseChange',
            'PhaseFit']
+
+#: One buffered sample: [stamp (ns, int), position (rad), velocity (rad/s), count (int)].
+_Entry = list[Any]
 
 #: Encoder faults the estimator detects, in the order ``DropResult.faults`` lists them.
 FAULT_KINDS: tuple[str, ...] = ('dropout', 'stuck_counts', 'count_jump', 'stamp_jitter',
@@ -321,6 +324,8 @@ class DropEstimator:
     is O(1) plain Python; the landing search (numpy) runs once per drop.
     """
 
+    _next_update_ns: int          # stamp (ns) of the next FitUpdate (set at each release)
+
     def __init__(self, config: DropConfig | None = None, gear: str = '') -> None:
         self.config = config if config is not None else DropConfig()
         self._gear = str(gear)
@@ -328,7 +333,7 @@ class DropEstimator:
         self._screen = SampleScreen(self.config.gap_factor)
         self._quiet = QuietTracker(int(self.config.rest_band_counts))
         self.run_index = 0
-        self._buf: deque[list] = deque()
+        self._buf: deque[_Entry] = deque()
         self._buf_ns = int(_NS * (2.0 * self.config.landing_window_s + self.config.stop_time_s
                                   + self.config.tail_window_s + 3.0 * self.config.guard_s + 0.5))
         # Per-sample constants of the (frozen) config, each the very expression the phase
@@ -349,7 +354,7 @@ class DropEstimator:
         self._neg_landing_k = -c.landing_k
         self._tail_w_ns = int(c.tail_window_s * _NS)
         self._tail_wait_ns_f = self._tail_w_ns + 2 * c.guard_s * _NS
-        self._lag: deque[list] = deque()      # recent entries in RUNDOWN (tail criterion)
+        self._lag: deque[_Entry] = deque()      # recent entries in RUNDOWN (tail criterion)
         # sensor faults (inertia_lab.estimation.stream_faults)
         self._step = CountStepTest(c.jump_counts)
         self._frozen = FrozenCountTest(c.stuck_factor, c.resolution_rad)
@@ -529,7 +534,7 @@ class DropEstimator:
         self._stuck_open = False
         self._change(out, stamp_ns, stamp_ns, Phase.FALLING)
 
-    def _falling(self, out: list[Event], e: list) -> None:
+    def _falling(self, out: list[Event], e: _Entry) -> None:
         stamp = e[0]
         if stamp - self._release_det_ns > self._max_fall_ns_f:
             self._result(out, stamp, 'no landing within max_fall_s')
@@ -591,7 +596,7 @@ class DropEstimator:
         self._lag = deque(self._buf)          # the tail criterion's look-back, from here on
         self._change(out, stamp_ns, land_ns, Phase.RUNDOWN)
 
-    def _running_down(self, out: list[Event], e: list, quiet_ns: int) -> None:
+    def _running_down(self, out: list[Event], e: _Entry, quiet_ns: int) -> None:
         cfg = self.config
         stamp = e[0]
         landing_ns = self._landing_ns

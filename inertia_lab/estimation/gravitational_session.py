@@ -128,6 +128,12 @@ class GravitationalSession:
         joint: Joint name to read from the JointState messages.
     """
 
+    # joint fit: the current run's samples (set in _init_joint_fit)
+    _jf_stamps: list[int]
+    _jf_pos: list[float]
+    _jf_last_ns: int
+    _jf_trim_at: int
+
     def __init__(self, config: DropConfig | None = None, joint: str = JOINT,
                  joint_fit: JointFitConfig | None = None, eager_gear_fits: bool = True) -> None:
         self.config = config if config is not None else DropConfig()
@@ -274,8 +280,8 @@ class GravitationalSession:
             r_m=c.r_m, g=c.g, resolution_rad=c.resolution_rad)
         self._jf_on = self.joint_fit_config.enabled
         self._jf_active = False
-        self._jf_stamps: list[int] = []
-        self._jf_pos: list[float] = []
+        self._jf_stamps = []
+        self._jf_pos = []
         self._jf_last_ns = -1
         self._jf_trim_at = 2 * self._JF_IDLE
         self._jf_rest_count: int | None = None

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -26,6 +27,9 @@ __all__ = ['DeltaPoint', 'IndirectDeltaConfig', 'IndirectDeltaEstimator', 'Maske
            'StartingPerformance', 'indirect_delta', 'starting_performance', 'MASK_REASONS']
 
 MASK_REASONS = ('low_acceleration', 'shift', 'not_finite')
+
+#: Samples, one per instant: a sequence of floats or a float array.
+_Series = Sequence[float] | np.ndarray
 
 
 @dataclass(frozen=True)
@@ -73,7 +77,7 @@ class IndirectDeltaEstimator:
         self.config = config
         self._shift_end: float | None = None
         self._in_shift = False
-        self._open: list | None = None      # [start, end, reason, samples]
+        self._open: list[Any] | None = None     # [start, end, reason, samples]
         self._spans: list[MaskedSpan] = []
         self.valid = 0
         self.masked = 0
@@ -124,10 +128,10 @@ class IndirectDeltaEstimator:
         return out
 
 
-def indirect_delta(t_s: Sequence[float], traction_force_n: Sequence[float],
-                   resistance_n: Sequence[float], acceleration_m_s2: Sequence[float],
-                   config: IndirectDeltaConfig, shifting: Sequence[bool] | None = None,
-                   gears: Sequence[str] | None = None,
+def indirect_delta(t_s: _Series, traction_force_n: _Series, resistance_n: _Series,
+                   acceleration_m_s2: _Series, config: IndirectDeltaConfig,
+                   shifting: Sequence[bool] | None = None,
+                   gears: Sequence[str | None] | None = None,
                    ) -> tuple[np.ndarray, list[str], list[MaskedSpan]]:
     """Batch Eq. 15: (δ with NaN where masked, reason per sample ('' = valid), spans)."""
     est = IndirectDeltaEstimator(config)
@@ -158,10 +162,9 @@ class StartingPerformance:
     max_acceleration_m_s2: float
 
 
-def starting_performance(t_s: Sequence[float], v_m_s: Sequence[float],
-                         distance_m: Sequence[float], target_speed_m_s: float,
-                         gears: Sequence[str] | None = None,
-                         acceleration_m_s2: Sequence[float] | None = None,
+def starting_performance(t_s: _Series, v_m_s: _Series, distance_m: _Series,
+                         target_speed_m_s: float, gears: Sequence[str] | None = None,
+                         acceleration_m_s2: _Series | None = None,
                          ) -> StartingPerformance:
     """Start time and distance to ``target_speed_m_s`` (linear interpolation of the first
     crossing), measured from the first sample; gear changes from ``gears``."""

@@ -41,11 +41,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq, least_squares
-from scipy.special import ndtr
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.gravitational import eq22
@@ -246,7 +245,9 @@ def prepare_run(stamps_ns: Sequence[int] | NDArray[np.int64], positions_rad: Arr
     if guess_ns is not None:
         guess = (float(guess_ns[0]), float(guess_ns[1]), float(guess_ns[2]),
                  (int(guess_ns[3]) - origin) * 1e-9, (int(guess_ns[4]) - origin) * 1e-9)
-    return RunData(t, rel[sl] * resolution_rad, float(mass_kg), origin, run_index, guess)
+    # int64 arrays times a float: float64
+    return RunData(cast(F64, t), cast(F64, rel[sl] * resolution_rad), float(mass_kg), origin,
+                   run_index, guess)
 
 
 def _quad_fit(t: F64, p: F64) -> tuple[float, float, float]:
@@ -418,6 +419,9 @@ def coverage_half_width(samples: ArrayLike, white_var: float = 0.0, p: float = 0
     if white_var == 0:
         return float(np.quantile(d, p))
     sd = math.sqrt(white_var)
+    # imported here: a node that never fits starts faster
+    from scipy.optimize import brentq
+    from scipy.special import ndtr
 
     def held(h: float) -> float:
         return float(np.mean(ndtr((h - d) / sd) - ndtr((-h - d) / sd))) - p
@@ -461,6 +465,8 @@ def fit_runs(runs: Sequence[RunData], config: JointFitConfig | None = None) -> J
         assert j is not None
         return j
 
+    # imported here: a node that never fits starts faster
+    from scipy.optimize import least_squares
     x0a = np.asarray(x0, dtype=float)
     # scales: I, M_c, c relative to I (c ~ I/100 s), times ~ 1 ms, offset ~ q
     scale = np.empty_like(x0a)

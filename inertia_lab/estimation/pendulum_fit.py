@@ -35,12 +35,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
-from scipy.stats import t as student_t
 
 from inertia_lab.errors import ConfigError
 
@@ -114,7 +112,8 @@ def exact_period(inertia: float, mass: float, geo: Geometry, amplitude: ArrayLik
     d = np.where(a > 0, d, geo.rr / (2 * geo.z0))
     slope = -geo.rr * np.sin(phi) / zp
     m_eff = inertia + mass * slope ** 2
-    return 4.0 * np.sum(np.sqrt(m_eff / (2 * mass * geo.gravity_m_s2 * d)) * _TW, axis=-1)
+    return cast('NDArray[np.float64]',
+                4.0 * np.sum(np.sqrt(m_eff / (2 * mass * geo.gravity_m_s2 * d)) * _TW, axis=-1))
 
 
 def rate_to_amplitude(rate: ArrayLike, inertia: float, mass: float, geo: Geometry
@@ -139,10 +138,11 @@ def crossing_weights(n_oscillations: int) -> NDArray[np.float64]:
     c = np.linalg.pinv(np.stack(cols, axis=1))[1]          # b = c @ t
     w_half = np.cumsum(c[::-1])[::-1][1:]                  # weight of half-interval i
     w = 2.0 * w_half * 0.5                                  # 2 b = sum w_half (2 h_i); h = T/2
-    return w.reshape(n_oscillations, 2).sum(axis=1)
+    return cast('NDArray[np.float64]', w.reshape(n_oscillations, 2).sum(axis=1))
 
 
-def smooth_amplitudes(rates: Sequence[float], weights: ArrayLike | None = None
+def smooth_amplitudes(rates: Sequence[float] | NDArray[np.float64],
+                      weights: ArrayLike | None = None
                       ) -> tuple[NDArray[np.float64], float, float]:
     """Quadratic-in-j smoothing of per-oscillation rate amplitudes; returns (smoothed rates,
     relative standard error of their ``weights``-weighted mean level (the period's crossing
@@ -217,6 +217,8 @@ def inertia_model(period_s: float, mass_kg: float, rates: ArrayLike, geo: Geomet
         a = rate_to_amplitude(w / (1 + (rho - 1) * (a / am) ** 2), i, mass_kg, geo)
         return float(wt @ exact_period(i, mass_kg, geo, a)) * damp - period_s
 
+    # imported here: a node that never fits starts faster
+    from scipy.optimize import brentq
     try:
         return float(brentq(f, 0.3 * i0, 1.05 * i0, xtol=1e-15 * i0, rtol=1e-15, maxiter=200))
     except ValueError as err:
@@ -332,6 +334,8 @@ def fit_inertia(period_s: float, mass_kg: float, rate_amplitudes: Sequence[float
     # Welch-Satterthwaite: the period's u has ``period_dof`` degrees of freedom
     cp = contrib.get('period', 0.0)
     dof = u ** 4 / (cp ** 4 / period_dof) if cp > 0 and math.isfinite(period_dof) else math.inf
+    # imported here: a node that never fits starts faster
+    from scipy.stats import t as student_t
     k = float(student_t.ppf(0.975, dof)) if math.isfinite(dof) else Z95
     amps = rate_to_amplitude(w_rates, inertia, mass_kg, geo)
     small = eq35_inertia(period_s, mass_kg, geo)

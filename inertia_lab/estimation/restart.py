@@ -32,7 +32,7 @@ def result_state(r: DropResult) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for f in fields(DropResult):
         v = getattr(r, f.name)
-        out[f.name] = asdict(v) if is_dataclass(v) else v
+        out[f.name] = asdict(v) if is_dataclass(v) and not isinstance(v, type) else v
     return out
 
 

@@ -13,6 +13,7 @@ from bisect import bisect_left, insort
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -205,6 +206,7 @@ def locate_kink(t_s: Sequence[float], theta: Sequence[float],
 # numpy's lstsq is a gufunc over stacks of matrices: the candidates of locate_kink are solved
 # _KINK_BATCH at a time by the very LAPACK call np.linalg.lstsq makes for each (same inputs,
 # same rcond, same routine: the same coefficients), without its per-call Python overhead.
+_LSTSQ: np.ufunc | None
 try:
     from numpy.linalg import _umath_linalg
     _LSTSQ = _umath_linalg.lstsq
@@ -215,6 +217,7 @@ _KINK_BATCH = 64
 
 def _locate_kink_batched(u: np.ndarray, y: np.ndarray, base: np.ndarray, scale: float,
                          n: int, min_side: int) -> tuple[int, float]:
+    lstsq = cast(np.ufunc, _LSTSQ)                   # not None: the caller checks
     rcond = np.finfo(np.float64).eps * max(n, 4)     # np.linalg.lstsq's default rcond
     yb = y[:, np.newaxis]
     best, best_j, best_w = math.inf, -1, math.nan
@@ -227,7 +230,7 @@ def _locate_kink_batched(u: np.ndarray, y: np.ndarray, base: np.ndarray, scale: 
         k = np.clip(u[np.newaxis, :] - u[j0:j1, np.newaxis], 0.0, None)
         xs[:, :, 3] = k * k
         with np.errstate(invalid='raise', over='ignore', divide='ignore', under='ignore'):
-            sol = _LSTSQ(xs, np.broadcast_to(yb, (m, n, 1)), rcond, signature='ddd->ddid')[0]
+            sol = lstsq(xs, np.broadcast_to(yb, (m, n, 1)), rcond, signature='ddd->ddid')[0]
         coefs = np.array(sol[:, :, 0], dtype=np.float64, order='C')
         for i in range(m):
             x = xs[i]

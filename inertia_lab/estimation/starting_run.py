@@ -59,6 +59,9 @@ LOCKED_LABEL = f'{LOCKED_GEAR}m'
 ALL_LABEL = 'all'
 _RAD_S_TO_RPM = 30.0 / math.pi
 _NS = 1_000_000_000
+#: Samples, one per instant: a sequence of floats (of flags) or an array.
+_Series = Sequence[float] | np.ndarray
+_Flags = Sequence[bool] | np.ndarray
 
 
 def _stamp_ns(msg: Any) -> int:
@@ -150,8 +153,8 @@ def _row(label: str, sel: np.ndarray, delta: np.ndarray, ref: np.ndarray,
                           delta_gear, reference if both.any() else '')
 
 
-def reference_delta(gears: Sequence[str], locked: Sequence[bool], speed_m_s: Sequence[float],
-                    curves_v: Mapping[str, tuple[Sequence[float], Sequence[float]]],
+def reference_delta(gears: Sequence[str], locked: _Flags, speed_m_s: _Series,
+                    curves_v: Mapping[str, tuple[_Series, _Series]],
                     delta_locked: float | None = None) -> np.ndarray:
     """δ from the measured inertias at each sample: δ(v) of the sample's gear (Eq. 13/14,
     linear interpolation of the published curve; v increasing) where the converter works and
@@ -174,9 +177,8 @@ def reference_delta(gears: Sequence[str], locked: Sequence[bool], speed_m_s: Seq
     return ref
 
 
-def compare_with_measured(gears: Sequence[str], locked: Sequence[bool],
-                          delta: Sequence[float], speed_m_s: Sequence[float],
-                          curves_v: Mapping[str, tuple[Sequence[float], Sequence[float]]],
+def compare_with_measured(gears: Sequence[str], locked: _Flags, delta: _Series,
+                          speed_m_s: _Series, curves_v: Mapping[str, tuple[_Series, _Series]],
                           *, delta_per_gear: Mapping[str, float] | None = None,
                           delta_locked: float | None = None) -> list[GearComparison]:
     """Per gear, δ(t) of Eq. 15 against δ from the measured inertias at the same speed

@@ -15,11 +15,10 @@ per-oscillation amplitudes.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.pendulum_fit import Geometry, eq35_inertia, exact_period
@@ -81,7 +80,9 @@ def _amplitudes(values: float | Sequence[float], name: str) -> np.ndarray:
     return a
 
 
-def _solve(f, i_guess: float) -> float:
+def _solve(f: Callable[[float], float], i_guess: float) -> float:
+    # imported here: a node that never fits starts faster
+    from scipy.optimize import brentq
     lo, hi = 0.3 * i_guess, 1.05 * i_guess
     try:
         return float(brentq(f, lo, hi, xtol=1e-14 * i_guess, rtol=1e-13, maxiter=200))
@@ -109,8 +110,8 @@ def corrected_inertia(period_s: float, mass_kg: float, amplitude_rad: float | Se
                   i0)
 
 
-def amplitude_from_peak_rate(peak_rate_rad_s: float | Sequence[float], inertia_kg_m2: float,
-                             mass_kg: float,
+def amplitude_from_peak_rate(peak_rate_rad_s: float | Sequence[float] | np.ndarray,
+                             inertia_kg_m2: float, mass_kg: float,
                              geometry: Geometry = _DEFAULT_GEOMETRY) -> np.ndarray:
     """Twist amplitude (rad) from the peak rate w (rad/s) by energy: at phi = 0 the platform
     moves only in rotation, so 1/2 I w^2 = m g (z0 - z(a)). NaN where no amplitude fits."""

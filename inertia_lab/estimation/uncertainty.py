@@ -29,7 +29,7 @@ import dataclasses
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -267,7 +267,7 @@ def budget_part(quantity: str, *, big_r: float, r: float, length: float, g: floa
 
 
 def budget_reduced(quantity: str, parts: Sequence[tuple[str, Budget, float, int]],
-                   factor: Callable[[float], Sequence[float]], *, radius_u: float,
+                   factor: Callable[[Sequence[float]], Sequence[float]], *, radius_u: float,
                    rng: np.random.Generator | None = None, draws: int = 0,
                    with_radii: bool = True) -> Budget:
     """sum_j count_j I_j f_j (I_pr: f = (r_rm / r_j)^2, radii uncertain; I_EP: fixed ratios).
@@ -378,7 +378,7 @@ def lab_uncertainty(grav: Mapping[str, Any] | None, pendulum: Mapping[str, Any] 
                     ('mean_period_s', 'period_u_s', 'mean_amplitude_deg', 'mass_kg')]
             if any(v is None for v in need):
                 continue
-            t_p, u_tp, a_p, m_p, t_a, u_ta, a_a, m_a = need
+            t_p, u_tp, a_p, m_p, t_a, u_ta, a_a, m_a = cast('list[float]', need)   # no None
             b = budget_part(f'I part {item}', big_r=geometry.platform_radius_m,
                             r=geometry.disk_radius_m, length=geometry.wire_length_m,
                             g=geometry.gravity_m_s2, m_p=m_p, m_i=m_a - m_p, t_p=t_p,

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -69,7 +70,7 @@ def _t_rel(stamps_ns: NDArray[np.int64], origin_ns: int | None) -> NDArray[np.fl
     stamps = np.asarray(stamps_ns, dtype=np.int64)
     if origin_ns is None:
         return np.full(stamps.shape, math.nan)
-    return (stamps - int(origin_ns)) * 1e-9
+    return cast('NDArray[np.float64]', (stamps - int(origin_ns)) * 1e-9)
 
 
 @dataclass(frozen=True)

@@ -26,14 +26,14 @@ from typing import Any
 from inertia_lab.estimation.delta import (DRIVING_GEARS, ConverterCharacteristic, GearTrain,
                                           Stage, VehicleConfig)
 from inertia_lab.estimation.delta_session import OPERATING_POINTS, DeltaConfig
-from inertia_lab.params.spec import ParamSpec
+from inertia_lab.params.spec import Bounds, ParamSpec
 
 __all__ = ['CONVERTER_ABSCISSAE', 'DELTA_SPECS', 'delta_config_from', 'vehicle_from']
 
-_GIVEN = {'low': 0.0}                            # [0, inf): 0 = not given
-_EFF = {'low': 0.0, 'high': 1.0}                  # [0, 1]: 0 = not given
-_REQUIRED = {'low': 0.0, 'low_open': True}        # (0, inf): the default 0 fails
-_REQUIRED_EFF = {'low': 0.0, 'low_open': True, 'high': 1.0}   # (0, 1]
+_GIVEN: Bounds = {'low': 0.0}                            # [0, inf): 0 = not given
+_EFF: Bounds = {'low': 0.0, 'high': 1.0}                  # [0, 1]: 0 = not given
+_REQUIRED: Bounds = {'low': 0.0, 'low_open': True}        # (0, inf): the default 0 fails
+_REQUIRED_EFF: Bounds = {'low': 0.0, 'low_open': True, 'high': 1.0}   # (0, 1]
 
 #: Abscissa of the converter table: turbine speed n_t (rpm) or speed ratio i_h = n_t/n_p (-).
 CONVERTER_ABSCISSAE: tuple[str, ...] = ('turbine_speed', 'speed_ratio')

@@ -19,14 +19,14 @@ from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.drop import DropConfig
 from inertia_lab.estimation.pendulum_session import GYRO_RANGE_RAD_S
 from inertia_lab.instruments.faults import EncoderFaults, ImuFaults
-from inertia_lab.params.spec import ParamSpec
+from inertia_lab.params.spec import Bounds, ParamSpec
 
 __all__ = ['ENCODER_FAULT_SPECS', 'GRAVITATIONAL_FAULT_SPECS', 'IMU_FAULT_SPECS',
            'PENDULUM_FAULT_SPECS', 'encoder_faults_from', 'imu_faults_from']
 
 _D = DropConfig()
-_AT = {'low': 0.0, 'high': 86_400.0}
-_DURATION = {'low': 0.0, 'high': 86_400.0}
+_AT: Bounds = {'low': 0.0, 'high': 86_400.0}
+_DURATION: Bounds = {'low': 0.0, 'high': 86_400.0}
 
 ENCODER_FAULT_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('fault_dropout_at_s', 0.0, 'Fault injection: start of the encoder dropout, after '

@@ -12,13 +12,13 @@ from __future__ import annotations
 from inertia_lab.estimation.drop import DropConfig
 from inertia_lab.params.continuity import STATE_FILE_SPEC, TIME_SPECS
 from inertia_lab.params.faults import GRAVITATIONAL_FAULT_SPECS
-from inertia_lab.params.spec import ParamSpec
+from inertia_lab.params.spec import Bounds, ParamSpec
 from inertia_lab.physics.rig import STANDARD_GRAVITY
 
 __all__ = ['GRAVITATIONAL_SPECS']
 
 _D = DropConfig()
-_POS = {'low': 0.0, 'low_open': True}
+_POS: Bounds = {'low': 0.0, 'low_open': True}
 
 GRAVITATIONAL_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('drum_radius_m', 0.2689, 'Drum radius r used in Eq. 19 and Eq. 22', 'm', **_POS),

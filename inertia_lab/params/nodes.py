@@ -17,15 +17,15 @@ from inertia_lab.params.delta import DELTA_SPECS
 from inertia_lab.params.faults import ENCODER_FAULT_SPECS
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, PENDULUM_SIM_SPECS
-from inertia_lab.params.spec import GEARS, ParamSpec
+from inertia_lab.params.spec import GEARS, Bounds, ParamSpec
 from inertia_lab.params.vehicle import INDIRECT_DELTA_SPECS, VEHICLE_SPECS
 from inertia_lab.physics.rig import STANDARD_GRAVITY, Drop, GearLoad
 
 __all__ = ['CAMPAIGN_SPECS', 'CLOCK_SPECS', 'GEAR_SELECT_SPECS', 'NODE_SPECS', 'RIG_SPECS',
            'drop_from', 'encoder_from', 'gear_loads_from', 'gear_selector_from']
 
-POSITIVE = {'low': 0.0, 'low_open': True}
-NON_NEGATIVE = {'low': 0.0}
+POSITIVE: Bounds = {'low': 0.0, 'low_open': True}
+NON_NEGATIVE: Bounds = {'low': 0.0}
 
 #: Default per-gear load of the simulated rig: inertia from the paper's Table 5 means;
 #: friction chosen so that (a) the run-down decelerations have the magnitude of Table 4,

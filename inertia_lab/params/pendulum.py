@@ -21,7 +21,7 @@ from inertia_lab.estimation.pendulum_fit import Geometry
 from inertia_lab.estimation.period import PeriodConfig
 from inertia_lab.instruments.gx1 import BIAS_MODELS, Gx1Config
 from inertia_lab.params.faults import IMU_FAULT_SPECS, PENDULUM_FAULT_SPECS
-from inertia_lab.params.spec import ParamSpec
+from inertia_lab.params.spec import Bounds, ParamSpec
 from inertia_lab.physics.trifilar import (GRAVITY_M_S2, PLATFORM_INERTIA_KG_M2, TrifilarConfig,
                                           TrifilarGeometry)
 
@@ -30,8 +30,8 @@ __all__ = ['PENDULUM_ESTIMATOR_SPECS', 'PENDULUM_SIM_SPECS', 'PLATFORM_ITEM', 'c
            'session_config_from', 'trifilar_from']
 
 
-_POS = {'low': 0.0, 'low_open': True}
-_NONNEG = {'low': 0.0}
+_POS: Bounds = {'low': 0.0, 'low_open': True}
+_NONNEG: Bounds = {'low': 0.0}
 
 _GEOMETRY_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('platform_radius_m', 0.345, 'Radius R of the wire points on the platform '

@@ -11,15 +11,25 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Union
+from typing import Any, TypedDict, Union, cast
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.gears import GEARS
 
-__all__ = ['GEARS', 'ParamSpec', 'ParamValue', 'resolve']
+__all__ = ['GEARS', 'Bounds', 'ParamSpec', 'ParamValue', 'resolve']
 
 
 ParamValue = Union[bool, int, float, str, list[float], list[int], list[str]]
+
+
+class Bounds(TypedDict, total=False):
+    """The range keywords of :class:`ParamSpec`, for a range shared by several specs
+    (``ParamSpec(..., **POSITIVE)``)."""
+
+    low: float
+    high: float
+    low_open: bool
+    high_open: bool
 
 
 @dataclass(frozen=True)
@@ -106,7 +116,7 @@ class ParamSpec:
             value >= self.high if self.high_open else value > self.high)
         if below or above:
             raise self._error(shown, f'is outside the allowed range {self.allowed()}')
-        return value
+        return cast('float | int', value)
 
     def _check_choice(self, value: str, whole: Any = None) -> None:
         if self.choices is not None and value not in self.choices:

@@ -21,7 +21,7 @@ from inertia_lab.estimation.delta import DRIVING_GEARS
 from inertia_lab.estimation.indirect_delta import IndirectDeltaConfig
 from inertia_lab.instruments.hydraulics import PressureCurve, PressureModel
 from inertia_lab.params.delta import DELTA_SPECS, vehicle_from
-from inertia_lab.params.spec import ParamSpec, resolve
+from inertia_lab.params.spec import Bounds, ParamSpec, resolve
 from inertia_lab.params.yamlfile import default_params_file, load_node_parameters
 from inertia_lab.physics.vehicle import (ConverterMap, EngineMap, Resistances, RotatingMasses,
                                          ShiftSchedule, VehicleModel)
@@ -29,8 +29,8 @@ from inertia_lab.physics.vehicle import (ConverterMap, EngineMap, Resistances, R
 __all__ = ['INDIRECT_DELTA_SPECS', 'VEHICLE_SPECS', 'indirect_delta_config_from',
            'load_vehicle_section', 'vehicle_model_from']
 
-_POS = {'low': 0.0, 'low_open': True}
-_NONNEG = {'low': 0.0}
+_POS: Bounds = {'low': 0.0, 'low_open': True}
+_NONNEG: Bounds = {'low': 0.0}
 
 #: Illustrative engine map: full-load torque peaks at 1600 N·m / 1400 rpm, governor cut at
 #: 2700 rpm; throttle 0 holds idle near 870 rpm and motors above.

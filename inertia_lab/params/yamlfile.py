@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import yaml
 
@@ -15,7 +15,7 @@ from inertia_lab.params.spec import ParamSpec, resolve
 __all__ = ['dump_parameters', 'flatten', 'load_node_parameters', 'safe_load']
 
 
-class _RosYamlLoader(yaml.SafeLoader):
+class _RosYamlLoader(yaml.SafeLoader):  # type: ignore[misc]  # PyYAML has no type hints
     """SafeLoader that also reads ``1.2e6`` as a float, as the ROS 2 parameter parser does
     (YAML 1.1 would keep it a string)."""
 
@@ -119,7 +119,7 @@ def load_node_parameters(path: str | Path, node: str) -> dict[str, Any]:
     return params
 
 
-class _QuotingDumper(yaml.SafeDumper):
+class _QuotingDumper(yaml.SafeDumper):  # type: ignore[misc]  # PyYAML has no type hints
     """Quotes every string: rcl's parameter parser reads a bare ``N`` in a list as a bool."""
 
 
@@ -131,7 +131,7 @@ _QuotingDumper.add_representer(
 def dump_parameters(doc: dict[str, Any]) -> str:
     """YAML text of a parameter-file document that both rcl and :func:`safe_load` read back
     to the same values."""
-    return yaml.dump(doc, Dumper=_QuotingDumper, sort_keys=False, allow_unicode=True)
+    return cast(str, yaml.dump(doc, Dumper=_QuotingDumper, sort_keys=False, allow_unicode=True))
 
 
 #: The lab's parameter file, relative to the directory a command runs in.

@@ -27,13 +27,13 @@ rtol = 1e-13 the phase error after 100 s is below 1e-9 rad and the crossing time
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
 
 from inertia_lab.errors import ConfigError
 
@@ -97,18 +97,18 @@ class TrifilarGeometry:
 
     def depth(self, phi: ArrayLike) -> NDArray[np.float64]:
         """z(phi): depth of the platform below the fixed disk (m)."""
-        return _depth_terms(self.vertical_height_m ** 2, self.rR,
-                            np.asarray(phi, dtype=float), np)[0]
+        return cast('NDArray[np.float64]', _depth_terms(
+            self.vertical_height_m ** 2, self.rR, np.asarray(phi, dtype=float), np)[0])
 
     def depth_slope(self, phi: ArrayLike) -> NDArray[np.float64]:
         """dz/dphi = -R r sin(phi) / z (m/rad)."""
-        return _depth_terms(self.vertical_height_m ** 2, self.rR,
-                            np.asarray(phi, dtype=float), np)[1]
+        return cast('NDArray[np.float64]', _depth_terms(
+            self.vertical_height_m ** 2, self.rR, np.asarray(phi, dtype=float), np)[1])
 
     def depth_curvature(self, phi: ArrayLike) -> NDArray[np.float64]:
         """d2z/dphi2 = -R r cos(phi) / z - (R r sin(phi))^2 / z^3 (m/rad^2)."""
-        return _depth_terms(self.vertical_height_m ** 2, self.rR,
-                            np.asarray(phi, dtype=float), np)[2]
+        return cast('NDArray[np.float64]', _depth_terms(
+            self.vertical_height_m ** 2, self.rR, np.asarray(phi, dtype=float), np)[2])
 
 
 def _depth_terms(z0_sq: float, rr: float, phi: Any, xp: Any) -> tuple[Any, Any, Any]:
@@ -218,7 +218,7 @@ def exact_period(inertia_kg_m2: float, mass_kg: float, geometry: TrifilarGeometr
                            geometry.rR / (2 * geometry.vertical_height_m))
     m_eff = inertia_kg_m2 + mass_kg * geometry.depth_slope(phi) ** 2
     integrand = np.sqrt(m_eff / (2 * mass_kg * geometry.gravity_m_s2 * dz_over))
-    return 4.0 * np.sum(integrand * _GL_WEIGHT, axis=-1)
+    return cast('NDArray[np.float64]', 4.0 * np.sum(integrand * _GL_WEIGHT, axis=-1))
 
 
 def energy(config: TrifilarConfig, phi: ArrayLike, phi_dot: ArrayLike) -> NDArray[np.float64]:
@@ -226,7 +226,8 @@ def energy(config: TrifilarConfig, phi: ArrayLike, phi_dot: ArrayLike) -> NDArra
     geo, m = config.geometry, config.total_mass_kg
     p, w = np.asarray(phi, dtype=float), np.asarray(phi_dot, dtype=float)
     m_eff = config.total_inertia_kg_m2 + m * geo.depth_slope(p) ** 2
-    return 0.5 * m_eff * w ** 2 + m * geo.gravity_m_s2 * (geo.vertical_height_m - geo.depth(p))
+    return cast('NDArray[np.float64]', 0.5 * m_eff * w ** 2
+                + m * geo.gravity_m_s2 * (geo.vertical_height_m - geo.depth(p)))
 
 
 def _accel(config: TrifilarConfig, phi: Any, w: Any, xp: Any = np) -> Any:
@@ -265,7 +266,7 @@ class TrifilarRun:
                  segment_s: float = 60.0) -> None:
         self.config = config
         self._rtol, self._atol, self._segment = rtol, atol, segment_s
-        self._sols: list = []
+        self._sols: list[Callable[[NDArray[np.float64]], NDArray[np.float64]]] = []
         self._ends: list[float] = []
         self._state = np.array([config.initial_twist_rad, 0.0])
         self._t_end = 0.0
@@ -275,6 +276,8 @@ class TrifilarRun:
         return np.array([w, _accel(self.config, phi, w, math)])
 
     def _extend(self, t_needed: float) -> None:
+        # imported here: a node that never swings starts faster
+        from scipy.integrate import solve_ivp
         while self._t_end < t_needed or not self._sols:    # t = 0 alone needs a segment too
             t1 = self._t_end + max(self._segment, 0.0)
             sol = solve_ivp(self._fun, (self._t_end, t1), self._state, method='DOP853',

@@ -49,9 +49,9 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Protocol, cast
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.vehicle_data import DRIVING_GEARS, LOCKED_GEAR, VehicleConfig
@@ -145,7 +145,7 @@ class EngineMap:
         w = (throttle - th[j]) / (th[j + 1] - th[j])
         lo = float(np.interp(n_e_rpm, n, grid[:, j]))
         hi = float(np.interp(n_e_rpm, n, grid[:, j + 1]))
-        return lo + w * (hi - lo)
+        return cast(float, lo + w * (hi - lo))
 
 
 # -- converter -------------------------------------------------------------------------------
@@ -434,6 +434,16 @@ _WP, _WT, _V, _X, _EENG, _ERED, _ECONV, _ELU, _ECL, _EGEAR, _ERES = range(11)
 ENERGY_TERMS = ('reducer', 'converter', 'lockup_slip', 'clutch_slip', 'gear', 'resistance')
 
 
+class _Event(Protocol):
+    """An event function of solve_ivp: the attributes it reads, and the tag naming the event."""
+
+    terminal: bool
+    direction: float
+    tag: str
+
+    def __call__(self, t: float, y: np.ndarray) -> float: ...
+
+
 class VehicleSimulator:
     """Hybrid simulation of the starting process; advance it with :meth:`advance`.
 
@@ -555,7 +565,7 @@ class VehicleSimulator:
         return out
 
     # -- events ------------------------------------------------------------------------------
-    def _events(self) -> list:
+    def _events(self) -> list[_Event]:
         evs = []
         sch = self.model.schedule
 
@@ -725,6 +735,8 @@ class VehicleSimulator:
         scale = np.array([10.0, 10.0, 1.0, 10.0] + [1e6] * 7)
         atol = np.maximum(scale * RTOL, 1e-9)
         atol[_EENG:] = ATOL_ENERGY_J
+        # imported here: a node that never drives starts faster
+        from scipy.integrate import solve_ivp
         while self.t < t_end:
             self._resolve_modes(self.t)
             evs = self._events()
@@ -772,8 +784,9 @@ class VehicleSimulator:
         """½ I_EP ω_p² + ½ I_T ω_t² + ½ M_o v² (M_o of the active gear)."""
         y = self.y if y is None else y
         m = self.model
-        return 0.5 * (m.masses.i_ep_kg_m2 * y[_WP] ** 2 + m.masses.i_turbine_kg_m2 * y[_WT] ** 2
-                      + m.vehicle_inertial_mass(self.kin_gear) * y[_V] ** 2)
+        return cast(float, 0.5 * (m.masses.i_ep_kg_m2 * y[_WP] ** 2
+                                  + m.masses.i_turbine_kg_m2 * y[_WT] ** 2
+                                  + m.vehicle_inertial_mass(self.kin_gear) * y[_V] ** 2))
 
     def energy(self) -> dict[str, float]:
         """Engine work, kinetic energy and every loss so far (J)."""
