@@ -37,14 +37,19 @@ Key names: :mod:`inertia_lab.estimation.gravitational_session` (``fit_values``, 
 from __future__ import annotations
 
 import time
+from collections.abc import Iterable
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
 from inertia_lab.errors import ConfigError
-from inertia_lab.estimation.drop import DropResult, FitUpdate, Phase, PhaseChange
+from inertia_lab.estimation.continuity import (DiagnosticsDue, GravitationalContinuity, Notice,
+                                               Output, Republish, SaveState)
+from inertia_lab.estimation.drop import DropResult, FitUpdate
 from inertia_lab.estimation.gravitational_session import (
     GravitationalSession,
     classical_values,
@@ -57,10 +62,8 @@ from inertia_lab.estimation.gravitational_session import (
     joint_fit_values,
     run_values,
 )
-from inertia_lab.estimation.restart import (RESTART_REASON, TIME_BACK_REASON, MidRunCheck,
-                                            TimelineGuard, interrupted_result,
-                                            result_from_state, result_state)
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
+from inertia_lab.ros.cdr import JointStateCdrError, JointStateFields, decode_joint_state_fields
 from inertia_lab.ros.logging import log_outcome
 from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.ros.lab_time import LabTimeWatch
@@ -76,10 +79,6 @@ __all__ = ['GravitationalEstimatorNode', 'main']
 
 HARDWARE_ID = 'rs38_drive_sprocket'
 _NS = 1_000_000_000
-_RUNNING = ('falling', 'rundown', 'tail')
-#: Wall time (s) a /clock jump back waits for the samples to follow it (they may lag behind
-#: the clock: a backlog in flight is real data) before the run in progress is aborted anyway.
-JUMP_CONFIRM_S = 1.0
 
 
 class GravitationalEstimatorNode(Node):
@@ -111,24 +110,12 @@ class GravitationalEstimatorNode(Node):
         # -- crashes and time ----------------------------------------------------
         self._state = StateFile(str(p['state_file']), 'gravitational_estimator')
         saved = self._state.load()                                   # ConfigError: exit 2
-        self._saved_results: list[dict] = []
-        self._run_mass: float | None = None
-        self._mid_run = MidRunCheck(self.session.config.release_counts)
-        self._mid_reason = (f'{RESTART_REASON}: the sprocket was already turning at its first '
-                            'sample')
-        self._mid_counter = 'runs_interrupted_by_restart'
-        self._jump_ns = round(float(p['time_jump_back_s']) * _NS)
-        self._timeline = TimelineGuard(self._jump_ns)
-        self._now_ns = clock_reader(self.get_clock())
-        self._stale = False              # after a jump: drop samples ahead of the new time
-        self._pending_jump: tuple[float, int] | None = None     # (wall deadline, delta ns)
-        self._counts = {'runs_picked_up': 0, 'runs_interrupted_by_restart': 0,
-                        'runs_aborted_by_time': 0, 'stream_time_resets': 0,
-                        'samples_dropped_after_jump': 0}
-        self._restart_covered = False
         self._state_failed = False
+        self._continuity = GravitationalContinuity(
+            self.session, round(float(p['time_jump_back_s']) * 1e9),
+            clock_reader(self.get_clock()))
         self.create_subscription(JointState, '/drive_wheel/joint_states', self._on_joint,
-                                 SENSOR_STREAM)
+                                 SENSOR_STREAM, raw=True)
         self._progress = ProgressReporter(self, Role.CONSUMER, ('/drive_wheel/joint_states',))
         self.create_subscription(String, '/transmission/gear', self._on_gear, LATCHED)
         self.create_subscription(Float64, '/rig/drop_mass', self._on_mass, LATCHED)
@@ -138,7 +125,7 @@ class GravitationalEstimatorNode(Node):
                                   self._on_stall, lambda: self.session.messages,
                                   self._resolve_jump)
         if saved is not None:
-            self._resume(saved)
+            self._emit(self._continuity.resume(saved, str(self._state.path)))
 
     # -- inputs ------------------------------------------------------------------------------
     def _on_gear(self, msg: String) -> None:
@@ -152,144 +139,57 @@ class GravitationalEstimatorNode(Node):
             self.get_logger().warning(f'/rig/drop_mass ignored: {err}')
         self._diagnostics()     # at once: an operator holding lab time waits for it
 
-    def _on_joint(self, msg: JointState) -> None:
-        stamp = msg.header.stamp
-        stamp_ns = stamp.sec * _NS + stamp.nanosec
+    def _on_joint(self, raw: bytes) -> None:
+        # raw: the CDR fast path reads the stamp and arrays with struct (several times less
+        # CPU than rclpy's deserialisation); any other encoding goes through rclpy
         try:
-            self._take_joint(msg, stamp_ns)
+            fields = decode_joint_state_fields(raw)
+        except JointStateCdrError:
+            msg = deserialize_message(raw, JointState)
+            stamp = msg.header.stamp
+            fields = (stamp.sec, stamp.nanosec, msg.name, msg.position, msg.velocity)
+        try:
+            self._take_joint(fields)
         finally:    # after what it published: lab time goes on once the sample is handled
-            self._progress.received('/drive_wheel/joint_states', stamp_ns)
+            self._progress.received('/drive_wheel/joint_states', fields[0] * _NS + fields[1])
 
-    def _take_joint(self, msg: JointState, stamp_ns: int) -> None:
+    def _take_joint(self, fields: JointStateFields) -> None:
         if self._time.pending:
             self._time.dispatch()
-        if self._stale:
-            if stamp_ns > self._now_ns() + self._jump_ns:      # the old timeline, in flight
-                self._counts['samples_dropped_after_jump'] += 1
-                return
-            self._stale = False
-        if self._timeline.check(stamp_ns):
-            self._pending_jump = None                   # the samples followed the clock
-            self._counts['stream_time_resets'] += 1
-            self._time_reset(f'{TIME_BACK_REASON} (the encoder stamps went back)')
-        events = self.session.on_joint_state(msg)
-        if not self._mid_run.done:
-            self._mid_run.update(self.session.last_count)
-        if events:
-            self._handle(events)
+        self._emit(self._continuity.on_sample(*fields))
 
-    def _handle(self, events: list) -> None:
-        for e in events:
-            if isinstance(e, FitUpdate):
-                self._publish_fit(e)
-            elif isinstance(e, DropResult):
-                self._publish_run(e)
-            elif isinstance(e, PhaseChange):
-                self._on_phase(e)
-                self._diagnostics()     # the phase as of this sample, before lab time goes on
+    def _on_time_jump(self, kind: str, delta_ns: int) -> None:
+        self._emit(self._continuity.clock_jumped(kind, delta_ns, time.monotonic()))
 
-    # -- crashes and time ------------------------------------------------------------
-    def _resume(self, saved: dict) -> None:
-        """Pick up what the previous instance left in the state file."""
-        try:
-            results = [result_from_state(d) for d in saved.get('results', [])]
-            run_index = int(saved.get('run_index', 0))
-        except (KeyError, TypeError, ValueError) as err:
-            raise ConfigError(f"parameter 'state_file' = '{self._state.path}' holds results "
-                              f'this estimator cannot read ({type(err).__name__}: {err})'
-                              ) from None
-        self.session.restore(results)
-        self._saved_results = [result_state(r) for r in results]
-        self._counts['runs_picked_up'] = len(results)
-        self.get_logger().info(f'picked up {len(results)} runs (last run index {run_index}) '
-                               f'from {self._state.path}')
-        phase = str(saved.get('phase', ''))
-        if phase in _RUNNING and run_index not in {r.run_index for r in results}:
-            self._restart_covered = True
-            mass = saved.get('run_mass_kg')
-            self._interrupted(
-                'runs_interrupted_by_restart', run_index, str(saved.get('run_gear', '')),
-                float(mass) if mass is not None else float('nan'), int(saved.get('stamp_ns', 0)),
-                f'{RESTART_REASON}: run {run_index} was in progress ({phase}) when the previous '
-                'instance stopped')
-        elif results:
-            self._publish_run(results[-1], republish=True)
+    def _resolve_jump(self) -> None:
+        self._emit(self._continuity.resolve_jump(time.monotonic()))
 
-    def _interrupted(self, counter: str, run_index: int, gear: str, mass: float,
-                     stamp_ns: int, reason: str) -> None:
-        r = interrupted_result(run_index, gear, mass, stamp_ns, reason, self._method)
-        self.session.add_result(r)
-        self._counts[counter] += 1
-        self._publish_run(r)
+    def _emit(self, outputs: Iterable[Output]) -> None:
+        """Publish what the session and its continuity give, in their order."""
+        for out in outputs:
+            if isinstance(out, FitUpdate):
+                self._publish_fit(out)
+            elif isinstance(out, DropResult):
+                self._publish_run(out)
+            elif isinstance(out, Republish):
+                self._publish_run(out.result, republish=True)
+            elif isinstance(out, SaveState):
+                self._save(out.state)
+            elif isinstance(out, Notice):
+                log = self.get_logger()
+                (log.warning if out.level == 'warning' else log.info)(out.text)
+            elif isinstance(out, DiagnosticsDue):
+                self._diagnostics()
 
-    def _on_phase(self, e: PhaseChange) -> None:
-        if e.phase is Phase.FALLING:
-            self._run_mass = self.session.mass_kg
-        elif e.phase is Phase.REST and not self._mid_run.done:
-            self._mid_run.done = True
-            if self._mid_run.moving and not self._restart_covered:
-                s = self.session
-                self._interrupted(self._mid_counter, s.estimator.run_index + 1, s.gear,
-                                  s.mass_kg if s.mass_kg is not None else float('nan'),
-                                  e.stamp_ns, self._mid_reason)
-                return                                  # _publish_run saved the state
-        self._save(e.stamp_ns)
-
-    def _save(self, stamp_ns: int) -> None:
+    def _save(self, state: dict[str, Any]) -> None:
         if not self._state.enabled:
             return
-        s = self.session
         try:
-            self._state.save({'run_index': s.estimator.run_index, 'phase': s.phase,
-                              'run_gear': s.run_gear, 'run_mass_kg': self._run_mass,
-                              'stamp_ns': int(stamp_ns), 'results': self._saved_results})
+            self._state.save(state)
         except (OSError, TypeError, ValueError) as err:
             if not self._state_failed:
                 self._state_failed = True
                 self.get_logger().error(f'cannot write the state file: {err}')
-
-    def _on_time_jump(self, kind: str, delta_ns: int) -> None:
-        if kind != 'back':
-            self._timeline.reset()
-            self._stale = True
-            self._time_reset('time source changed (ROS time activated or deactivated)')
-            return
-        self._pending_jump = (time.monotonic() + JUMP_CONFIRM_S, delta_ns)
-        self._diagnostics()
-
-    def _resolve_jump(self) -> None:
-        """A /clock jump back the samples did not follow within JUMP_CONFIRM_S: if the last
-        sample is still ahead of lab time (the stream stopped, or goes on in the old timeline),
-        the run in progress is aborted; else the samples were on the new timeline already."""
-        pending = self._pending_jump
-        if pending is None or time.monotonic() < pending[0]:
-            return
-        self._pending_jump = None
-        delta = pending[1] * 1e-9
-        last = self.session.last_stamp_ns
-        if last is None or last <= self._now_ns() + self._jump_ns:
-            self.get_logger().info(f'{TIME_BACK_REASON} (/clock {delta:+.3f} s); the samples '
-                                   'follow it already')
-            return
-        self._timeline.reset()
-        self._stale = True
-        self._time_reset(f'{TIME_BACK_REASON} (/clock {delta:+.3f} s)')
-
-    def _time_reset(self, reason: str) -> None:
-        events = self.session.abort(reason)
-        # a new timeline: a sprocket turning at its first sample is a run not seen from its start
-        self._mid_run = MidRunCheck(self.session.config.release_counts)
-        self._mid_reason = (f'{TIME_BACK_REASON} into a run: the sprocket was already turning '
-                            'at the first sample after the jump')
-        self._mid_counter = 'runs_aborted_by_time'
-        self._restart_covered = False
-        aborted = [e.run_index for e in events if isinstance(e, DropResult)]
-        self._counts['runs_aborted_by_time'] += len(aborted)
-        self.get_logger().warning(f'{reason}: ' + (f'run {aborted[0]} aborted' if aborted
-                                                   else 'no run in progress')
-                                  + '; segmentation restarted')
-        self._handle(events)
-        self._diagnostics()
 
     def _on_stall(self, stalled: bool) -> None:
         if stalled and self._time.stalled_s < self._time.stall_timeout_s + 0.5:
@@ -310,8 +210,6 @@ class GravitationalEstimatorNode(Node):
             self._eps_pub.publish(Float64(data=float(eps)))
 
     def _publish_run(self, r: DropResult, republish: bool = False) -> None:
-        if not republish:
-            self._saved_results.append(result_state(r))
         if r.valid:
             text = (f'run {r.run_index} gear {r.gear}: I_echiv = {r.i_echiv_kg_m2:.1f} kg·m² '
                     f'(Eq. 22, {r.method} fit)')
@@ -334,8 +232,6 @@ class GravitationalEstimatorNode(Node):
                    classical_values(c))
             for c in summary.classical)))
         self._publish_joint_fit(r, stamp)
-        if not republish:
-            self._save(r.stamp_ns)
 
     def _publish_joint_fit(self, r: DropResult, stamp: object) -> None:
         s = self.session
@@ -374,7 +270,7 @@ class GravitationalEstimatorNode(Node):
             level = 'warn'
             text = f'{text}; {faults}'
         values.update(watch.values())
-        values.update({k: str(v) for k, v in self._counts.items()})
+        values.update({k: str(v) for k, v in self._continuity.counts.items()})
         self._diag_pub.publish(diagnostic_array(
             self.get_clock().now().to_msg(),
             status('gravitational_estimator', HARDWARE_ID, level,
