@@ -1,7 +1,7 @@
 """The house's layers hold: the import-linter contracts of ``.importlinter`` are kept.
 
 The contracts: rooms import only the rooms below them (side-by-side rooms not each other), the
-estimators import no simulator, the pure core and the offline room import no rclpy, and no
+estimators import no simulator, the pure core, bag and offline import no rclpy, and no
 room has an import loop between its modules. This test runs them, and checks that each one
 can fail (a contract that a planted wrong import does not break protects nothing).
 """
