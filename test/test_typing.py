@@ -6,6 +6,10 @@ and their imports are typed Any). Each run has its own cache under pytest's ``tm
 that a fresh clone starts cold and parallel runs share nothing. The contract is shown to cover
 all four packages twice: mypy says it checked at least as many source files as they hold, and
 a type error planted in each of them (in a copy of the tree) is reported there.
+
+The command-line package (``inertia_lab/cli``) passes plain ``mypy`` (not ``--strict``) with
+the same configuration; the modules it imports are followed silently (their types, not their
+errors).
 """
 
 from __future__ import annotations
@@ -64,3 +68,18 @@ def test_a_planted_type_error_in_each_package_fails(tmp_path: Path) -> None:
     assert proc.returncode == 1, output
     for error in planted:
         assert error in proc.stdout, output
+
+
+#: Checked by plain mypy (not --strict), with the same configuration.
+CLI = 'inertia_lab/cli'
+
+
+def test_the_cli_passes_mypy(tmp_path: Path) -> None:
+    # --follow-imports=silent: the lab's modules that the CLI imports give it their types, but
+    # errors inside them are theirs, not the CLI's (bag, offline and report have some)
+    proc = subprocess.run(
+        [sys.executable, '-m', 'mypy', '--config-file', CONFIG, '--cache-dir',
+         str(tmp_path / 'mypy_cache'), '--follow-imports=silent', '--no-color-output', CLI],
+        cwd=ROOT, capture_output=True, text=True, timeout=600)
+    output = proc.stdout + proc.stderr
+    assert proc.returncode == 0, output

@@ -64,7 +64,8 @@ def _time(ns: int) -> str:
 
 
 def load_custom_data(path: Path) -> dict[str, Any]:
-    """``custom_data`` of ``path/metadata.yaml`` ({} if none)."""
+    """``custom_data`` of ``path/metadata.yaml`` ({} if none): decoded YAML, values of any
+    type."""
     meta = path / 'metadata.yaml'
     if not path.is_dir() or not meta.is_file():
         return {}
@@ -113,7 +114,7 @@ def format_info(path: Path) -> str:
     return '\n'.join(lines)
 
 
-def _counters(item: Any) -> bool:
+def _counters(item: object) -> bool:
     """Whether ``item`` is a topic's counters as the recorder stores them (name → int)."""
     return isinstance(item, dict) and all(
         isinstance(v, int) and not isinstance(v, bool) for v in item.values())

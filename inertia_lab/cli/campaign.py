@@ -18,9 +18,9 @@ import os
 import shutil
 import sys
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Literal, TypedDict, cast
 
 from inertia_lab.errors import ConfigError, InertiaLabError, LabTimeoutError, OperatorError
 from inertia_lab.offline.params import BAG_PARAMS_NAME
@@ -31,6 +31,10 @@ from inertia_lab.params.yamlfile import dump_parameters, safe_load
 from inertia_lab.params.nodes import CAMPAIGN_SPECS
 from inertia_lab.ros.env import ros_environment
 from inertia_lab.topics import PROGRESS_REPORTERS, SIMULATORS, TOPICS
+
+if TYPE_CHECKING:
+    from inertia_lab.cli.launch import ProcessGroup
+    from inertia_lab.cli.operator import LabOperator, Thunk
 
 __all__ = ['CampaignResult', 'add_arguments', 'run_campaign']
 
@@ -97,9 +101,40 @@ def _speed(text: str) -> float:
     return value
 
 
+#: A parameter of the campaign that sets the ceiling of lab time per wall time of one phase.
+SpeedParam = Literal['gravitational_speed_factor', 'pendulum_speed_factor',
+                     'starting_speed_factor']
 #: The campaign's ceilings of lab time per wall time, one per phase (0: as fast as the lab
 #: can go); --speed and --real-time set them all.
-SPEED_PARAMS = ('gravitational_speed_factor', 'pendulum_speed_factor', 'starting_speed_factor')
+SPEED_PARAMS: tuple[SpeedParam, ...] = ('gravitational_speed_factor', 'pendulum_speed_factor',
+                                        'starting_speed_factor')
+#: How the campaign tells what it does, one line at a time (a no-op with --quiet).
+Say = Callable[[str], None]
+
+
+class CampaignPlan(TypedDict):
+    """The campaign's parameters as :func:`~inertia_lab.params.resolve` returns them for
+    :data:`~inertia_lab.params.nodes.CAMPAIGN_SPECS` (one key per spec, of the spec's type),
+    with the command line's overrides applied."""
+
+    gears: list[str]
+    drops_per_gear: int
+    drop_mass_kg: float
+    classical_mass_kg: float
+    classical_drops_per_gear: int
+    settle_before_release_s: float
+    settle_after_stop_s: float
+    gravitational_speed_factor: float
+    run_timeout_s: float
+    pendulum_items: list[str]
+    pendulum_samples: int
+    pendulum_speed_factor: float
+    pendulum_rest_s: float
+    starting_run: bool
+    starting_throttle: float
+    starting_speed_factor: float
+    starting_timeout_s: float
+    starting_settle_s: float
 
 
 def pace(speed: float) -> str:
@@ -121,7 +156,8 @@ def run_campaign(args: argparse.Namespace) -> CampaignResult:
                          ('starting_run', 'starting_run')):
         if getattr(args, option, None) is not None:
             given[name] = getattr(args, option)
-    plan = resolve(CAMPAIGN_SPECS, given, node='campaign')
+    # resolve() gives every spec's value, of the spec's type
+    plan = cast(CampaignPlan, resolve(CAMPAIGN_SPECS, given, node='campaign'))
     if plan['starting_run']:
         _vehicle_params(params_file)       # a bad vehicle is an error now, not after the tests
     wall_clock = bool(getattr(args, 'wall_clock', False))
@@ -138,12 +174,12 @@ def run_campaign(args: argparse.Namespace) -> CampaignResult:
         raise ConfigError(f'output {bag} exists already; choose another with -o')
     bag.parent.mkdir(parents=True, exist_ok=True)
     env = ros_environment(dict(os.environ))
-    say = (lambda *_: None) if args.quiet else (lambda text: print(text, flush=True))
+    say: Say = (lambda *_: None) if args.quiet else (lambda text: print(text, flush=True))
     return _run(plan, params_file, bag, speed, not wall_clock, env, say)
 
 
-def _run(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim_time: bool,
-         env: dict[str, str], say: Any) -> CampaignResult:
+def _run(plan: CampaignPlan, params_file: Path, bag: Path, speed: float, sim_time: bool,
+         env: Mapping[str, str], say: Say) -> CampaignResult:
     from inertia_lab.cli.launch import ProcessGroup
     from inertia_lab.cli.operator import operator_session
     os.environ.update(env)
@@ -171,14 +207,14 @@ def _run(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim_t
     return result
 
 
-def _effective_params(params_file: Path, plan: dict[str, Any], speed: float,
+def _effective_params(params_file: Path, plan: CampaignPlan, speed: float,
                       out: Path) -> Path:
     """Write the parameter file every node runs with: ``params_file`` with the campaign's
     overrides applied (the plan, the speed, the samples per pendulum series). The campaign
     stores it in the bag, so that ``analyze`` and ``report`` use what the live nodes used."""
     doc = safe_load(params_file.read_text(encoding='utf-8')) or {}
 
-    def section(node: str) -> dict[str, Any]:
+    def section(node: str) -> dict[str, Any]:     # of the YAML document: values of any type
         return doc.setdefault(node, {}).setdefault('ros__parameters', {})
     section('campaign').update(plan)
     section('lab_clock')['speed_factor'] = float(speed)
@@ -188,8 +224,9 @@ def _effective_params(params_file: Path, plan: dict[str, Any], speed: float,
     return out
 
 
-def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim_time: bool,
-           say: Any, group: Any, ros: list[str], operator: Any, result: CampaignResult) -> None:
+def _drive(plan: CampaignPlan, params_file: Path, bag: Path, speed: float, sim_time: bool,
+           say: Say, group: ProcessGroup, ros: list[str], operator: LabOperator,
+           result: CampaignResult) -> None:
     wall0 = time.monotonic()
     lab0: float | None = None
     try:
@@ -271,8 +308,8 @@ def _drive(plan: dict[str, Any], params_file: Path, bag: Path, speed: float, sim
             group.stop('recorder', timeout_s=30.0)
 
 
-def _gravitational(plan: dict[str, Any], drops: list[float], speed: float, say: Any,
-                   group: Any, operator: Any, result: CampaignResult) -> None:
+def _gravitational(plan: CampaignPlan, drops: list[float], speed: float, say: Say,
+                   group: ProcessGroup, operator: LabOperator, result: CampaignResult) -> None:
     """Computer-assisted and classical drops in every gear (Section 5.1)."""
     total = len(plan['gears']) * len(drops)
     for gear in plan['gears']:
@@ -300,8 +337,8 @@ def _gravitational(plan: dict[str, Any], drops: list[float], speed: float, say: 
             operator.sleep_lab(plan['settle_after_stop_s'])
 
 
-def _pendulum(plan: dict[str, Any], speed: float, say: Any, group: Any,
-              operator: Any) -> None:
+def _pendulum(plan: CampaignPlan, speed: float, say: Say, group: ProcessGroup,
+              operator: LabOperator) -> None:
     """The platform and every part, ``pendulum_samples`` swings each (Section 5.2)."""
     items, samples = plan['pendulum_items'], plan['pendulum_samples']
     # the platform and parts are measured until each has a full series of valid samples
@@ -354,7 +391,7 @@ def _pendulum(plan: dict[str, Any], speed: float, say: Any, group: Any,
         say(_series_line(operator.pendulum_series[-1], operator.pendulum_runs))
 
 
-def _report_delta(plan: dict[str, Any], say: Any, operator: Any) -> None:
+def _report_delta(plan: CampaignPlan, say: Say, operator: LabOperator) -> None:
     """Wait (briefly) for delta_estimator's latched δ per gear and print it."""
     driving = [g for g in plan['gears'] if g != 'N']
     if not driving:
@@ -404,6 +441,7 @@ def measured_rotating_masses(gravitational_gears: Mapping[str, Mapping[str, str]
     return out
 
 
+# Any: each value has the type of its own spec (a number, a string, a list), read by name
 def _vehicle_params(params_file: Path) -> dict[str, Any]:
     """The resolved ``vehicle_dynamics`` parameters of ``params_file`` (the vehicle: its
     ``delta_estimator`` section), the model built once to check them (ConfigError if bad)."""
@@ -430,9 +468,10 @@ def _set_rotating_masses(params_file: Path, masses: Mapping[str, float]) -> None
     params_file.write_text(dump_parameters(doc), encoding='utf-8')
 
 
-def _starting_run(plan: dict[str, Any], params_file: Path, sim_time: bool, say: Any,
-                  group: Any, ros: list[str], operator: Any, result: CampaignResult,
-                  lab0: float | None, retire: Any = None) -> float | None:
+def _starting_run(plan: CampaignPlan, params_file: Path, sim_time: bool, say: Say,
+                  group: ProcessGroup, ros: list[str], operator: LabOperator,
+                  result: CampaignResult, lab0: float | None,
+                  retire: Callable[[], object] | None = None) -> float | None:
     """The vehicle's start (Section 4, Figure 12): vehicle_dynamics with the measured rotating
     masses and the pedal at ``starting_throttle`` from its first instant, indirect_delta_estimator
     beside it, until the top gear and the target speed (and the lock-up, if the vehicle has one)
@@ -470,7 +509,7 @@ def _starting_run(plan: dict[str, Any], params_file: Path, sim_time: bool, say: 
     def perf() -> dict[str, str]:
         return operator.starting_performance
 
-    def shifts() -> list[list[Any]]:
+    def shifts() -> list[list[Any]]:                # decoded JSON: [[t_s, gear], ...]
         try:
             return json.loads(perf().get('shifts') or '[]')
         except ValueError:
@@ -506,8 +545,8 @@ def _starting_run(plan: dict[str, Any], params_file: Path, sim_time: bool, say: 
     _hold_lab_time(operator, group, sim_time)
     operator.wait_recorded('vehicle_dynamics', RECORDED_TIMEOUT_S)
     status = dict(operator.indirect_delta)
-    result.starting.update(performance=dict(perf()), indirect_delta=status,
-                           wall_s=time.monotonic() - wall0)
+    result.starting.update({'performance': dict(perf()), 'indirect_delta': status,
+                            'wall_s': time.monotonic() - wall0})
     spans = json.loads(status.get('masked_spans') or '[]')
     say(f'    indirect δ (Eq. 15): {status.get("valid_samples", 0)} samples published, '
         f'{status.get("masked_samples", 0)} masked in {len(spans)} spans '
@@ -541,14 +580,15 @@ def _start_events(perf: Mapping[str, str], target: float) -> list[tuple[str, str
     return [(key, f't = {t:7.3f} s: {text}') for t, key, text in sorted(events)]
 
 
-def _set_speed(operator: Any, speed: float, phase: str) -> None:
+def _set_speed(operator: LabOperator, speed: float, phase: str) -> None:
     """Set the lab clock's speed factor for ``phase`` (InertiaLabError if refused)."""
     ok, why = operator.set_double('lab_clock', 'speed_factor', speed)
     if not ok:
         raise InertiaLabError(f'cannot set the lab speed for {phase}: {why}')
 
 
-def _change_recorded(operator: Any, topic: str, change: Any, seen: Any) -> None:
+def _change_recorded(operator: LabOperator, topic: str, change: Thunk[None],
+                     seen: Thunk[bool]) -> None:
     """Make a state change with ``change()``, wait until this node sees it (``seen()``), then
     until the recorder has received as many new messages on ``topic`` as this node did: the
     bag is ordered by receive time, so the change must be in it before the measurement that
@@ -566,32 +606,32 @@ def _change_recorded(operator: Any, topic: str, change: Any, seen: Any) -> None:
         time.sleep(0.01)
 
 
-def _load(operator: Any, mass: float) -> None:
+def _load(operator: LabOperator, mass: float) -> None:
     ok, why = operator.set_double('rs38_encoder', 'drop_mass_kg', mass)
     if not ok:
         raise InertiaLabError(f'cannot load {mass:g} kg: {why}')
 
 
-def _mount(operator: Any, item: str) -> None:
+def _mount(operator: LabOperator, item: str) -> None:
     ok, why = operator.set_string('gx1_imu', 'part', item)
     if not ok:
         raise InertiaLabError(f'cannot mount {item!r} on the pendulum: {why}')
 
 
-def _valid_since(operator: Any, index: int) -> dict[str, str] | None:
+def _valid_since(operator: LabOperator, index: int) -> dict[str, str] | None:
     """The first valid pendulum sample received after the first ``index`` ones, if any."""
     return next((s for s in operator.pendulum_samples[index:] if s.get('valid') == 'True'),
                 None)
 
 
-def _valid_end_ns(operator: Any, index: int) -> int | None:
+def _valid_end_ns(operator: LabOperator, index: int) -> int | None:
     """Lab instant (ns) at which the first valid sample after the first ``index`` ended."""
     sample = _valid_since(operator, index)
     end = sample.get('end_ns', '') if sample else ''
     return int(end) if end.isdigit() else None
 
 
-def _swing(operator: Any, rest_s: float) -> None:
+def _swing(operator: LabOperator, rest_s: float) -> None:
     for _ in range(20):
         ok, why = operator.call_trigger('/gx1_imu/swing')
         if ok:
@@ -621,7 +661,7 @@ def _series_line(series: dict[str, str], runs: dict[int, dict[str, str]]) -> str
     return line
 
 
-def _estimator_knows(operator: Any, gear: str, mass: float) -> bool:
+def _estimator_knows(operator: LabOperator, gear: str, mass: float) -> bool:
     """gravitational_estimator's /diagnostics show ``gear`` and ``mass`` (it publishes them as
     soon as either changes, so this comes while lab time is held)."""
     name = 'gravitational_estimator'
@@ -632,14 +672,14 @@ def _estimator_knows(operator: Any, gear: str, mass: float) -> bool:
     return operator.diagnostic(name, 'gear') == gear and known == mass
 
 
-def _rig_knows(operator: Any, gear: str) -> bool:
+def _rig_knows(operator: LabOperator, gear: str) -> bool:
     """rs38_encoder's /diagnostics show ``gear`` engaged and no shift in progress (it publishes
     them as soon as either changes)."""
     return (operator.diagnostic('rs38_encoder', 'gear') == gear
             and operator.diagnostic('rs38_encoder', 'shifting') == 'false')
 
 
-def _estimator_at_rest(operator: Any) -> bool:
+def _estimator_at_rest(operator: LabOperator) -> bool:
     """Ready for a new drop: the estimator has received encoder samples and the previous drop
     is closed (stopped) or the sprocket is at rest (its /diagnostics follow each phase change
     of the samples it has taken, so this holds by the time lab time is held again)."""
@@ -663,7 +703,7 @@ def _progress_line(done: int, total: int, run: dict[str, str],
             f'{100 * (value / truth - 1):+.2f} %)')
 
 
-def _hold_lab_time(operator: Any, group: Any, sim_time: bool) -> None:
+def _hold_lab_time(operator: LabOperator, group: ProcessGroup, sim_time: bool) -> None:
     """Stop lab time, then wait until the recorder has received everything in flight (its
     counts stop growing), so that stopping a publisher cannot drop what it has just sent."""
     if sim_time and _alive(group, 'lab_clock'):
@@ -691,7 +731,7 @@ class GroupLiveness:
     (SIGSTOP) ends any wait with its name, how long it has made no progress and its last log
     lines."""
 
-    def __init__(self, group: Any, operator: Any) -> None:
+    def __init__(self, group: ProcessGroup, operator: LabOperator) -> None:
         self._group = group
         self._operator = operator
         self._stopped: dict[str, float] = {}
@@ -727,11 +767,11 @@ class GroupLiveness:
             + process.log_tail(5)
 
 
-def _alive(group: Any, name: str) -> bool:
+def _alive(group: ProcessGroup, name: str) -> bool:
     return name in group.processes and group.processes[name].alive()
 
 
-def _check(group: Any) -> None:
+def _check(group: ProcessGroup) -> None:
     failed = group.failed()
     if failed:
         process = failed[0]
@@ -739,7 +779,7 @@ def _check(group: Any) -> None:
                               f'{process.log_tail()}')
 
 
-def _wait_ready(operator: Any, group: Any, sim_time: bool) -> None:
+def _wait_ready(operator: LabOperator, group: ProcessGroup, sim_time: bool) -> None:
     """Wait until every started node's topics are published and subscribed by the recorder,
     then start lab time (nothing is published before it runs)."""
     alive = {name for name, process in group.processes.items() if process.alive()}

@@ -25,18 +25,19 @@ from __future__ import annotations
 import json
 import threading
 import time
-from collections.abc import Callable, Collection, Iterator
+from collections.abc import Collection, Iterator
 from contextlib import contextmanager
-from typing import Any
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rcl_interfaces.msg import Parameter as ParameterMsg
+# the ROS interface packages ship no type hints (nor stubs): their classes are typed Any
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # type: ignore[import-untyped]
+from rcl_interfaces.msg import Parameter as ParameterMsg  # type: ignore[import-untyped]
 from rcl_interfaces.msg import ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
+from rcl_interfaces.srv import SetParameters  # type: ignore[import-untyped]
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from std_msgs.msg import Bool, Float64, String
-from std_srvs.srv import Trigger
+from std_msgs.msg import Bool, Float64, String  # type: ignore[import-untyped]
+from std_srvs.srv import Trigger  # type: ignore[import-untyped]
 
 from inertia_lab.errors import InertiaLabError, LabTimeoutError, OperatorError
 from inertia_lab.lockstep import Lockstep, Report, Role
@@ -45,8 +46,11 @@ from inertia_lab.ros.progress import (PROGRESS, PROGRESS_TOPIC, forget_gone, rep
 from inertia_lab.ros.qos import LATCHED, STATUS
 from inertia_lab.ros.runner import make_executor, spin_in_thread
 
-__all__ = ['LabOperator', 'Liveness', 'OperatorError', 'QUANTUM_S', 'SILENT_S',
-           'operator_session']
+if TYPE_CHECKING:
+    from rclpy.client import Client
+
+__all__ = ['LabOperator', 'Liveness', 'LivenessWatch', 'OperatorError', 'QUANTUM_S',
+           'SILENT_S', 'Thunk', 'operator_session']
 
 #: Lab seconds by which the operator moves lab time on while it waits for the lab (a multiple
 #: of every sample period, so that its instants fall on the sample grids).
@@ -63,6 +67,29 @@ LIVENESS_PERIOD_S = 0.5
 RETRY_S = 2.0
 #: Requests sent for one service call before it fails.
 MAX_REQUESTS = 6
+
+
+_T_co = TypeVar('_T_co', covariant=True)
+
+
+class Thunk(Protocol[_T_co]):
+    """A function called without arguments that returns a ``_T_co``: ``Callable[[], _T_co]``,
+    as a protocol, so that mypy also takes a lambda that binds values as default arguments
+    (``lambda g=gear: ...``), which it cannot infer against a ``Callable`` type."""
+
+    def __call__(self) -> _T_co:
+        """The value (a predicate's truth, a stamp, ...)."""
+
+
+class LivenessWatch(Protocol):
+    """What the operator asks of its :attr:`LabOperator.liveness`: :class:`Liveness`, or the
+    launcher's own (the campaign's ``GroupLiveness``, which knows the processes)."""
+
+    def check(self) -> None:
+        """Raise OperatorError if a node has died or is stopped."""
+
+    def describe(self, node: str) -> str:
+        """The node's process state and the last thing it logged ('' if unknown)."""
 
 
 class Liveness:
@@ -89,14 +116,15 @@ class LabOperator(Node):
         super().__init__('campaign_operator',
                          parameter_overrides=[Parameter('use_sim_time', value=use_sim_time)])
         self.wall_timeout_s = wall_timeout_s
-        self.liveness = Liveness()
+        self.liveness: LivenessWatch = Liveness()
         #: Lab instant (ns) the operator holds lab time at (None: it does not hold).
         self.cursor_ns: int | None = None
         self._hold_ns: int | None = None
         self.quantum_ns = round(QUANTUM_S * 1e9)
         self._lockstep = Lockstep()
-        #: node → (wall s of its last progress, its last progress key)
-        self._progressed: dict[str, tuple[float, tuple[Any, ...]]] = {}
+        #: node → (wall s of its last progress, its last progress key: instance, progress_ns
+        #: and the stamps of its streams)
+        self._progressed: dict[str, tuple[float, tuple[str, int, tuple[int | None, ...]]]] = {}
         self.gear: str | None = None
         self.shifting = True
         #: Messages received per state topic (compared with the recorder's counts).
@@ -114,8 +142,10 @@ class LabOperator(Node):
         self.item: str | None = None
         for topic, store in (('/estimates/pendulum/sample', self.pendulum_samples),
                              ('/estimates/pendulum/series', self.pendulum_series)):
+            # (mypy cannot infer a lambda with a default argument against rclpy's callback type)
             self.create_subscription(DiagnosticStatus, topic,
-                                     lambda m, s=store: self._append(s, m), LATCHED)
+                                     lambda m, s=store: self._append(s, m),  # type: ignore[misc]
+                                     LATCHED)
         self.create_subscription(DiagnosticStatus, '/sim/pendulum/run', self._on_swing_run,
                                  LATCHED)
         self.create_subscription(String, '/pendulum/item', self._on_item, LATCHED)
@@ -142,7 +172,7 @@ class LabOperator(Node):
         self.indirect_delta: dict[str, str] = {}
         self.create_subscription(DiagnosticStatus, '/estimates/indirect_delta/status',
                                  lambda m: self._store('indirect_delta', m), LATCHED)
-        self._service_clients: dict[str, Any] = {}
+        self._service_clients: dict[str, Client] = {}
         self._hold_pub = self.create_publisher(DiagnosticStatus, PROGRESS_TOPIC, PROGRESS)
         # Created last: the executor handles ready subscriptions in creation order, so a state
         # a node published before its progress report is taken before that report.
@@ -309,7 +339,7 @@ class LabOperator(Node):
         """Lab time (ns)."""
         return self.get_clock().now().nanoseconds
 
-    def wait_for(self, what: str, predicate: Callable[[], bool],
+    def wait_for(self, what: str, predicate: Thunk[bool],
                  wall_timeout_s: float | None = None) -> None:
         """Block until ``predicate()`` holds, without moving held lab time; raise
         OperatorError when a node dies, stops or, holding lab time, falls silent, and at the
@@ -317,7 +347,7 @@ class LabOperator(Node):
         node is alive)."""
         self._wait(what, predicate, wall_timeout_s=wall_timeout_s or self.wall_timeout_s)
 
-    def wait_lab(self, what: str, predicate: Callable[[], bool], lab_timeout_s: float,
+    def wait_lab(self, what: str, predicate: Thunk[bool], lab_timeout_s: float,
                  quantum_s: float | None = None) -> None:
         """Block until ``predicate()`` holds, letting lab time run; raise OperatorError after
         ``lab_timeout_s`` of lab time, or when a node dies, stops or holds lab time silent.
@@ -350,7 +380,7 @@ class LabOperator(Node):
             if predicate():
                 return
 
-    def wait_stamped(self, what: str, stamp_ns: Callable[[], int | None],
+    def wait_stamped(self, what: str, stamp_ns: Thunk[int | None],
                      lab_timeout_s: float, quantum_s: float = 1.0) -> int:
         """Wait for an event that carries its own lab instant (``stamp_ns()``: None until it
         is seen), letting lab time run, and return that instant; lab time is then held at
@@ -390,7 +420,7 @@ class LabOperator(Node):
         end = self.now_s() + seconds
         self._wait(f'{seconds:g} s of lab time', lambda: self.now_s() >= end, lab=True)
 
-    def _wait(self, what: str, predicate: Callable[[], bool],
+    def _wait(self, what: str, predicate: Thunk[bool],
               wall_timeout_s: float | None = None, lab: bool = False) -> bool:
         """The one wait: until ``predicate()``; liveness checked every LIVENESS_PERIOD_S.
         ``lab``: the wait needs lab time to move, so a node that holds it without progress
@@ -440,14 +470,15 @@ class LabOperator(Node):
                 + (f'\n{detail}' if detail else ''))
 
     # -- services ----------------------------------------------------------------------------
-    def _client(self, kind: Any, service: str) -> Any:
+    def _client(self, kind: type, service: str) -> Client:
         client = self._service_clients.get(service)
         if client is None:
             client = self._service_clients[service] = self.create_client(kind, service)
         return client
 
-    def _call(self, kind: Any, service: str, request: Any) -> tuple[Any, int]:
-        """Send ``request`` until an answer comes; return (answer, requests sent)."""
+    def _call(self, kind: type, service: str, request: object) -> tuple[Any, int]:
+        """Send ``request`` (a ``kind.Request``) until an answer comes; return (answer, requests
+        sent). The answer is a ``kind.Response``: Any, as ROS messages carry no type hints."""
         client = self._client(kind, service)
         self.wait_for(f'service {service}', client.service_is_ready)
         for attempt in range(1, MAX_REQUESTS + 1):

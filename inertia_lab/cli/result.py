@@ -4,9 +4,26 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TypedDict
 
-__all__ = ['CampaignResult']
+__all__ = ['CampaignResult', 'StartingRun']
+
+
+class StartingRun(TypedDict, total=False):
+    """The starting run of a campaign, as :attr:`CampaignResult.starting` holds it."""
+
+    #: /vehicle/starting_performance (key → value).
+    performance: dict[str, str]
+    #: /estimates/indirect_delta/status (key → value).
+    indirect_delta: dict[str, str]
+    #: vehicle_dynamics parameter → the rotating mass it ran with (kg·m²).
+    rotating_masses: dict[str, float]
+    #: vehicle_dynamics parameter → 'measured' | 'config'.
+    sources: dict[str, str]
+    #: The top gear and the target speed (and the lock-up, if any) were reached.
+    reached: bool
+    #: Wall time of the starting run (s).
+    wall_s: float
 
 
 @dataclass
@@ -20,7 +37,5 @@ class CampaignResult:
     published: dict[str, int] = field(default_factory=dict)
     estimates: list[dict[str, str]] = field(default_factory=list)
     params_file: Path | None = None
-    #: The starting run: 'performance' (/vehicle/starting_performance), 'indirect_delta'
-    #: (its status), 'rotating_masses' (parameter → value), 'sources' (parameter →
-    #: 'measured' | 'config'), 'reached' (bool), 'wall_s'; {} without a starting run.
-    starting: dict[str, Any] = field(default_factory=dict)
+    #: The starting run (:class:`StartingRun`); {} without a starting run.
+    starting: StartingRun = field(default_factory=StartingRun)

@@ -14,7 +14,7 @@ import signal
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Any
+from types import FrameType
 
 __all__ = ['Terminated', 'deferred', 'exit_code', 'interruptible']
 
@@ -28,7 +28,7 @@ def exit_code(err: BaseException) -> int:
     return 128 + (signal.SIGTERM if isinstance(err, Terminated) else signal.SIGINT)
 
 
-def _raise_terminated(_signum: int, _frame: Any) -> None:
+def _raise_terminated(_signum: int, _frame: FrameType | None) -> None:
     raise Terminated()
 
 

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import TYPE_CHECKING, Any, Protocol, TextIO, cast
 
 from inertia_lab.bag.reader import read_info, read_messages
 from inertia_lab.cli.result import CampaignResult
@@ -15,10 +16,21 @@ from inertia_lab.report.starting import format_starting_run
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG
 
 if TYPE_CHECKING:
+    from inertia_lab.offline.stages import DeltaStage
     from inertia_lab.report.pipeline import AnalysisAndReport
 
 __all__ = ['PUBLISHED_TAG', 'live_vs_offline', 'print_campaign_summary', 'print_loss_table',
            'published_counts', 'recorded_in_runs']
+
+
+class Stage(Protocol):
+    """An analyzer or a stage of the offline analysis (:attr:`AnalysisAndReport.stages`)."""
+
+    name: str
+
+    def format_text(self, result: Mapping[str, Any],
+                    truth: Mapping[str, float] | None = None) -> str:
+        """Its tables of ``result`` (a JSON-able dict), with truth and error % if given."""
 
 
 def published_counts(log_dir: Path) -> dict[str, int]:
@@ -85,8 +97,9 @@ def print_loss_table(bag: Path, out: TextIO, recorded: dict[str, int] | None = N
 
 
 def live_vs_offline(live: list[dict[str, str]], offline: dict[str, Any]) -> tuple[int, float]:
-    """Compare the live node's per-run I_echiv with the offline analysis of the same bag;
-    return (runs compared, largest relative difference)."""
+    """Compare the live node's per-run I_echiv with the offline analysis of the same bag
+    (``offline``: its JSON-able gravitational result); return (runs compared, largest relative
+    difference)."""
     by_run = {int(r['run_index']): r for r in offline.get('runs', [])}
     worst, compared = 0.0, 0
     for estimate in live:
@@ -129,7 +142,8 @@ def _print_starting_run(result: CampaignResult, run: StartingRunResult | None,
                                  '; top gear / target speed NOT reached') + '\n')
 
 
-def true_delta(analyzers: list[Any], truth: dict[str, dict[str, float]]) -> dict[str, float]:
+def true_delta(analyzers: Sequence[Stage], truth: dict[str, dict[str, float]]
+               ) -> dict[str, float]:
     """δ per gear (and 'IVm') computed from the simulated TRUE inertias — the rig's per gear,
     the catalog's parts reduced by Eq. 26/27 — by the same function the estimates go through;
     the reference the measured δ is compared with. {} when it cannot be computed."""
@@ -144,7 +158,8 @@ def true_delta(analyzers: list[Any], truth: dict[str, dict[str, float]]) -> dict
     except Exception:  # noqa: BLE001 - no reference, the table shows none
         return {}
     grav = {'gears': {g: {'mean_kg_m2': v} for g, v in truth.get('gravitational', {}).items()}}
-    result = stage.compute(grav, {'reduced': reduced})
+    # the stage named 'delta' is the offline analysis's DeltaStage
+    result = cast('DeltaStage', stage).compute(grav, {'reduced': reduced})
     out = {g: float(v['delta']) for g, v in result['gears'].items() if v.get('delta')}
     if result['locked'].get('delta'):
         out['IVm'] = float(result['locked']['delta'])

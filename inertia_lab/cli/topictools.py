@@ -19,12 +19,18 @@ import sys
 import threading
 import time
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from inertia_lab.params.argtypes import positive_float, positive_int
 from inertia_lab.errors import InertiaLabError
+
+if TYPE_CHECKING:
+    from rclpy.executors import Executor
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile
+    from rclpy.topic_endpoint_info import TopicEndpointInfo
 
 __all__ = ['add_arguments', 'one_line_errors', 'rate_stats']
 
@@ -106,7 +112,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 # -- the session ------------------------------------------------------------------------------
 class _Session:
-    def __init__(self, node: Any, executor: Any, stop: threading.Event) -> None:
+    def __init__(self, node: Node, executor: Executor, stop: threading.Event) -> None:
         self.node, self.executor, self.stop = node, executor, stop
 
     def spin_for(self, seconds: float) -> None:
@@ -115,7 +121,7 @@ class _Session:
             left = max(0.0, deadline - time.monotonic())
             self.executor.spin_once(timeout_sec=min(0.05, left))
 
-    def spin_until(self, done: Any, duration: float | None) -> None:
+    def spin_until(self, done: Callable[[], bool], duration: float | None) -> None:
         deadline = None if duration is None else time.monotonic() + duration
         while not self.stop.is_set() and not done():
             left = 0.1 if deadline is None else deadline - time.monotonic()
@@ -169,7 +175,7 @@ def _wait_for_type(session: _Session, topic: str, duration: float | None) -> str
     return None
 
 
-def _subscription_qos(session: _Session, topic: str, args: argparse.Namespace) -> Any:
+def _subscription_qos(session: _Session, topic: str, args: argparse.Namespace) -> QoSProfile:
     from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
     from inertia_lab.ros.introspect import adapted_subscription_qos
@@ -220,7 +226,7 @@ def main_echo(args: argparse.Namespace) -> int:
         cls = import_msg_type(msgtype)
         qos = _subscription_qos(session, topic, args)
 
-        def on_message(msg: Any) -> None:
+        def on_message(msg: Any) -> None:        # of the type named at run time: Any
             if errors or (limit is not None and printed[0] >= limit):
                 return
             try:
@@ -244,7 +250,7 @@ def main_echo(args: argparse.Namespace) -> int:
 
 
 # -- hz and bw ----------------------------------------------------------------------------------
-def rate_stats(times_s: Any) -> tuple[float, float, float, float] | None:
+def rate_stats(times_s: Sequence[float]) -> tuple[float, float, float, float] | None:
     """``(rate Hz, min interval, max interval, std dev of the intervals)`` or None."""
     intervals = [b - a for a, b in zip(times_s, list(times_s)[1:])]
     if not intervals:
@@ -256,8 +262,10 @@ def rate_stats(times_s: Any) -> tuple[float, float, float, float] | None:
     return 1.0 / mean, min(intervals), max(intervals), std
 
 
-def _monitor(args: argparse.Namespace, on_raw: Any, report: Any, header: bool = False) -> int:
-    """Subscribe to ``args.topic`` (raw unless ``header``) and report once a second."""
+def _monitor(args: argparse.Namespace, on_raw: Callable[[Any], None], report: Callable[[], str],
+             header: bool = False) -> int:
+    """Subscribe to ``args.topic`` (raw unless ``header``) and report once a second. ``on_raw``
+    takes each message: its bytes, or with ``header`` the message of the topic's type."""
     from inertia_lab.ros.introspect import import_msg_type
     topic = _absolute(args.topic)
     started = time.monotonic()
@@ -272,7 +280,7 @@ def _monitor(args: argparse.Namespace, on_raw: Any, report: Any, header: bool = 
         qos.depth = 1000
         received = [0]
 
-        def callback(msg: Any) -> None:
+        def callback(msg: Any) -> None:          # bytes, or a message (see on_raw)
             received[0] += 1
             on_raw(msg)
         session.node.create_subscription(cls, topic, callback, qos, raw=not header)
@@ -300,7 +308,7 @@ def main_hz(args: argparse.Namespace) -> int:
     times: deque[float] = deque(maxlen=args.window + 1)
     errors: list[str] = []
 
-    def on_msg(msg: Any) -> None:
+    def on_msg(msg: Any) -> None:                # a message of the topic's type, or bytes
         if args.use_header_stamp:
             header = getattr(msg, 'header', None)
             if header is None:
@@ -393,12 +401,13 @@ def main_info(args: argparse.Namespace) -> int:
     return 0
 
 
-def _node(info: Any) -> str:
+def _node(info: TopicEndpointInfo) -> str:
     ns = info.node_namespace.rstrip('/')
     return f'{ns}/{info.node_name}'
 
 
-def _endpoints(infos: Any, kind: str, describe: Any) -> None:
+def _endpoints(infos: Iterable[TopicEndpointInfo], kind: str,
+               describe: Callable[[QoSProfile], str]) -> None:
     for info in infos:
         print(f'  Node name: {info.node_name}\n  Node namespace: {info.node_namespace}\n'
               f'  Topic type: {info.topic_type}\n  Endpoint type: {kind}\n'
