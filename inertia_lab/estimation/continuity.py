@@ -30,6 +30,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from enum import StrEnum
 from typing import Any, Union
 
 from inertia_lab.errors import ConfigError
@@ -39,8 +40,8 @@ from inertia_lab.estimation.restart import (RESTART_REASON, TIME_BACK_REASON, Mi
                                             TimelineGuard, interrupted_result,
                                             result_from_state, result_state)
 
-__all__ = ['COUNTERS', 'JUMP_CONFIRM_S', 'DiagnosticsDue', 'GravitationalContinuity', 'Notice',
-           'Output', 'Republish', 'SaveState']
+__all__ = ['COUNTERS', 'JUMP_CONFIRM_S', 'DiagnosticsDue', 'GravitationalContinuity', 'JumpKind',
+           'Notice', 'NoticeLevel', 'Output', 'Republish', 'SaveState']
 
 #: Wall time (s) a /clock jump back waits for the samples to follow it (they may lag behind
 #: the clock: a backlog in flight is real data) before the run in progress is aborted anyway.
@@ -51,11 +52,27 @@ COUNTERS = ('runs_picked_up', 'runs_interrupted_by_restart', 'runs_aborted_by_ti
 _RUNNING = ('falling', 'rundown', 'tail')
 
 
+class JumpKind(StrEnum):
+    """What happened to the node's clock (the ``kind`` of
+    :meth:`GravitationalContinuity.clock_jumped`)."""
+
+    BACK = 'back'        # lab time jumped back by more than the threshold
+    SOURCE = 'source'    # the time source changed (ROS time activated or deactivated)
+
+
+class NoticeLevel(StrEnum):
+    """Severity of a :class:`Notice`."""
+
+    INFO = 'info'
+    WARNING = 'warning'
+    ERROR = 'error'
+
+
 @dataclass(frozen=True)
 class Notice:
-    """A line for the log; ``level`` 'info', 'warning' or 'error'."""
+    """A line for the log, of severity ``level``."""
 
-    level: str
+    level: NoticeLevel
     text: str
 
 
@@ -123,8 +140,8 @@ class GravitationalContinuity:
         self.session.restore(results)
         self._saved_results = [result_state(r) for r in results]
         self.counts['runs_picked_up'] = len(results)
-        yield Notice('info', f'picked up {len(results)} runs (last run index {run_index}) '
-                             f'from {path}')
+        yield Notice(NoticeLevel.INFO, f'picked up {len(results)} runs (last run index '
+                                       f'{run_index}) from {path}')
         phase = str(saved.get('phase', ''))
         if phase in _RUNNING and run_index not in {r.run_index for r in results}:
             self._restart_covered = True
@@ -156,10 +173,10 @@ class GravitationalContinuity:
         if events:
             yield from self._handle(events)
 
-    def clock_jumped(self, kind: str, delta_ns: int, wall_s: float) -> Iterator[Output]:
-        """/clock went back by ``delta_ns`` (``kind`` 'back') or the time source changed
-        ('source') at wall time ``wall_s`` (s, monotonic)."""
-        if kind != 'back':
+    def clock_jumped(self, kind: JumpKind, delta_ns: int, wall_s: float) -> Iterator[Output]:
+        """/clock went back by ``delta_ns`` (``kind`` :attr:`JumpKind.BACK`) or the time
+        source changed (:attr:`JumpKind.SOURCE`) at wall time ``wall_s`` (s, monotonic)."""
+        if kind != JumpKind.BACK:
             self._timeline.reset()
             self._stale = True
             yield from self._time_reset('time source changed (ROS time activated or '
@@ -180,8 +197,8 @@ class GravitationalContinuity:
         delta = pending[1] * 1e-9
         last = self.session.last_stamp_ns
         if last is None or last <= self._now_ns() + self._jump_ns:
-            yield Notice('info', f'{TIME_BACK_REASON} (/clock {delta:+.3f} s); the samples '
-                                 'follow it already')
+            yield Notice(NoticeLevel.INFO, f'{TIME_BACK_REASON} (/clock {delta:+.3f} s); the '
+                                           'samples follow it already')
             return
         self._timeline.reset()
         self._stale = True
@@ -238,8 +255,8 @@ class GravitationalContinuity:
         self._restart_covered = False
         aborted = [e.run_index for e in events if isinstance(e, DropResult)]
         self.counts['runs_aborted_by_time'] += len(aborted)
-        yield Notice('warning', f'{reason}: ' + (f'run {aborted[0]} aborted' if aborted
-                                                 else 'no run in progress')
+        yield Notice(NoticeLevel.WARNING, f'{reason}: ' + (f'run {aborted[0]} aborted' if aborted
+                                                           else 'no run in progress')
                      + '; segmentation restarted')
         yield from self._handle(events)
         yield DiagnosticsDue()

@@ -36,7 +36,7 @@ Timeouts are in lab time (stamps): no landing ``max_fall_s`` after the release, 
 :meth:`DropEstimator.finish` (end of a bag) in mid-drop. After an invalid drop the estimator
 waits for a new rest (``Phase.WAITING``).
 
-Default method: eps1 and eps2 from the quadratic fit of the *position* (``method='position'``)
+Default method: eps1 and eps2 from the quadratic fit of the *position* (``FitMethod.POSITION``)
 are used for I_echiv, because the differenced-count velocity is coarsely quantised
 (one count per sample is 0.15 rad/s at 100 Hz). The paper's line fit of the velocity is kept
 in every result (``i_echiv_velocity_kg_m2`` and the ``*_velocity`` fit statistics).
@@ -49,7 +49,7 @@ import statistics
 from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass, fields
-from enum import Enum
+from enum import Enum, StrEnum
 from typing import Any, Union
 
 from inertia_lab.errors import ConfigError
@@ -70,8 +70,8 @@ from inertia_lab.estimation.segmentation import (
 from inertia_lab.estimation.stream_faults import CountStepTest, FrozenCountTest, IntervalScatter
 
 __all__ = ['ClassicalGearStats', 'DropConfig', 'DropEstimator', 'DropResult', 'Event',
-           'FAULT_KINDS', 'FitUpdate', 'GearStats', 'GearSummary', 'Phase', 'PhaseChange',
-           'PhaseFit']
+           'FAULT_KINDS', 'FitMethod', 'FitUpdate', 'GearStats', 'GearSummary', 'Phase',
+           'PhaseChange', 'PhaseFit']
 
 #: One buffered sample: [stamp (ns, int), position (rad), velocity (rad/s), count (int)].
 _Entry = list[Any]
@@ -81,6 +81,14 @@ FAULT_KINDS: tuple[str, ...] = ('dropout', 'stuck_counts', 'count_jump', 'stamp_
                                 'duplicate_stamp', 'non_monotonic_stamp')
 
 _NS = 1_000_000_000
+
+
+class FitMethod(StrEnum):
+    """The fit whose eps1 and eps2 give I_echiv (Eq. 22); the other is kept beside it. The
+    values are those of the ``method`` parameter."""
+
+    POSITION = 'position'  # quadratic fit of the position theta(t): eps = 2 c2
+    VELOCITY = 'velocity'  # the paper's line fit of the velocity omega(t)
 
 
 class Phase(Enum):
@@ -109,7 +117,8 @@ class DropConfig:
     fraction of the landing speed, where the tail starts; ``tail_window_s`` smoothing of that
     speed, s; ``gap_factor`` interval, in median intervals, that is a gap; ``max_fall_s`` /
     ``max_rundown_s`` lab-time timeouts, s; ``min_fit_samples`` samples a phase fit needs;
-    ``update_period_s`` period of :class:`FitUpdate`, s; ``method`` 'position' or 'velocity'.
+    ``update_period_s`` period of :class:`FitUpdate`, s; ``method`` a :class:`FitMethod` (a
+    plain string 'position' or 'velocity' is stored as its member).
 
     Sensor faults (:mod:`~inertia_lab.estimation.stream_faults`): ``max_dropout_s`` a gap
     (see ``gap_factor``) longer than this in a run is a dropout that invalidates the run
@@ -141,7 +150,7 @@ class DropConfig:
     max_rundown_s: float = 300.0
     min_fit_samples: int = 20
     update_period_s: float = 0.5
-    method: str = 'position'
+    method: FitMethod = FitMethod.POSITION
     max_dropout_s: float = 0.1
     jump_counts: int = 8
     stuck_factor: float = 4.0
@@ -152,8 +161,11 @@ class DropConfig:
         for f in fields(self):
             v = getattr(self, f.name)
             if f.name == 'method':
-                if v not in ('position', 'velocity'):
-                    raise ConfigError(f"`method` must be 'position' or 'velocity', got {v!r}")
+                try:
+                    object.__setattr__(self, 'method', FitMethod(v))
+                except ValueError:
+                    allowed = ' or '.join(repr(m.value) for m in FitMethod)
+                    raise ConfigError(f'`method` must be {allowed}, got {v!r}') from None
                 continue
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise ConfigError(f'`{f.name}` must be a finite number, got {v!r}')
@@ -258,7 +270,7 @@ class DropResult:
     mass_kg: float
     valid: bool
     reason: str
-    method: str
+    method: FitMethod
     release_ns: int | None
     landing_ns: int | None
     tail_start_ns: int | None
@@ -784,7 +796,7 @@ class DropEstimator:
         if not reason and fall is not None and rd is not None:
             i_vel = self._eq22(fall.eps_velocity, rd.eps_velocity)
             i_pos = self._eq22(fall.eps_position, rd.eps_position)
-        use_pos = cfg.method == 'position'
+        use_pos = cfg.method is FitMethod.POSITION
         i_echiv = i_pos if use_pos else i_vel
         if not reason and i_echiv is None:
             reason = f'eps1 <= 0 or eps2 >= 0 by the {cfg.method} fit'

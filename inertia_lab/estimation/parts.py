@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
@@ -14,10 +15,23 @@ from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.reduction import (ChainPart, GearStage, WheelGroup,
                                               reduce_engine_side, reduce_running_gear)
 
-__all__ = ['DEFAULT_CATALOG', 'KINDS', 'Part', 'PartsCatalog', 'load_parts_catalog']
+__all__ = ['DEFAULT_CATALOG', 'Part', 'PartKind', 'PartsCatalog', 'load_parts_catalog']
 
 DEFAULT_CATALOG = Path(__file__).resolve().parents[2] / 'config' / 'parts_catalog.yaml'
-KINDS = ('tensioning_wheel', 'road_wheel', 'support_roller', 'engine_side', 'sprocket')
+
+
+class PartKind(StrEnum):
+    """What a catalog part is: the ``kind:`` of a part in the catalog file."""
+
+    TENSIONING_WHEEL = 'tensioning_wheel'  # running gear, Eq. 26
+    ROAD_WHEEL = 'road_wheel'              # running gear, Eq. 26
+    SUPPORT_ROLLER = 'support_roller'      # running gear, Eq. 26
+    ENGINE_SIDE = 'engine_side'            # geared to the engine, Eq. 27
+    SPROCKET = 'sprocket'
+
+
+def _kinds() -> str:
+    return ', '.join(m.value for m in PartKind)
 
 
 @dataclass(frozen=True)
@@ -26,7 +40,7 @@ class Part:
     vehicle, and for engine-side parts the [ratio, efficiency] stages to the engine."""
 
     name: str
-    kind: str
+    kind: PartKind
     mass_kg: float
     inertia_kg_m2: float
     radius_m: float
@@ -54,23 +68,25 @@ class PartsCatalog:
                 return p
         raise ConfigError(f'unknown part {name!r}; allowed: {", ".join(self.names)}')
 
-    def of_kind(self, kind: str) -> tuple[Part, ...]:
-        """Every part of one kind."""
-        if kind not in KINDS:
-            raise ConfigError(f'unknown part kind {kind!r}; allowed: {", ".join(KINDS)}')
-        return tuple(p for p in self.parts if p.kind == kind)
+    def of_kind(self, kind: PartKind | str) -> tuple[Part, ...]:
+        """Every part of one kind (a plain string names its member)."""
+        try:
+            member = PartKind(kind)
+        except ValueError:
+            raise ConfigError(f'unknown part kind {kind!r}; allowed: {_kinds()}') from None
+        return tuple(p for p in self.parts if p.kind is member)
 
     def running_gear_inertia(self) -> float:
         """Eq. 26 over the catalog's wheels (kg m^2)."""
-        def groups(kind: str) -> list[WheelGroup]:
+        def groups(kind: PartKind) -> list[WheelGroup]:
             return [WheelGroup(p.inertia_kg_m2, p.radius_m, p.count) for p in self.of_kind(kind)]
-        return reduce_running_gear(self.sprocket_radius_m, groups('tensioning_wheel'),
-                                   groups('road_wheel'), groups('support_roller'))
+        return reduce_running_gear(self.sprocket_radius_m, groups(PartKind.TENSIONING_WHEEL),
+                                   groups(PartKind.ROAD_WHEEL), groups(PartKind.SUPPORT_ROLLER))
 
     def engine_side_inertia(self) -> float:
         """Eq. 27 over the catalog's engine-side parts (kg m^2)."""
         return reduce_engine_side([ChainPart(p.inertia_kg_m2 * p.count, p.chain, p.name)
-                                   for p in self.of_kind('engine_side')], self.reducer)
+                                   for p in self.of_kind(PartKind.ENGINE_SIDE)], self.reducer)
 
 
 def _number(where: str, value: Any, positive: bool = True) -> float:
@@ -96,9 +112,11 @@ def _part(name: str, raw: Any, src: str) -> Part:
     unknown = set(raw) - {'kind', 'mass_kg', 'inertia_kg_m2', 'radius_m', 'count', 'chain'}
     if unknown:
         raise ConfigError(f'{where}: unknown keys {sorted(unknown)}')
-    kind = raw.get('kind')
-    if kind not in KINDS:
-        raise ConfigError(f'{where}.kind = {kind!r} is invalid; allowed: {", ".join(KINDS)}')
+    try:
+        kind = PartKind(raw['kind'])
+    except (KeyError, ValueError):
+        raise ConfigError(f'{where}.kind = {raw.get("kind")!r} is invalid; allowed: '
+                          f'{_kinds()}') from None
     count = raw.get('count', 1)
     if isinstance(count, bool) or not isinstance(count, int) or count < 0:
         raise ConfigError(f'{where}.count = {count!r} is invalid; allowed: integer >= 0')

@@ -53,11 +53,12 @@ import math
 import statistics
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.text import value_text
-from inertia_lab.estimation.parts import PartsCatalog
+from inertia_lab.estimation.parts import PartKind, PartsCatalog
 from inertia_lab.estimation.pendulum_fit import (Z95, Geometry, PendulumFitResult,
                                                  combine_period, fit_inertia, period_stderr)
 from inertia_lab.estimation.period import PeriodConfig, PeriodLive, PeriodSample, PeriodTracker
@@ -70,15 +71,15 @@ from inertia_lab.estimation.trifilar import (corrected_inertia_from_rate, mean_p
 
 __all__ = ['GYRO_RANGE_RAD_S', 'IMU_TOPIC', 'INPUT_TOPICS', 'ITEM_TOPIC', 'PLATFORM_ITEM',
            'REDUCED_KEYS',
-           'SAMPLE_KEYS', 'SERIES_KEYS', 'PendulumAnalysis', 'PendulumEvent', 'PendulumSession',
-           'SessionConfig', 'SessionCounts', 'analyze_pendulum']
+           'SAMPLE_KEYS', 'SERIES_KEYS', 'PendulumAnalysis', 'PendulumEvent', 'PendulumEventKind',
+           'PendulumSession', 'SessionConfig', 'SessionCounts', 'analyze_pendulum']
 
 IMU_TOPIC = '/pendulum/imu/data'
 ITEM_TOPIC = '/pendulum/item'
 #: The only topics the session reads (never /sim/...).
 INPUT_TOPICS: tuple[str, ...] = (IMU_TOPIC, ITEM_TOPIC)
 PLATFORM_ITEM = 'platform'
-_RUNNING_GEAR = ('tensioning_wheel', 'road_wheel', 'support_roller')
+_RUNNING_GEAR = (PartKind.TENSIONING_WHEEL, PartKind.ROAD_WHEEL, PartKind.SUPPORT_ROLLER)
 #: The 3DM-GX1 gyro range (+-300 deg/s) in rad/s: the estimator's default saturation level.
 GYRO_RANGE_RAD_S = math.radians(300.0)
 
@@ -146,13 +147,22 @@ class SessionConfig:
         return self.platform_mass_kg + self.catalog.get(item).mass_kg
 
 
+class PendulumEventKind(StrEnum):
+    """What a :class:`PendulumEvent` carries."""
+
+    PERIOD = 'period'      # the running period: ``period_s``
+    SAMPLE = 'sample'      # a sample (valid or not): ``values``
+    SERIES = 'series'      # a completed series: ``values``
+    TABLE = 'table'        # every item measured: ``rows``, one per item
+    REDUCED = 'reduced'    # I_pr and I_EP: ``values``
+
+
 @dataclass(frozen=True)
 class PendulumEvent:
-    """One output. kind: 'period' (``period_s`` set), 'sample', 'series', 'reduced' (``values``)
-    or 'table' (``rows``, one per item). ``ok`` False for an invalid sample; ``message`` is a
-    one-line summary; ``stamp_ns`` the IMU stamp that produced it."""
+    """One output, of the :class:`PendulumEventKind` ``kind``. ``ok`` False for an invalid
+    sample; ``message`` is a one-line summary; ``stamp_ns`` the IMU stamp that produced it."""
 
-    kind: str
+    kind: PendulumEventKind
     stamp_ns: int
     values: dict[str, str] = field(default_factory=dict)
     rows: tuple[dict[str, str], ...] = ()
@@ -340,7 +350,8 @@ class PendulumSession:
         for e in tracked:
             if isinstance(e, PeriodLive):
                 self._swing_osc = e.oscillations
-                events.append(PendulumEvent('period', e.stamp_ns, period_s=e.period_s,
+                events.append(PendulumEvent(PendulumEventKind.PERIOD, e.stamp_ns,
+                                            period_s=e.period_s,
                                             message=f'{e.oscillations:g} oscillations'))
             else:
                 self._swing_samples += 1
@@ -362,7 +373,7 @@ class PendulumSession:
         self.counts.last_invalid_reason = reason
         self._mark_sample(reason if self.fault_total() > self._faults_at_sample else '')
         values = self._head(False, reason)
-        return PendulumEvent('sample', stamp_ns, values, ok=False,
+        return PendulumEvent(PendulumEventKind.SAMPLE, stamp_ns, values, ok=False,
                              message=f'invalid sample of {values["item"] or "?"}: {reason}')
 
     def _sample(self, ps: PeriodSample, stamp_ns: int) -> list[PendulumEvent]:
@@ -403,7 +414,7 @@ class PendulumSession:
             'inertia_small_angle_kg_m2': _f(corr.small_angle_inertia_kg_m2),
             'inertia_corrected_kg_m2': _f(corr.inertia_kg_m2),
         })
-        events = [PendulumEvent('sample', stamp_ns, values,
+        events = [PendulumEvent(PendulumEventKind.SAMPLE, stamp_ns, values,
                                 message=f'{item}: T = {ps.period_s:.6f} s '
                                 f'({values["series_sample"]})')]
         if len(pending) >= cfg.samples_per_series:
@@ -437,14 +448,14 @@ class PendulumSession:
                                      cfg.period.n_oscillations, fit)
         self.counts.series_complete += 1
         row = self._row(item)
-        events = [PendulumEvent('series', stamp_ns, row,
+        events = [PendulumEvent(PendulumEventKind.SERIES, stamp_ns, row,
                                 message=f'{item}: series {index} T = {t_mean:.6f} s, '
                                 f'I = {corr.inertia_kg_m2:.5g} kg m^2')]
-        events.append(PendulumEvent('table', stamp_ns, rows=self.table_rows(),
+        events.append(PendulumEvent(PendulumEventKind.TABLE, stamp_ns, rows=self.table_rows(),
                                     message=f'{len(self._series)} items measured'))
         reduced = self.reduced_values()
         if reduced is not None:
-            events.append(PendulumEvent('reduced', stamp_ns, reduced,
+            events.append(PendulumEvent(PendulumEventKind.REDUCED, stamp_ns, reduced,
                                         message=reduced['status']))
         return events
 
@@ -573,7 +584,7 @@ class PendulumSession:
                   'reducer_ratio': _f(cat.reducer.ratio),
                   'reducer_efficiency': _f(cat.reducer.efficiency)}
         notes = []
-        for key, kinds in (('I_pr', _RUNNING_GEAR), ('I_EP', ('engine_side',))):
+        for key, kinds in (('I_pr', _RUNNING_GEAR), ('I_EP', (PartKind.ENGINE_SIDE,))):
             parts = [p for k in kinds for p in cat.of_kind(k)]
             missing = [p.name for p in parts if p.name not in measured]
             values[f'{key}_parts'] = ','.join(p.name for p in parts)
@@ -587,7 +598,7 @@ class PendulumSession:
             try:
                 for which, col in (('', 1), ('_small_angle', 0)):
                     if key == 'I_pr':
-                        def groups(kind: str, col: int = col) -> list[WheelGroup]:
+                        def groups(kind: PartKind, col: int = col) -> list[WheelGroup]:
                             return [WheelGroup(measured[p.name][col], p.radius_m, p.count)
                                     for p in cat.of_kind(kind)]
                         total = reduce_running_gear(cat.sprocket_radius_m,          # Eq. 26
@@ -626,6 +637,7 @@ def analyze_pendulum(messages: Iterable[tuple[str, Any]],
     for topic, msg in messages:
         events += session.feed(topic, msg)
     events += session.finish()
-    return PendulumAnalysis(events, [e.values for e in events if e.kind == 'sample'],
-                            [e.values for e in events if e.kind == 'series'],
+    return PendulumAnalysis(events,
+                            [e.values for e in events if e.kind is PendulumEventKind.SAMPLE],
+                            [e.values for e in events if e.kind is PendulumEventKind.SERIES],
                             session.table_rows(), session.reduced_values(), session.counts)

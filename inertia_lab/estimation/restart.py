@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import asdict, fields, is_dataclass
 from typing import Any
 
-from inertia_lab.estimation.drop import DropResult, PhaseFit
+from inertia_lab.estimation.drop import DropResult, FitMethod, PhaseFit
 from inertia_lab.estimation.segmentation import RejectCounts
 
 __all__ = ['RESTART_REASON', 'MidRunCheck', 'TimelineGuard', 'interrupted_result',
@@ -37,8 +37,10 @@ def result_state(r: DropResult) -> dict[str, Any]:
 
 
 def result_from_state(d: dict[str, Any]) -> DropResult:
-    """The :class:`DropResult` of :func:`result_state` (KeyError/TypeError if it is not one)."""
+    """The :class:`DropResult` of :func:`result_state` (KeyError/TypeError if it is not one,
+    ValueError if its ``method`` is no :class:`FitMethod`)."""
     kw = {f.name: d[f.name] for f in fields(DropResult)}
+    kw['method'] = FitMethod(kw['method'])
     for name in ('fall', 'rundown'):
         if kw[name] is not None:
             kw[name] = PhaseFit(**kw[name])
@@ -47,12 +49,13 @@ def result_from_state(d: dict[str, Any]) -> DropResult:
 
 
 def interrupted_result(run_index: int, gear: str, mass_kg: float, stamp_ns: int, reason: str,
-                       method: str) -> DropResult:
-    """An invalid result with nothing measured (every quantity None)."""
+                       method: FitMethod) -> DropResult:
+    """An invalid result with nothing measured (every quantity None); ``method`` is the
+    estimator's (a plain string is stored as its member)."""
     return DropResult(
         stamp_ns=int(stamp_ns), run_index=int(run_index), gear=str(gear),
-        mass_kg=float(mass_kg), valid=False, reason=reason, method=method, release_ns=None,
-        landing_ns=None, tail_start_ns=None, stop_ns=None, fall_time_s=None,
+        mass_kg=float(mass_kg), valid=False, reason=reason, method=FitMethod(method),
+        release_ns=None, landing_ns=None, tail_start_ns=None, stop_ns=None, fall_time_s=None,
         rundown_time_s=None, linear_rundown_time_s=None, peak_speed_rad_s=None,
         eps1_rad_s2=None, eps2_rad_s2=None, fall=None, rundown=None, i_echiv_kg_m2=None,
         i_echiv_velocity_kg_m2=None, i_echiv_position_kg_m2=None, friction_torque_n_m=None,

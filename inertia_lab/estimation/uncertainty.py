@@ -35,6 +35,7 @@ import numpy as np
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.gravitational import eq22, eq22_sensitivities
+from inertia_lab.estimation.parts import PartKind
 
 __all__ = ['Budget', 'Input', 'Term', 'UncertaintySettings', 'budget_delta', 'budget_eq22',
            'budget_joint_fit', 'budget_part', 'budget_reduced', 'lab_uncertainty',
@@ -391,8 +392,8 @@ def lab_uncertainty(grav: Mapping[str, Any] | None, pendulum: Mapping[str, Any] 
     reduced_b: dict[str, Budget] = {}
     if catalog is not None and part_b:
         rrm = catalog.sprocket_radius_m
-        running = [p for k in ('tensioning_wheel', 'road_wheel', 'support_roller')
-                   for p in catalog.of_kind(k)]
+        running = [p for k in (PartKind.TENSIONING_WHEEL, PartKind.ROAD_WHEEL,
+                               PartKind.SUPPORT_ROLLER) for p in catalog.of_kind(k)]
         if running and all(p.name in part_b for p in running):
             b = budget_reduced('I_pr (Eq. 26)', [(p.name, part_b[p.name], p.radius_m, p.count)
                                                  for p in running],
@@ -400,7 +401,7 @@ def lab_uncertainty(grav: Mapping[str, Any] | None, pendulum: Mapping[str, Any] 
                                radius_u=s.u_part_radius_m, rng=rng, draws=s.draws)
             reduced_b['I_pr'] = b
             out['reduced']['I_pr'] = b.to_dict()
-        eng = list(catalog.of_kind('engine_side'))
+        eng = list(catalog.of_kind(PartKind.ENGINE_SIDE))
         if eng and all(p.name in part_b for p in eng):
             red = catalog.reducer.factor
             facs = [red / math.prod(st.factor for st in p.chain) for p in eng]

@@ -22,26 +22,35 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inertia_lab.errors import ConfigError
 
-__all__ = ['BIAS_MODELS', 'Gx1Batch', 'Gx1Config', 'Gx1Model', 'bias_step', 'euler_to_quaternion']
+__all__ = ['BiasModel', 'Gx1Batch', 'Gx1Config', 'Gx1Model', 'bias_step', 'euler_to_quaternion']
 
-BIAS_MODELS = ('gauss_markov', 'random_walk', 'none')
 _DEG = math.pi / 180.0
+
+
+class BiasModel(StrEnum):
+    """Model of the gyro bias instability b_k (the values of the ``bias_model`` parameter)."""
+
+    GAUSS_MARKOV = 'gauss_markov'  # first order: steady-state sigma, correlation time tau
+    RANDOM_WALK = 'random_walk'    # sigma after 1 s, growing with sqrt(t)
+    NONE = 'none'                  # no bias instability (b_k = 0)
 
 
 @dataclass(frozen=True)
 class Gx1Config:
-    """Sensor error parameters. Units in the names; angles in degrees for readability."""
+    """Sensor error parameters. Units in the names; angles in degrees for readability.
+    ``bias_model`` a :class:`BiasModel` (a plain string is stored as its member)."""
 
     rate_hz: float = 100.0
     gyro_bias_deg_s: float = 0.7
     gyro_arw_deg_sqrt_h: float = 3.5
-    bias_model: str = 'gauss_markov'
+    bias_model: BiasModel = BiasModel.GAUSS_MARKOV
     bias_instability_deg_s: float = 0.05   # GM steady-state sigma, or RW sigma after 1 s
     bias_tau_s: float = 300.0
     gyro_lsb_deg_s: float = 600.0 / 65536.0   # 16 bit over +-300 deg/s
@@ -63,9 +72,11 @@ class Gx1Config:
             check(name, getattr(self, name) >= 0, '>= 0')
         check('bias_tau_s', self.bias_tau_s > 0, '> 0 s')
         check('gravity_m_s2', self.gravity_m_s2 > 0, '> 0')
-        if self.bias_model not in BIAS_MODELS:
+        try:
+            object.__setattr__(self, 'bias_model', BiasModel(self.bias_model))
+        except ValueError:
             raise ConfigError(f'bias_model = {self.bias_model!r} is invalid; allowed: '
-                              f'{", ".join(BIAS_MODELS)}')
+                              f'{", ".join(m.value for m in BiasModel)}') from None
 
     @property
     def gyro_sigma_rad_s(self) -> float:
@@ -94,15 +105,15 @@ def bias_step(bias: float, n: int, config: Gx1Config,
     from ``rng``). The recursion runs sample by sample, so that the same draws give the same
     bits however the samples are split into batches.
     """
-    if n <= 0 or config.bias_model == 'none':
-        return np.full(max(n, 0), bias if config.bias_model != 'none' else 0.0), bias
+    if n <= 0 or config.bias_model is BiasModel.NONE:
+        return np.full(max(n, 0), bias if config.bias_model is not BiasModel.NONE else 0.0), bias
     dt = 1.0 / config.rate_hz
     sigma = config.bias_instability_deg_s * _DEG
     if w is None:
         if rng is None:
             raise ValueError('`rng` or `w` must be given')
         w = rng.standard_normal(n)
-    if config.bias_model == 'random_walk':
+    if config.bias_model is BiasModel.RANDOM_WALK:
         a, gain = 1.0, sigma * math.sqrt(dt)
     else:
         a = math.exp(-dt / config.bias_tau_s)
@@ -161,7 +172,7 @@ class Gx1Model:
         c = config
         if initial_bias_rad_s is not None:
             self.bias_state = float(initial_bias_rad_s)
-        elif c.bias_model == 'gauss_markov':
+        elif c.bias_model is BiasModel.GAUSS_MARKOV:
             self.bias_state = float(rng.normal(0.0, c.bias_instability_deg_s * _DEG))
         else:
             self.bias_state = 0.0

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 
@@ -21,7 +21,7 @@ from inertia_lab.errors import ConfigError
 __all__ = ['ClutchFill', 'PressureCurve', 'PressureModel']
 
 
-class PressureModel(str, Enum):
+class PressureModel(StrEnum):
     """How pressure follows a command."""
 
     FIRST_ORDER = 'first_order'

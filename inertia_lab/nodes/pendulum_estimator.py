@@ -21,7 +21,7 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64, String
 
 from inertia_lab.estimation.pendulum_session import (IMU_TOPIC, ITEM_TOPIC, PendulumEvent,
-                                                     PendulumSession)
+                                                     PendulumEventKind, PendulumSession)
 from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, session_config_from
 from inertia_lab.ros.cdr import ImuCdrError, decode_imu_rate
 from inertia_lab.ros.diagnostics import diagnostic_array, status
@@ -77,20 +77,20 @@ class PendulumEstimatorNode(Node):
 
     def _publish(self, events: list[PendulumEvent]) -> None:
         for e in events:
-            if e.kind == 'period':
+            if e.kind is PendulumEventKind.PERIOD:
                 self._period_pub.publish(Float64(data=float(e.period_s or 0.0)))
                 continue
-            if e.kind == 'table':
+            if e.kind is PendulumEventKind.TABLE:
                 rows = [status(f'pendulum_table/{r["item"]}', HARDWARE_ID, 'ok', r['item'], r)
                         for r in e.rows]
                 self._table_pub.publish(diagnostic_array(ns_to_stamp(e.stamp_ns), *rows))
-            elif e.kind == 'sample':
+            elif e.kind is PendulumEventKind.SAMPLE:
                 self._sample_pub.publish(status('pendulum_sample', HARDWARE_ID,
                                                 'ok' if e.ok else 'warn', e.message, e.values))
-            elif e.kind == 'series':
+            elif e.kind is PendulumEventKind.SERIES:
                 self._series_pub.publish(status('pendulum_series', HARDWARE_ID, 'ok',
                                                 e.message, e.values))
-            elif e.kind == 'reduced':
+            elif e.kind is PendulumEventKind.REDUCED:
                 self._reduced_pub.publish(status('pendulum_reduced', HARDWARE_ID, 'ok',
                                                  e.message, e.values))
             # one logging call site per severity: rclpy refuses a site that changes severity

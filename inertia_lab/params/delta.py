@@ -21,22 +21,27 @@ Gear ratios are ω_in / ω_out; efficiencies in (0, 1].
 from __future__ import annotations
 
 from collections.abc import Mapping
+from enum import StrEnum
 from typing import Any
 
 from inertia_lab.estimation.delta import (DRIVING_GEARS, ConverterCharacteristic, GearTrain,
                                           Stage, VehicleConfig)
 from inertia_lab.estimation.delta_session import OPERATING_POINTS, DeltaConfig
-from inertia_lab.params.spec import Bounds, ParamSpec
+from inertia_lab.params.spec import Bounds, ParamSpec, member
 
-__all__ = ['CONVERTER_ABSCISSAE', 'DELTA_SPECS', 'delta_config_from', 'vehicle_from']
+__all__ = ['DELTA_SPECS', 'ConverterAbscissa', 'delta_config_from', 'vehicle_from']
 
 _GIVEN: Bounds = {'low': 0.0}                            # [0, inf): 0 = not given
 _EFF: Bounds = {'low': 0.0, 'high': 1.0}                  # [0, 1]: 0 = not given
 _REQUIRED: Bounds = {'low': 0.0, 'low_open': True}        # (0, inf): the default 0 fails
 _REQUIRED_EFF: Bounds = {'low': 0.0, 'low_open': True, 'high': 1.0}   # (0, 1]
 
-#: Abscissa of the converter table: turbine speed n_t (rpm) or speed ratio i_h = n_t/n_p (-).
-CONVERTER_ABSCISSAE: tuple[str, ...] = ('turbine_speed', 'speed_ratio')
+
+class ConverterAbscissa(StrEnum):
+    """What the converter table tabulates (the values of ``converter.abscissa``)."""
+
+    TURBINE_SPEED = 'turbine_speed'  # turbine speed n_t (rpm)
+    SPEED_RATIO = 'speed_ratio'      # speed ratio i_h = n_t/n_p (-)
 
 
 def _stage_specs(prefix: str, what: str, symbol: tuple[str, str]) -> list[ParamSpec]:
@@ -69,8 +74,9 @@ DELTA_SPECS: tuple[ParamSpec, ...] = (
     *_stage_specs('intermediate', 'Intermediate mechanism', ('i_mi', 'η_mi')),
     *_stage_specs('final_drive', 'Final drive', ('i_dl', 'η_dl')),
     *_stage_specs('reducer', 'Reducer between engine and pump', ('i_R', 'η_R')),
-    ParamSpec('converter.abscissa', 'turbine_speed',
-              'What converter.abscissa_values tabulates', choices=CONVERTER_ABSCISSAE),
+    ParamSpec('converter.abscissa', ConverterAbscissa.TURBINE_SPEED.value,
+              'What converter.abscissa_values tabulates',
+              choices=tuple(m.value for m in ConverterAbscissa)),
     ParamSpec('converter.abscissa_values', [], 'Converter table abscissa: turbine speed n_t '
               '(rpm, strictly increasing) or speed ratio n_t/n_p (-, in [0, 1]); [] = no '
               'converter', 'rpm or –', low=0.0),
@@ -129,7 +135,8 @@ def vehicle_from(p: Mapping[str, Any]) -> VehicleConfig:
     if x or k or n_p:
         names = ('converter.abscissa_values', 'converter.transformation_ratio',
                  'converter.pump_speed_rpm')
-        if p['converter.abscissa'] == 'speed_ratio':
+        abscissa = member(ConverterAbscissa, 'converter.abscissa', p['converter.abscissa'])
+        if abscissa is ConverterAbscissa.SPEED_RATIO:
             converter = ConverterCharacteristic.from_speed_ratio(x, k, n_p, names)
         else:
             converter = ConverterCharacteristic(tuple(x), tuple(k), tuple(n_p), names)

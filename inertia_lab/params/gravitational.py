@@ -9,7 +9,7 @@ fields of :class:`~inertia_lab.estimation.drop.DropConfig` of the same names.
 
 from __future__ import annotations
 
-from inertia_lab.estimation.drop import DropConfig
+from inertia_lab.estimation.drop import DropConfig, FitMethod
 from inertia_lab.params.continuity import STATE_FILE_SPEC, TIME_SPECS
 from inertia_lab.params.faults import GRAVITATIONAL_FAULT_SPECS
 from inertia_lab.params.spec import Bounds, ParamSpec
@@ -28,8 +28,8 @@ GRAVITATIONAL_SPECS: tuple[ParamSpec, ...] = (
               **_POS),
     ParamSpec('pulses_per_rev', 1024, 'RS-38 lines per revolution (counted x4): the count q',
               'pulses/rev', low=1, high=1_000_000),
-    ParamSpec('method', _D.method, 'Fit giving eps1, eps2 for I_echiv (the other is kept '
-              'beside it)', choices=('position', 'velocity')),
+    ParamSpec('method', _D.method.value, 'Fit giving eps1, eps2 for I_echiv (the other is '
+              'kept beside it)', choices=tuple(m.value for m in FitMethod)),
     ParamSpec('rest_time_s', _D.rest_time_s, 'Quiet time that means rest (arms a drop)', 's',
               **_POS),
     ParamSpec('stop_time_s', _D.stop_time_s, 'Quiet time that means the sprocket stopped', 's',

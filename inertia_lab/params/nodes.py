@@ -17,7 +17,7 @@ from inertia_lab.params.delta import DELTA_SPECS
 from inertia_lab.params.faults import ENCODER_FAULT_SPECS
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, PENDULUM_SIM_SPECS
-from inertia_lab.params.spec import GEARS, Bounds, ParamSpec
+from inertia_lab.params.spec import GEARS, Bounds, ParamSpec, member
 from inertia_lab.params.vehicle import INDIRECT_DELTA_SPECS, VEHICLE_SPECS
 from inertia_lab.physics.rig import STANDARD_GRAVITY, Drop, GearLoad
 
@@ -209,7 +209,8 @@ def encoder_from(p: Mapping[str, Any]) -> EncoderConfig:
 
 def gear_selector_from(p: Mapping[str, Any]) -> GearSelectorConfig:
     """Gear-select settings from resolved parameters."""
-    curve = PressureCurve(p['supply_pressure_pa'], PressureModel(p['pressure_model']),
+    curve = PressureCurve(p['supply_pressure_pa'],
+                          member(PressureModel, 'pressure_model', p['pressure_model']),
                           p['rise_time_constant_s'], p['decay_time_constant_s'],
                           tuple(p['rise_table_s']), tuple(p['rise_table_fraction']))
     return GearSelectorConfig(curve, p['engage_threshold_pa'], p['release_threshold_pa'],

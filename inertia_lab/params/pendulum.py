@@ -19,7 +19,7 @@ from inertia_lab.estimation.pendulum_session import (GYRO_RANGE_RAD_S, PLATFORM_
 from inertia_lab.estimation.parts import DEFAULT_CATALOG, PartsCatalog, load_parts_catalog
 from inertia_lab.estimation.pendulum_fit import Geometry
 from inertia_lab.estimation.period import PeriodConfig
-from inertia_lab.instruments.gx1 import BIAS_MODELS, Gx1Config
+from inertia_lab.instruments.gx1 import BiasModel, Gx1Config
 from inertia_lab.params.faults import IMU_FAULT_SPECS, PENDULUM_FAULT_SPECS
 from inertia_lab.params.spec import Bounds, ParamSpec
 from inertia_lab.physics.trifilar import (GRAVITY_M_S2, PLATFORM_INERTIA_KG_M2, TrifilarConfig,
@@ -69,7 +69,8 @@ PENDULUM_SIM_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('gyro_bias_deg_s', 0.7, 'Constant gyro bias b0 (illustrative)', 'deg/s',
               low=-300.0, high=300.0, low_open=True, high_open=True),
     ParamSpec('gyro_arw_deg_sqrt_h', 3.5, 'Gyro angle random walk', 'deg/√h', **_NONNEG),
-    ParamSpec('bias_model', 'gauss_markov', 'Gyro bias-instability model', choices=BIAS_MODELS),
+    ParamSpec('bias_model', BiasModel.GAUSS_MARKOV.value, 'Gyro bias-instability model',
+              choices=tuple(m.value for m in BiasModel)),
     ParamSpec('bias_instability_deg_s', 0.05, 'Bias-instability sigma (illustrative)', 'deg/s',
               **_NONNEG),
     ParamSpec('bias_tau_s', 300.0, 'Gauss-Markov correlation time', 's', **_POS),

@@ -11,15 +11,18 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, TypedDict, Union, cast
+from enum import StrEnum
+from typing import Any, TypedDict, TypeVar, Union, cast
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.gears import GEARS
 
-__all__ = ['GEARS', 'Bounds', 'ParamSpec', 'ParamValue', 'resolve']
+__all__ = ['GEARS', 'Bounds', 'ParamSpec', 'ParamValue', 'member', 'resolve']
 
 
 ParamValue = Union[bool, int, float, str, list[float], list[int], list[str]]
+
+_Choice = TypeVar('_Choice', bound=StrEnum)
 
 
 class Bounds(TypedDict, total=False):
@@ -134,6 +137,20 @@ class ParamSpec:
 
 def _fmt(x: float) -> str:
     return f'{x:g}'
+
+
+def member(kind: type[_Choice], name: str, value: Any) -> _Choice:
+    """The member of ``kind`` that the value of the string parameter ``name`` names.
+
+    A parameter whose spec has ``choices=tuple(m.value for m in kind)`` is declared and
+    resolved as the plain string; a config built from the resolved parameters holds the member.
+
+    Raises:
+        ConfigError: ``value`` names no member; the message is the one the spec gives
+            (naming the parameter and the allowed values).
+    """
+    spec = ParamSpec(name, '', '', choices=tuple(m.value for m in kind))
+    return kind(cast(str, spec.check(value)))    # a string: the spec's default is one
 
 
 def resolve(specs: Iterable[ParamSpec], values: Mapping[str, Any], *,

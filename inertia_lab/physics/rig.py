@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,7 +32,7 @@ __all__ = ['STANDARD_GRAVITY', 'Drop', 'DropTrajectory', 'GearLoad', 'RigPhase']
 STANDARD_GRAVITY = 9.81
 
 
-class RigPhase(str, Enum):
+class RigPhase(StrEnum):
     """Phase of the rig during a run."""
 
     IDLE = 'idle'

@@ -49,6 +49,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Protocol, cast
 
 import numpy as np
@@ -58,8 +59,8 @@ from inertia_lab.vehicle_data import DRIVING_GEARS, LOCKED_GEAR, VehicleConfig
 from inertia_lab.instruments.hydraulics import ClutchFill, PressureCurve
 
 __all__ = [
-    'ATOL_ENERGY_J', 'RTOL', 'ConverterMap', 'EngineMap', 'Resistances', 'RotatingMasses',
-    'ShiftSchedule', 'VehicleModel', 'VehicleSample', 'VehicleSimulator', 'RPM',
+    'ATOL_ENERGY_J', 'RTOL', 'ConverterMap', 'EngineMap', 'LockupState', 'Resistances',
+    'RotatingMasses', 'ShiftSchedule', 'VehicleModel', 'VehicleSample', 'VehicleSimulator', 'RPM',
 ]
 
 RPM = 30.0 / math.pi          #: rad/s -> rpm
@@ -434,6 +435,14 @@ _WP, _WT, _V, _X, _EENG, _ERED, _ECONV, _ELU, _ECL, _EGEAR, _ERES = range(11)
 ENERGY_TERMS = ('reducer', 'converter', 'lockup_slip', 'clutch_slip', 'gear', 'resistance')
 
 
+class LockupState(StrEnum):
+    """State of the converter's lock-up clutch."""
+
+    OFF = 'off'        # open: the converter alone
+    SLIP = 'slip'      # filling or slipping: transmits its (pressure-dependent) capacity
+    STUCK = 'stuck'    # locked: pump and turbine turn together
+
+
 class _Event(Protocol):
     """An event function of solve_ivp: the attributes it reads, and the tag naming the event."""
 
@@ -464,7 +473,7 @@ class VehicleSimulator:
         self.clutch: ClutchFill | None = None        # None = steady at supply pressure
         self.shifting = False
         self.release_t: float | None = None
-        self.lu_state = 'off'                        # off | slip | stuck
+        self.lu_state = LockupState.OFF
         self.lu_fill: ClutchFill | None = None
         self.lu_sign = 1.0
         self.at_rest = True
@@ -483,7 +492,7 @@ class VehicleSimulator:
 
     def _lockup_capacity(self, t: float) -> float:
         sch = self.model.schedule
-        if self.lu_state == 'stuck' and self.lu_fill is None:
+        if self.lu_state is LockupState.STUCK and self.lu_fill is None:
             return sch.lockup_capacity_nm
         if self.lu_fill is None:
             return 0.0
@@ -506,9 +515,9 @@ class VehicleSimulator:
         ip, it = m.masses.i_ep_kg_m2, m.masses.i_turbine_kg_m2
         r_mov = m.resistances.total(m.vehicle.mass_kg, v)
         a_ = m_ep - m_p
-        lu_stuck = self.lu_state == 'stuck'
+        lu_stuck = self.lu_state is LockupState.STUCK
         lu_f = 0.0 if lu_stuck else self.lu_sign * self._lockup_capacity(t)
-        if self.lu_state == 'off':
+        if self.lu_state is LockupState.OFF:
             lu_f = 0.0
         cap = self._clutch_capacity(t)
         cl_f = self.gear_sign * cap
@@ -581,10 +590,10 @@ class VehicleSimulator:
         else:
             ev(lambda t, y: y[_WT] - self._terms(t, y)['k'] * y[_V], -self.gear_sign,
                'gear_stick')
-        if self.lu_state == 'stuck':
+        if self.lu_state is LockupState.STUCK:
             ev(lambda t, y: abs(self._terms(t, y)['lu']) - self._lockup_capacity(t), 1.0,
                'lockup_breakaway')
-        elif self.lu_state == 'slip':
+        elif self.lu_state is LockupState.SLIP:
             ev(lambda t, y: y[_WP] - y[_WT], -self.lu_sign, 'lockup_stick')
         elif (sch.lockup_speed_ratio > 0 and self.kin_gear == LOCKED_GEAR and self.gear_stuck
               and not self.shifting):
@@ -614,13 +623,13 @@ class VehicleSimulator:
             self._try_stick_gear(t)
         elif tag == 'lockup_breakaway':
             d = self._terms(t, y)
-            self.lu_state = 'slip'
+            self.lu_state = LockupState.SLIP
             self.lu_sign = 1.0 if d['lu'] >= 0 else -1.0
             self.lu_fill = self.lu_fill or ClutchFill(sch.curve, sch.curve.supply_pa, True, t)
         elif tag == 'lockup_stick':
             self._try_stick_lockup(t)
         elif tag == 'lockup_start':
-            self.lu_state = 'slip'
+            self.lu_state = LockupState.SLIP
             self.lu_sign = 1.0 if y[_WP] >= y[_WT] else -1.0
             self.lu_fill = ClutchFill(sch.curve, 0.0, True, t)
             self.shifting = True
@@ -669,14 +678,14 @@ class VehicleSimulator:
                 self._handle('stop', t)
             elif self.gear_stuck and abs(d['cl']) > d['cap']:
                 self._handle('gear_breakaway', t)
-            elif self.lu_state == 'stuck' and abs(d['lu']) > d['lu_cap']:
+            elif self.lu_state is LockupState.STUCK and abs(d['lu']) > d['lu_cap']:
                 self._handle('lockup_breakaway', t)
             elif (self.release_t is None and not self.shifting
                   and self.gear_index < len(sch.gears) - 1
                   and self.y[_V] >= sch.upshift_speeds_m_s[self.gear_index]):
                 self._handle('upshift', t)
-            elif (self.lu_state == 'off' and sch.lockup_speed_ratio > 0 and not self.shifting
-                  and self.kin_gear == LOCKED_GEAR and self.gear_stuck
+            elif (self.lu_state is LockupState.OFF and sch.lockup_speed_ratio > 0
+                  and not self.shifting and self.kin_gear == LOCKED_GEAR and self.gear_stuck
                   and d['i_h'] >= sch.lockup_speed_ratio):
                 self._handle('lockup_start', t)
             else:
@@ -700,7 +709,7 @@ class VehicleSimulator:
             return
         if self.engaged != self.kin_gear:
             self.engaged = self.kin_gear
-            self.shifting = self.lu_state == 'slip'
+            self.shifting = self.lu_state is LockupState.SLIP
             self.shift_log.append((t, 'engaged', self.kin_gear))
 
     def _try_stick_lockup(self, t: float) -> None:
@@ -712,10 +721,10 @@ class VehicleSimulator:
             w = (ip * wp + it * wt) / (ip + it)
         self.snap_energy_j += 0.5 * (ip * wp ** 2 + it * wt ** 2 - (ip + it) * w ** 2)
         self.y[_WP] = self.y[_WT] = w
-        self.lu_state = 'stuck'
+        self.lu_state = LockupState.STUCK
         d = self._terms(t, self.y)
         if abs(d['lu']) > d['lu_cap']:
-            self.lu_state = 'slip'
+            self.lu_state = LockupState.SLIP
             self.lu_sign = 1.0 if d['lu'] >= 0 else -1.0
             return
         self.shifting = self.engaged != self.kin_gear
@@ -773,8 +782,8 @@ class VehicleSimulator:
         return VehicleSample(
             t, float(y[_V]), d['vd'], float(y[_X]), float(y[_WP] * RPM),
             float(y[_WT] * RPM), d['m_e'], d['i_h'], d['kh'], self.engaged, self.shifting,
-            self.lu_state == 'stuck', d['f_t'], d['r_mov'] if not self.at_rest else d['r_mov'],
-            self.throttle, d['wpd'], d['wtd'])
+            self.lu_state is LockupState.STUCK, d['f_t'],
+            d['r_mov'] if not self.at_rest else d['r_mov'], self.throttle, d['wpd'], d['wtd'])
 
     def sample(self) -> VehicleSample:
         """The signals now."""

@@ -23,6 +23,7 @@ from rclpy.clock import Clock, ClockChange, ClockType, JumpThreshold
 from rclpy.duration import Duration
 from rclpy.node import Node
 
+from inertia_lab.estimation.continuity import JumpKind
 from inertia_lab.estimation.text import value_text
 
 __all__ = ['LabTimeWatch']
@@ -32,14 +33,14 @@ STALL_REPORT_S = 1.0
 
 
 class LabTimeWatch:
-    """Calls ``on_jump(kind, delta_ns)`` after a backwards jump (``kind`` 'back') or a change of
-    time source ('source'), and ``on_stall(stalled)`` when a stall starts, every
-    :data:`STALL_REPORT_S` while it lasts, and when lab time moves again. ``samples()`` counts
-    the instrument messages received so far (to say whether they kept coming in a stall);
-    ``on_tick()`` is called at every check (about 10 Hz of wall time)."""
+    """Calls ``on_jump(kind, delta_ns)`` after a backwards jump (``kind`` :attr:`JumpKind.BACK`)
+    or a change of time source (:attr:`JumpKind.SOURCE`), and ``on_stall(stalled)`` when a
+    stall starts, every :data:`STALL_REPORT_S` while it lasts, and when lab time moves again.
+    ``samples()`` counts the instrument messages received so far (to say whether they kept
+    coming in a stall); ``on_tick()`` is called at every check (about 10 Hz of wall time)."""
 
     def __init__(self, node: Node, jump_back_s: float, stall_timeout_s: float,
-                 on_jump: Callable[[str, int], None], on_stall: Callable[[bool], None],
+                 on_jump: Callable[[JumpKind, int], None], on_stall: Callable[[bool], None],
                  samples: Callable[[], int] = lambda: 0,
                  on_tick: Callable[[], None] | None = None) -> None:
         self._node = node
@@ -56,7 +57,7 @@ class LabTimeWatch:
         self.stalled_s = 0.0
         self.samples_during_stall = 0
         #: Jumps not handled yet: (kind, delta_ns).
-        self.pending: list[tuple[str, int]] = []
+        self.pending: list[tuple[JumpKind, int]] = []
         threshold = JumpThreshold(min_forward=None,
                                   min_backward=Duration(nanoseconds=-round(jump_back_s * 1e9)),
                                   on_clock_change=True)
@@ -72,15 +73,15 @@ class LabTimeWatch:
     # -- jumps (rcl context: no clock reads, nothing that blocks) -------------------------------
     def _on_jump(self, jump: Any) -> None:
         change = jump.clock_change
-        kind = 'source' if change in (ClockChange.ROS_TIME_ACTIVATED,
-                                      ClockChange.ROS_TIME_DEACTIVATED) else 'back'
+        kind = JumpKind.SOURCE if change in (ClockChange.ROS_TIME_ACTIVATED,
+                                             ClockChange.ROS_TIME_DEACTIVATED) else JumpKind.BACK
         self.pending.append((kind, int(jump.delta.nanoseconds)))
 
     def dispatch(self) -> None:
         """Handle the queued jumps (``on_jump`` for each)."""
         while self.pending:
             kind, delta_ns = self.pending.pop(0)
-            if kind == 'back':
+            if kind is JumpKind.BACK:
                 self.jumps_back += 1
             else:
                 self.source_changes += 1

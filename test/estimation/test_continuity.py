@@ -14,12 +14,13 @@ from synthetic import make_drop  # noqa: E402
 
 from inertia_lab.errors import ConfigError  # noqa: E402
 from inertia_lab.estimation.continuity import (JUMP_CONFIRM_S, DiagnosticsDue,  # noqa: E402
-                                               GravitationalContinuity, Notice, Republish,
-                                               SaveState)
-from inertia_lab.estimation.drop import DropConfig, DropResult, PhaseChange  # noqa: E402
+                                               GravitationalContinuity, JumpKind, Notice,
+                                               NoticeLevel, Republish, SaveState)
+from inertia_lab.estimation.drop import (DropConfig, DropResult, FitMethod,  # noqa: E402
+                                         PhaseChange)
 from inertia_lab.estimation.gravitational_session import GravitationalSession  # noqa: E402
 from inertia_lab.estimation.restart import (RESTART_REASON, TIME_BACK_REASON,  # noqa: E402
-                                            result_state)
+                                            result_from_state, result_state)
 
 NS = 1_000_000_000
 JUMP_NS = 1 * NS
@@ -155,3 +156,35 @@ def test_a_clock_jump_the_samples_follow_aborts_nothing() -> None:
     assert out == [Notice('info', f'{TIME_BACK_REASON} (/clock -2.000 s); the samples follow '
                                   'it already')]
     assert lab.cont.counts['runs_aborted_by_time'] == 0
+
+
+def test_clock_jump_kinds_and_notice_levels_are_enum_members() -> None:
+    assert tuple(m.value for m in JumpKind) == ('back', 'source')
+    assert tuple(m.value for m in NoticeLevel) == ('info', 'warning', 'error')
+    lab = Lab()
+    (note,) = [o for o in lab.cont.resume({'results': []}, 'f.json') if isinstance(o, Notice)]
+    assert note.level is NoticeLevel.INFO
+    assert list(lab.cont.clock_jumped(JumpKind.BACK, -2 * NS, wall_s=0.0)) == [DiagnosticsDue()]
+    out = list(lab.cont.clock_jumped(JumpKind.SOURCE, 0, wall_s=0.0))
+    notes = [o for o in out if isinstance(o, Notice)]
+    assert len(notes) == 1 and notes[0].level is NoticeLevel.WARNING
+    assert notes[0].text == ('time source changed (ROS time activated or deactivated): no run '
+                             'in progress; segmentation restarted')
+    assert out[-1] == DiagnosticsDue()
+
+
+def test_a_results_fit_method_goes_through_the_state_file_as_its_member() -> None:
+    session = GravitationalSession(DropConfig(method='velocity'))
+    cont = GravitationalContinuity(session, JUMP_NS, lambda: 0)
+    out = list(cont.resume({'run_index': 2, 'phase': 'falling', 'run_gear': 'IV',
+                            'run_mass_kg': 600.0, 'stamp_ns': NS, 'results': []}, 'f.json'))
+    (r,) = [o for o in out if isinstance(o, DropResult)]
+    assert r.method is FitMethod.VELOCITY                  # the estimator's method
+    text = json.dumps(result_state(r))
+    assert '"method": "velocity"' in text
+    back = result_from_state(json.loads(text))
+    assert back == r and back.method is FitMethod.VELOCITY
+    unknown = {**json.loads(text), 'method': 'median'}
+    with pytest.raises(ConfigError, match=r"parameter 'state_file' = 'f\.json' holds results "
+                                          r'this estimator cannot read \(ValueError'):
+        list(Lab().cont.resume({'results': [unknown]}, 'f.json'))

@@ -19,6 +19,7 @@ from inertia_lab.estimation.drop import (  # noqa: E402
     DropConfig,
     DropEstimator,
     DropResult,
+    FitMethod,
     FitUpdate,
     GearSummary,
     Phase,
@@ -248,3 +249,24 @@ def test_gear_summary_gives_table_5_and_the_classical_table_3_analogue():
 def test_a_bad_config_value_is_rejected_by_name(field, value):
     with pytest.raises(ConfigError, match=f'`{field}`'):
         DropConfig(**{field: value})
+
+
+def test_the_fit_method_is_held_as_its_member_and_a_bad_one_is_named_with_the_allowed():
+    assert tuple(m.value for m in FitMethod) == ('position', 'velocity')
+    assert DropConfig().method is FitMethod.POSITION
+    for m in FitMethod:
+        assert DropConfig(method=m.value).method is m and DropConfig(method=m).method is m
+    with pytest.raises(ConfigError) as err:
+        DropConfig(method='median')
+    assert str(err.value) == "`method` must be 'position' or 'velocity', got 'median'"
+
+
+def test_the_velocity_method_gives_the_line_fit_result():
+    drop = make_drop('IV', noise_counts=0.1, seed=2)
+    res = result_of(run(drop, DropConfig(method='velocity')))
+    assert res.valid and res.method is FitMethod.VELOCITY
+    assert res.i_echiv_kg_m2 == res.i_echiv_velocity_kg_m2 != res.i_echiv_position_kg_m2
+    assert res.fall is not None and res.eps1_rad_s2 == res.fall.eps_velocity
+    default = result_of(run(drop))
+    assert default.method is FitMethod.POSITION
+    assert default.i_echiv_kg_m2 == default.i_echiv_position_kg_m2 == res.i_echiv_position_kg_m2

@@ -13,8 +13,8 @@ import pytest
 from inertia_lab.estimation.parts import load_parts_catalog
 from inertia_lab.estimation.pendulum_session import (IMU_TOPIC, ITEM_TOPIC, SAMPLE_KEYS,
                                                      SERIES_KEYS, PendulumEvent,
-                                                     PendulumSession, SessionConfig,
-                                                     analyze_pendulum)
+                                                     PendulumEventKind, PendulumSession,
+                                                     SessionConfig, analyze_pendulum)
 from inertia_lab.estimation.period import PeriodConfig, estimate_period
 from inertia_lab.estimation.trifilar import (corrected_inertia_from_rate, mean_period,
                                              part_inertia, small_angle_inertia)
@@ -248,3 +248,17 @@ def test_the_first_item_is_adopted_by_a_swing_already_under_way() -> None:
     events += feed(session, stamps[1000:], rates[1000:])
     (sample,) = of(events, 'sample')
     assert sample.ok and sample.values['item'] == 'platform'
+
+
+def test_every_event_kind_is_a_pendulum_event_kind_member() -> None:
+    assert tuple(m.value for m in PendulumEventKind) == ('period', 'sample', 'series', 'table',
+                                                         'reduced')
+    session, stream = PendulumSession(cfg(samples_per_series=1)), Stream(3)
+    events: list[PendulumEvent] = []
+    for item, mass, inertia in (('platform', 0.0, 0.0),
+                                ('tensioning_wheel', WHEEL.mass_kg, WHEEL.inertia_kg_m2)):
+        events += session.feed_item(NS(data=item))
+        events += feed(session, *stream.rates(300))
+        events += feed(session, *stream.rates(6900, swing(mass, inertia)))
+    assert {type(e.kind) for e in events} == {PendulumEventKind}
+    assert {e.kind for e in events} == set(PendulumEventKind)

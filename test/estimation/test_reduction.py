@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from inertia_lab.errors import ConfigError
-from inertia_lab.estimation.parts import load_parts_catalog
+from inertia_lab.estimation.parts import PartKind, load_parts_catalog
 from inertia_lab.estimation.reduction import (ChainPart, GearStage, WheelGroup,
                                               reduce_engine_side, reduce_running_gear)
 
@@ -69,3 +69,24 @@ def test_bad_catalog_files_raise_config_error(tmp_path: Path, text: str, match: 
 def test_missing_catalog_file_raises_config_error(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match='cannot read'):
         load_parts_catalog(tmp_path / 'none.yaml')
+
+
+KINDS = 'tensioning_wheel, road_wheel, support_roller, engine_side, sprocket'
+
+
+def test_part_kinds_are_held_as_members_and_a_bad_one_is_named_with_the_allowed(
+        tmp_path: Path) -> None:
+    assert ', '.join(m.value for m in PartKind) == KINDS
+    cat = load_parts_catalog()
+    assert {type(p.kind) for p in cat.parts} == {PartKind}
+    wheels = cat.of_kind(PartKind.ROAD_WHEEL)
+    assert wheels and cat.of_kind('road_wheel') == wheels
+    assert all(p.kind is PartKind.ROAD_WHEEL for p in wheels)
+    with pytest.raises(ConfigError) as err:
+        cat.of_kind('wing')
+    assert str(err.value) == f"unknown part kind 'wing'; allowed: {KINDS}"
+    f = tmp_path / 'cat.yaml'
+    f.write_text('sprocket_radius_m: 0.3\nparts: {a: {kind: wing}}')
+    with pytest.raises(ConfigError) as err:
+        load_parts_catalog(f)
+    assert str(err.value) == f"{f}: parts.a.kind = 'wing' is invalid; allowed: {KINDS}"

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from inertia_lab.errors import ConfigError
-from inertia_lab.instruments.gx1 import Gx1Config, Gx1Model, bias_step
+from inertia_lab.instruments.gx1 import BiasModel, Gx1Config, Gx1Model, bias_step
 
 DEG = math.pi / 180
 
@@ -110,3 +110,24 @@ def test_the_same_samples_get_the_same_noise_however_they_are_batched() -> None:
     assert np.array_equal(np.concatenate([p.accel_m_s2 for p in parts]), whole.accel_m_s2)
     assert np.array_equal(np.concatenate([p.orientation_xyzw for p in parts]),
                           whole.orientation_xyzw)
+
+
+def test_the_bias_model_is_held_as_its_member_and_picks_the_recursion() -> None:
+    assert tuple(m.value for m in BiasModel) == ('gauss_markov', 'random_walk', 'none')
+    w = np.random.default_rng(1).standard_normal(5)
+    sigma, dt = 0.05 * DEG, 0.01
+    a = math.exp(-dt / 300.0)
+    first = {BiasModel.GAUSS_MARKOV: a * 0.01 + sigma * math.sqrt(1.0 - a * a) * w[0],
+             BiasModel.RANDOM_WALK: 0.01 + sigma * math.sqrt(dt) * w[0],
+             BiasModel.NONE: 0.0}
+    for model in BiasModel:
+        cfg = Gx1Config(bias_model=model.value)
+        assert cfg.bias_model is model and Gx1Config(bias_model=model).bias_model is model
+        drift, _ = bias_step(0.01, 5, cfg, w=w)
+        assert drift[0] == pytest.approx(first[model], rel=1e-12)
+        drawn = Gx1Model(cfg, np.random.default_rng(0)).bias_state
+        assert (drawn != 0.0) == (model is BiasModel.GAUSS_MARKOV)
+    with pytest.raises(ConfigError) as err:
+        Gx1Config(bias_model='pink')
+    assert str(err.value) == ("bias_model = 'pink' is invalid; allowed: gauss_markov, "
+                              'random_walk, none')

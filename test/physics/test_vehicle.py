@@ -17,8 +17,8 @@ from inertia_lab.errors import ConfigError
 from inertia_lab.instruments.hydraulics import PressureCurve
 from inertia_lab.params.spec import resolve
 from inertia_lab.params.vehicle import VEHICLE_SPECS, load_vehicle_section, vehicle_model_from
-from inertia_lab.physics.vehicle import (RPM, ConverterMap, EngineMap, ShiftSchedule,
-                                         VehicleModel, VehicleSimulator)
+from inertia_lab.physics.vehicle import (RPM, ConverterMap, EngineMap, LockupState,
+                                         ShiftSchedule, VehicleModel, VehicleSimulator)
 
 ENERGY_RTOL = 1e-6
 
@@ -91,7 +91,9 @@ def test_stalled_vehicle_pump_settles_on_the_delta_table() -> None:
 def test_lockup_gives_mechanical_operation_in_gear_iv() -> None:
     model = lab_model(**{'lockup.speed_ratio': 0.75})
     sim = VehicleSimulator(model)
+    assert sim.lu_state is LockupState.OFF
     samples = sim.advance(60.0, 1.0, np.arange(0.02, 60.0, 0.02))
+    assert sim.lu_state is LockupState.STUCK and samples[-1].locked
     events = [ev for _, ev, _ in sim.shift_log]
     assert 'lockup_fill' in events and 'locked' in events
     locked = [s for s in samples if s.locked]
