@@ -26,7 +26,7 @@ Output layouts (DiagnosticStatus key/value text, floats as ``repr``): :data:`GEA
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -342,8 +342,9 @@ def _kv(status: Any) -> dict[str, str]:
     return {str(kv.key): str(kv.value) for kv in getattr(status, 'values', ())}
 
 
-def _number(text: str | None) -> float | None:
-    if text is None or text == '':
+def _number(text: object) -> float | None:
+    """A finite number, or its text; None for anything else."""
+    if not isinstance(text, (str, int, float)) or text == '':
         return None
     try:
         x = float(text)
@@ -365,19 +366,33 @@ class DeltaSession:
 
     def on_gravitational_gears(self, msg: Any) -> None:
         """One ``/estimates/gravitational/gears`` DiagnosticArray (replaces the table)."""
+        rows = []
+        for st in getattr(msg, 'status', ()):
+            values: dict[str, Any] = _kv(st)
+            values.setdefault('gear', '')
+            if not values['gear']:
+                values['gear'] = str(getattr(st, 'name', '')).rsplit('_', 1)[-1]
+            rows.append(values)
+        self.set_gravitational(rows)
+
+    def set_gravitational(self, gears: Iterable[Mapping[str, Any]]) -> None:
+        """The gravitational result per gear (replaces the table): rows with ``gear``,
+        ``mean_kg_m2`` (kg·m²) and ``n`` (runs), as numbers or as their text (the keys of
+        ``/estimates/gravitational/gears`` and of the offline analyzer's ``gears``)."""
         self.messages += 1
         grav: dict[str, float] = {}
         missing: dict[str, str] = {}
         runs: dict[str, int] = {}
-        for st in getattr(msg, 'status', ()):
-            values = _kv(st)
-            gear = values.get('gear') or str(getattr(st, 'name', '')).rsplit('_', 1)[-1]
+        for values in gears:
+            gear = str(values.get('gear') or '')
             if gear not in DRIVING_GEARS:
                 continue
             mean = _number(values.get('mean_kg_m2'))
             if mean is None or mean <= 0:
-                missing[gear] = (f"gravitational gear {gear}: mean_kg_m2 = "
-                                 f"{values.get('mean_kg_m2')!r} is not a positive number")
+                given = values.get('mean_kg_m2')
+                shown = '' if given is None else str(given)    # a number as its message text
+                missing[gear] = (f"gravitational gear {gear}: mean_kg_m2 = {shown!r} is not "
+                                 'a positive number')
                 continue
             grav[gear] = mean
             n = _number(values.get('n'))
@@ -387,8 +402,13 @@ class DeltaSession:
 
     def on_pendulum_reduced(self, msg: Any) -> None:
         """One ``/estimates/pendulum/reduced`` DiagnosticStatus."""
+        self.set_pendulum(_kv(msg))
+
+    def set_pendulum(self, reduced: Mapping[str, str]) -> None:
+        """The pendulum's reduced inertias: the key/values of
+        ``/estimates/pendulum/reduced`` (``I_pr_kg_m2``, ``I_EP_kg_m2``, ``status``, ...)."""
         self.messages += 1
-        self.pendulum = _kv(msg)
+        self.pendulum = dict(reduced)
 
     def _notes(self) -> list[str]:
         notes = []

@@ -5,8 +5,8 @@ rclpy; messages are duck-typed (rosbags-decoded and rclpy messages alike).
 :class:`StartingRunSession` takes the recorded messages of a start - the stamped
 ``/vehicle/...`` samples, lined up by header stamp, the stamped transmission changes, the vehicle
 mass - and computes δ(t) by Eq. 15 again with the very
-:class:`~inertia_lab.estimation.indirect_delta.IndirectDeltaEstimator` and shift mask the live
-``indirect_delta_estimator`` applies (so that the two agree, and the offline series has the
+:class:`~inertia_lab.estimation.indirect_join.IndirectDeltaJoin` the live
+``indirect_delta_estimator`` runs (so that the two agree, and the offline series has the
 stamps, speeds and gears the live ``Float64`` lacks). It also keeps what the δ estimator
 published from the measured inertias (``/estimates/delta/...``: δ(v) per gear, δ per gear,
 δ_IVm) and the live node's output, for :func:`compare_with_measured` and the live check.
@@ -31,8 +31,8 @@ from typing import Any
 import numpy as np
 
 from inertia_lab.estimation.delta import DRIVING_GEARS, LOCKED_GEAR
-from inertia_lab.estimation.indirect_delta import (IndirectDeltaConfig, MaskedSpan,
-                                                   indirect_delta, starting_performance)
+from inertia_lab.estimation.indirect_delta import MaskedSpan, starting_performance
+from inertia_lab.estimation.indirect_join import IndirectDeltaJoin
 
 __all__ = ['CURVE_V', 'LOCKED_LABEL', 'SAMPLE_TOPICS', 'TOPICS', 'GearComparison',
            'LiveCheck', 'StartingRunResult', 'StartingRunSession', 'compare_with_measured',
@@ -425,11 +425,7 @@ class StartingRunSession:
         if self.mass_kg is None:
             error = f'no {MASS} in the bag: δ(t) cannot be recomputed'
         elif t.size:
-            config = IndirectDeltaConfig(self.mass_kg, self.min_abs_accel_m_s2,
-                                         self.shift_guard_s)
-            # gear '' (no transmission change yet) passes as None, as the live node's
-            delta, reasons, spans = indirect_delta(
-                t, f_t, r, a, config, shifting.tolist(), [g or None for g in gears])
+            delta, reasons, spans = self._indirect_delta(stamps, f_t, r, a, trans)
         live = LiveCheck.of(self.live, delta[np.isfinite(delta)], self.live_status)
         comparison = compare_with_measured(
             gears, locked, delta, v, self.curves_v,
@@ -443,6 +439,27 @@ class StartingRunSession:
             [(ns * 1e-9, g, sh, lk) for ns, g, sh, lk in trans], comparison,
             dict(self.curves_v), dict(self.delta_per_gear), self.delta_locked,
             dict(self.inertias), live, reference, incomplete, error)
+
+    def _indirect_delta(self, stamps: list[int], f_t: np.ndarray, r: np.ndarray,
+                        a: np.ndarray, trans: list[tuple[int, str, bool, bool]]
+                        ) -> tuple[np.ndarray, list[str], list[MaskedSpan]]:
+        """δ(t) of Eq. 15 at ``stamps`` by the live node's own join, fed the whole start and
+        drained once: (δ with NaN where masked, reason per sample, masked spans)."""
+        join = IndirectDeltaJoin(self.min_abs_accel_m_s2, self.shift_guard_s, max_pending=None)
+        assert self.mass_kg is not None
+        join.set_mass(self.mass_kg)
+        for ns, g, sh, _locked in trans:
+            join.add_transmission(ns, g, sh)
+        for k, ns in enumerate(stamps):
+            for slot, signal in enumerate((f_t, r, a)):
+                join.add_signal(slot, ns, float(signal[k]))
+        points = join.drain(flush=True)
+        if [p.stamp_ns for p in points] != stamps:
+            raise AssertionError('the join must evaluate every complete sample, in order')
+        delta = np.array([math.nan if p.point.delta is None else p.point.delta
+                          for p in points], dtype=float)
+        assert join.estimator is not None
+        return delta, [p.point.reason for p in points], join.estimator.spans()
 
 
 def _offline_performance(t: np.ndarray, t0: float, v: np.ndarray, a: np.ndarray,

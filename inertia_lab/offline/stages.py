@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from inertia_lab.errors import ConfigError
-from inertia_lab.estimation.delta_session import DeltaConfig, delta_from_results
+from inertia_lab.estimation.delta_session import DeltaConfig, DeltaSession
 from inertia_lab.estimation.uncertainty import UncertaintySettings, lab_uncertainty
 from inertia_lab.offline.tables import format_delta
 from inertia_lab.params import (default_params_file, load_node_parameters, node_parameters,
@@ -23,8 +23,8 @@ __all__ = ['DeltaStage', 'UncertaintyStage']
 
 class DeltaStage:
     """δ per gear, δ_IVm and the δ(n_t), δ(v) curves (Eq. 9-14, 37) from the offline
-    gravitational and pendulum results, through the same function the live
-    ``delta_estimator`` applies to the live ones (``delta_from_results``)."""
+    gravitational and pendulum results, fed to the same :class:`DeltaSession` the live
+    ``delta_estimator`` feeds with the live ones."""
 
     name = 'delta'
     topics: tuple[str, ...] = ()
@@ -48,23 +48,26 @@ class DeltaStage:
         """The δ result dict (see ``DeltaResults.to_dict``) plus the inputs used."""
         if self.config is None:
             return {'error': self.error, 'gears': {}, 'locked': {}, 'curves': {}}
-        means = {g: v['mean_kg_m2'] for g, v in grav.get('gears', {}).items()
-                 if v.get('mean_kg_m2')}
-        reduced = pendulum.get('reduced') or {}
-
-        def number(key: str) -> float | None:
-            value = reduced.get(key)
-            return float(value) if value not in (None, '') else None
-
-        results = delta_from_results(means, number('I_pr_kg_m2'), number('I_EP_kg_m2'),
-                                     self.config)
-        return {'inputs': {'I_TR_kg_m2': means, 'I_pr_kg_m2': number('I_pr_kg_m2'),
-                           'I_EP_kg_m2': number('I_EP_kg_m2')}, **results.to_dict()}
+        session = DeltaSession(self.config)
+        session.set_gravitational({**v, 'gear': g} for g, v in grav.get('gears', {}).items())
+        reduced = pendulum.get('reduced')
+        if reduced:
+            session.set_pendulum(reduced)
+        results = session.results()
+        return {'inputs': {'I_TR_kg_m2': session.grav,
+                           'I_pr_kg_m2': _number_or_none(reduced, 'I_pr_kg_m2'),
+                           'I_EP_kg_m2': _number_or_none(reduced, 'I_EP_kg_m2')},
+                **results.to_dict()}
 
     def format_text(self, result: Mapping[str, Any],
                     truth: Mapping[str, float] | None = None) -> str:
         """δ per gear and locked."""
         return format_delta(result, truth)
+
+
+def _number_or_none(values: Mapping[str, Any] | None, key: str) -> float | None:
+    value = (values or {}).get(key)
+    return float(value) if value not in (None, '') else None
 
 
 class UncertaintyStage:
