@@ -30,8 +30,8 @@ one already turning at the first sample, is published ``valid=false``, reason 'e
 restarted mid-run: ...'. Lab time going back (the rcl jump callback, or the sample stamps) aborts
 the run in progress ('time jumped back ...') and restarts the segmentation; a stall is reported.
 
-Key names: :mod:`inertia_lab.estimation.gravitational_session` (``fit_values``, ``run_values``,
-``gear_values``, ``classical_values``, ``diagnostic_values``).
+Key names: :mod:`inertia_lab.ros.gravitational_values`; the messages:
+:mod:`inertia_lab.ros.gravitational_messages`.
 """
 
 from __future__ import annotations
@@ -47,25 +47,20 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
 from inertia_lab.errors import ConfigError
-from inertia_lab.estimation.continuity import (DiagnosticsDue, GravitationalContinuity, Notice,
-                                               Output, Republish, SaveState)
-from inertia_lab.estimation.drop import DropResult, FitUpdate
-from inertia_lab.estimation.gravitational_session import (
-    GravitationalSession,
-    classical_values,
-    diagnostic_values,
-    drop_config_from,
-    fault_status,
-    fit_values,
-    gear_values,
-    joint_fit_config_from,
-    joint_fit_values,
-    run_values,
-)
+from inertia_lab.estimation.continuity import (DiagnosticsDue, GravitationalContinuity, JumpKind,
+                                               Notice, NoticeLevel, Output, Republish,
+                                               SaveState)
+from inertia_lab.estimation.drop import DropResult, FitMethod, FitUpdate
+from inertia_lab.estimation.gravitational_session import (GravitationalSession,
+                                                          drop_config_from,
+                                                          joint_fit_config_from)
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 from inertia_lab.ros.cdr import JointStateCdrError, JointStateFields, decode_joint_state_fields
 from inertia_lab.ros.logging import log_outcome
-from inertia_lab.ros.diagnostics import diagnostic_array, status
+from inertia_lab.ros.gravitational_messages import (classical_array, estimator_status,
+                                                    fit_status, gears_array,
+                                                    joint_fit_gears_array, joint_fit_status,
+                                                    run_status, run_text)
 from inertia_lab.ros.lab_time import LabTimeWatch
 from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
@@ -77,7 +72,6 @@ from inertia_lab.ros.state_file import StateFile
 
 __all__ = ['GravitationalEstimatorNode', 'main']
 
-HARDWARE_ID = 'rs38_drive_sprocket'
 _NS = 1_000_000_000
 
 
@@ -158,7 +152,7 @@ class GravitationalEstimatorNode(Node):
             self._time.dispatch()
         self._emit(self._continuity.on_sample(*fields))
 
-    def _on_time_jump(self, kind: str, delta_ns: int) -> None:
+    def _on_time_jump(self, kind: JumpKind, delta_ns: int) -> None:
         self._emit(self._continuity.clock_jumped(kind, delta_ns, time.monotonic()))
 
     def _resolve_jump(self) -> None:
@@ -176,10 +170,18 @@ class GravitationalEstimatorNode(Node):
             elif isinstance(out, SaveState):
                 self._save(out.state)
             elif isinstance(out, Notice):
-                log = self.get_logger()
-                (log.warning if out.level == 'warning' else log.info)(out.text)
+                self._log(out)
             elif isinstance(out, DiagnosticsDue):
                 self._diagnostics()
+
+    def _log(self, notice: Notice) -> None:
+        # one call site per severity: rclpy refuses a second severity from the same line
+        if notice.level == NoticeLevel.ERROR:
+            self.get_logger().error(notice.text)
+        elif notice.level == NoticeLevel.WARNING:
+            self.get_logger().warning(notice.text)
+        else:
+            self.get_logger().info(notice.text)
 
     def _save(self, state: dict[str, Any]) -> None:
         if not self._state.enabled:
@@ -200,81 +202,28 @@ class GravitationalEstimatorNode(Node):
 
     # -- outputs -----------------------------------------------------------------------------
     def _publish_fit(self, fit: FitUpdate) -> None:
-        s = self.session
-        self._fit_pub.publish(status(
-            'gravitational_fit', HARDWARE_ID, 'ok',
-            f'run {fit.run_index} {fit.phase.value}, n = {fit.n}',
-            fit_values(fit, s.run_gear, s.last_count)))
-        eps = fit.eps_position if self._method == 'position' else fit.eps_velocity
+        self._fit_pub.publish(fit_status(fit, self.session))
+        eps = fit.eps_position if self._method is FitMethod.POSITION else fit.eps_velocity
         if eps is not None:
             self._eps_pub.publish(Float64(data=float(eps)))
 
     def _publish_run(self, r: DropResult, republish: bool = False) -> None:
-        if r.valid:
-            text = (f'run {r.run_index} gear {r.gear}: I_echiv = {r.i_echiv_kg_m2:.1f} kg·m² '
-                    f'(Eq. 22, {r.method} fit)')
-        else:
-            text = f'run {r.run_index} gear {r.gear} invalid: {r.reason}'
-        if republish:
-            text = f'(picked up from the state file) {text}'
+        text = run_text(r, republish)
         log_outcome(self, r.valid, text)
-        self._run_pub.publish(status('gravitational_run', HARDWARE_ID,
-                                     'ok' if r.valid else 'warn', text, run_values(r)))
-        summary = self.session.summary()
-        stamp = self.get_clock().now().to_msg()
-        self._gears_pub.publish(diagnostic_array(stamp, *(
-            status(f'gravitational_gear_{g.gear}', HARDWARE_ID, 'ok',
-                   f'gear {g.gear}: {g.n} runs, mean {g.mean_kg_m2:.1f} kg·m²', gear_values(g))
-            for g in summary.computer_assisted)))
-        self._classical_pub.publish(diagnostic_array(stamp, *(
-            status(f'gravitational_classical_{c.gear}', HARDWARE_ID, 'ok',
-                   f'gear {c.gear}: I = {c.i_echiv_kg_m2:.1f} kg·m² (Eq. 19)',
-                   classical_values(c))
-            for c in summary.classical)))
-        self._publish_joint_fit(r, stamp)
-
-    def _publish_joint_fit(self, r: DropResult, stamp: object) -> None:
-        s = self.session
-        if len(s.joint_fits) != len(s.results):
-            return
-        j = s.joint_fits[-1]
-        if j.valid:
-            lo, hi = j.ci95['I']
-            text = (f'run {r.run_index} gear {r.gear}: I = {j.inertia_kg_m2:.2f} ± '
-                    f'{(hi - lo) / 2:.2f} kg·m² (95 %, joint fit)')
-        else:
-            text = f'run {r.run_index} gear {r.gear}: joint fit not valid ({j.reason}); ' \
-                   'paper Eq. 22 fallback'
-        self._joint_pub.publish(status('gravitational_joint_fit', HARDWARE_ID,
-                                       'ok' if j.valid else 'warn', text,
-                                       joint_fit_values(j, r.gear, r.i_echiv_kg_m2,
-                                                        r.run_index)))
-        paper = {g.gear: g.mean_kg_m2 for g in s.summary().computer_assisted}
-        self._joint_gears_pub.publish(diagnostic_array(stamp, *(
-            status(f'gravitational_joint_fit_gear_{g}', HARDWARE_ID,
-                   'ok' if jg.valid else 'warn',
-                   f'gear {g}: joint fit over runs {list(jg.run_indices)}'
-                   + ('' if jg.valid else f' not valid ({jg.reason})'),
-                   joint_fit_values(jg, g, paper.get(g)))
-            for g, jg in s.gear_joint_fits.items())))
+        s, stamp = self.session, self.get_clock().now().to_msg()
+        self._run_pub.publish(run_status(r, text))
+        self._gears_pub.publish(gears_array(s, stamp))
+        self._classical_pub.publish(classical_array(s, stamp))
+        joint = joint_fit_status(s, r)
+        if joint is not None:
+            self._joint_pub.publish(joint)
+            self._joint_gears_pub.publish(joint_fit_gears_array(s, stamp))
 
     def _diagnostics(self) -> None:
-        s = self.session
-        watch = self._time
-        level = 'ok' if s.gear and s.mass_kg is not None and not watch.stalled else 'warn'
-        text = f'{s.phase}, gear {s.gear or "unknown"}, {len(s.results)} runs'
-        events = watch.text()
-        values = diagnostic_values(s)
-        faults = fault_status(s)                 # sensor faults: WARN, say which
-        if faults:
-            level = 'warn'
-            text = f'{text}; {faults}'
-        values.update(watch.values())
+        values = self._time.values()
         values.update({k: str(v) for k, v in self._continuity.counts.items()})
-        self._diag_pub.publish(diagnostic_array(
-            self.get_clock().now().to_msg(),
-            status('gravitational_estimator', HARDWARE_ID, level,
-                   f'{text}; {events}' if events else text, values)))
+        self._diag_pub.publish(estimator_status(self.session, self.get_clock().now().to_msg(),
+                                                self._time.stalled, self._time.text(), values))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -18,10 +18,10 @@ from inertia_lab.estimation.drop import DropConfig, DropEstimator, DropResult  #
 from inertia_lab.estimation.gravitational_session import (  # noqa: E402
     GravitationalSession,
     drop_config_from,
-    run_values,
 )
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS  # noqa: E402
 from inertia_lab.params.spec import resolve  # noqa: E402
+from inertia_lab.ros.gravitational_values import run_values  # noqa: E402
 
 NS = 1_000_000_000
 

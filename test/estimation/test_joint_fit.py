@@ -9,11 +9,7 @@ import pytest
 from scipy.special import ndtri
 
 from inertia_lab.errors import ConfigError
-from inertia_lab.estimation.gravitational_session import (
-    JOINT_FIT_KEYS,
-    GravitationalSession,
-    joint_fit_values,
-)
+from inertia_lab.estimation.gravitational_session import GravitationalSession
 from inertia_lab.estimation.joint_fit import (
     JointFitConfig,
     RunData,
@@ -21,6 +17,7 @@ from inertia_lab.estimation.joint_fit import (
     fit_runs,
     prepare_run,
 )
+from inertia_lab.ros.gravitational_values import JOINT_FIT_KEYS, joint_fit_values
 from inertia_lab.physics.rig import Drop, DropTrajectory, GearLoad
 
 Q = 2.0 * math.pi / 4096.0

@@ -23,15 +23,12 @@ sys.path.insert(0, str(Path(__file__).parent))
 from synthetic import GEARS, Q, make_drop  # noqa: E402
 
 from inertia_lab.estimation.drop import DropConfig, DropEstimator, DropResult  # noqa: E402
-from inertia_lab.estimation.gravitational_session import (  # noqa: E402
-    GravitationalSession,
-    fault_status,
-    fault_values,
-    run_values,
-)
+from inertia_lab.estimation.gravitational_session import GravitationalSession  # noqa: E402
 from inertia_lab.estimation.parts import load_parts_catalog  # noqa: E402
 from inertia_lab.estimation.pendulum_session import (PendulumEvent,  # noqa: E402
                                                      PendulumSession, SessionConfig)
+from inertia_lab.ros.gravitational_values import (fault_status, fault_values,  # noqa: E402
+                                                  run_values)
 from inertia_lab.estimation.stream_faults import (CountStepTest, FlatTopDetector,  # noqa: E402
                                                   IntervalScatter, RestBiasMonitor,
                                                   peak_bias_step)
