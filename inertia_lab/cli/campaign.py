@@ -346,12 +346,17 @@ def _pendulum(plan: CampaignPlan, speed: float, say: Say, group: ProcessGroup,
         _change_recorded(operator, '/pendulum/item', lambda i=item: _mount(operator, i),
                          lambda i=item: operator.item == i)
         # the estimator must be receiving the IMU and know what is mounted before a swing
+        mounted_ns = operator.cursor_ns
         operator.wait_for(f'pendulum_estimator to see {item}', lambda i=item: (
             operator.diagnostic('pendulum_estimator', 'item') == i))
         operator.wait_lab('pendulum_estimator to receive the IMU', lambda: (
             operator.received_stream('pendulum_estimator', '/pendulum/imu/data')),
             lab_timeout_s=30.0)
-        operator.sleep_lab(plan['pendulum_rest_s'])
+        # the rest counts from the mount: the first report of the IMU stream may come a
+        # quantum later or not (a race of messages), the swing's instant must not
+        rest_ns = round(plan['pendulum_rest_s'] * 1e9)
+        if mounted_ns is None or not operator.sleep_lab_until(mounted_ns + rest_ns):
+            operator.sleep_lab(plan['pendulum_rest_s'])
         series_before = len(operator.pendulum_series)
         swings = 0
         # Swing until the estimator completes the series: an invalid sample (noise, a gap)

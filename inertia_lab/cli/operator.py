@@ -412,6 +412,15 @@ class LabOperator(Node):
         self._advance(target, what)
         return seen
 
+    def sleep_lab_until(self, t_ns: int) -> bool:
+        """Hold lab time at ``t_ns`` once the lab is there (from the cursor: an instant that
+        does not depend on how long a wait before it took). False, doing nothing, without a
+        cursor or with the cursor already at or past ``t_ns``."""
+        if self.cursor_ns is None or self.cursor_ns >= t_ns:
+            return False
+        self._advance(t_ns, f'lab time {t_ns * 1e-9:.3f} s')
+        return True
+
     def sleep_lab(self, seconds: float) -> None:
         """Wait ``seconds`` of lab time (from the cursor, when the operator holds it)."""
         if self.cursor_ns is not None:

@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import rclpy
 from rclpy.clock import Clock, ClockType
 
 from inertia_lab.ros.stamps import clock_reader
+
+sys.path.insert(0, str(Path(__file__).parent))
+from clock_messages import clock_msg  # noqa: E402
 
 
 def test_system_clock_reads_as_now() -> None:
@@ -28,15 +34,8 @@ def test_a_ros_clock_on_lab_time_reads_the_lab_time() -> None:
         now_ns = clock_reader(clock)
         assert now_ns() == 0                       # no /clock yet
         node._time_source.clock_callback(  # noqa: SLF001 - as a /clock message does
-            _clock_msg(1234567890123))
+            clock_msg(1234567890123))
         assert now_ns() == clock.now().nanoseconds == 1234567890123
         node.destroy_node()
     finally:
         rclpy.try_shutdown()
-
-
-def _clock_msg(ns: int):  # type: ignore[no-untyped-def]
-    from rosgraph_msgs.msg import Clock as ClockMsg
-    msg = ClockMsg()
-    msg.clock.sec, msg.clock.nanosec = divmod(ns, 1_000_000_000)
-    return msg
