@@ -48,13 +48,16 @@ class DeltaStage:
         """The δ result dict (see ``DeltaResults.to_dict``) plus the inputs used."""
         if self.config is None:
             return {'error': self.error, 'gears': {}, 'locked': {}, 'curves': {}}
+        gears = grav.get('gears', {})
         session = DeltaSession(self.config)
-        session.set_gravitational({**v, 'gear': g} for g, v in grav.get('gears', {}).items())
+        session.set_gravitational({**v, 'gear': g} for g, v in gears.items())
         reduced = pendulum.get('reduced')
         if reduced:
             session.set_pendulum(reduced)
         results = session.results()
-        return {'inputs': {'I_TR_kg_m2': session.grav,
+        # the inputs as given: every gear with a mean (N too, which has no δ)
+        means = {g: v['mean_kg_m2'] for g, v in gears.items() if v.get('mean_kg_m2')}
+        return {'inputs': {'I_TR_kg_m2': means,
                            'I_pr_kg_m2': _number_or_none(reduced, 'I_pr_kg_m2'),
                            'I_EP_kg_m2': _number_or_none(reduced, 'I_EP_kg_m2')},
                 **results.to_dict()}

@@ -42,7 +42,7 @@ def test_offline_delta_equals_the_live_session_fed_with_the_messages() -> None:
     for key in ('gears', 'locked', 'curves'):
         assert offline[key] == expected[key]
     assert offline['gears']['I']['delta'] not in ('', None)
-    assert offline['inputs']['I_TR_kg_m2'] == {g: m for g, m in GEARS.items() if g != 'N'}
+    assert offline['inputs']['I_TR_kg_m2'] == GEARS          # as given, N too
 
 
 def test_a_gear_without_a_mean_gets_the_live_reason_offline_too() -> None:
