@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import heapq
 import operator
+import re
 import struct
 from collections import Counter
 from collections.abc import Iterable, Iterator
@@ -167,7 +168,6 @@ def bag_files(path: str | Path) -> list[Path]:
 
 def natural_key(path: Path) -> tuple[Any, ...]:
     """Sort key of file names with numbers in numeric order (``bag_2`` before ``bag_10``)."""
-    import re
     return tuple(int(part) if part.isdigit() else part
                  for part in re.split(r'(\d+)', path.name))
 

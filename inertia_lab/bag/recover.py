@@ -21,8 +21,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import zstandard
+from rosbags.typesys import get_types_from_msg
+
 from inertia_lab.bag.mcap_file import (MAGIC, OP_CHANNEL, OP_CHUNK, OP_DATA_END, OP_MESSAGE,
                                        OP_SCHEMA, RECORD_HEADER)
+from inertia_lab.bag.reader import natural_key, offered_qos
+from inertia_lab.bag.writer import BagWriter
 from inertia_lab.errors import BagError
 
 __all__ = ['FileSalvage', 'recover_bag', 'salvage', 'salvage_file']
@@ -55,7 +60,6 @@ class _Records:
     """Schemas and channels seen so far, and the messages they make readable."""
 
     def __init__(self, out: FileSalvage) -> None:
-        from inertia_lab.bag.reader import offered_qos
         self._offered_qos = offered_qos
         self.schemas: dict[int, tuple[str, str]] = {}
         self.channels: dict[int, tuple[str, int, Any]] = {}
@@ -125,7 +129,6 @@ def _inner_records(records: memoryview, sink: _Records) -> int:
 
 def _partial_chunk(body: memoryview, sink: _Records) -> int:
     """The complete messages of an incomplete Chunk record; return how many were kept."""
-    import zstandard
     if len(body) < _CHUNK_HEAD.size + 4:
         return 0
     compression, o = _text(body, _CHUNK_HEAD.size)
@@ -150,7 +153,6 @@ def salvage_file(file: Path) -> FileSalvage:
     """Read ``file`` record by record up to the first incomplete one: every message of every
     complete chunk (whose CRC matches), then the complete messages of an incomplete last
     chunk, with what could not be read."""
-    import zstandard
     out = FileSalvage()
     sink = _Records(out)
     data = memoryview(file.read_bytes())
@@ -218,7 +220,6 @@ def salvage(file: Path) -> tuple[list[Salvaged], str]:
 def _known_type(writer: Any, msgtype: str, text: str) -> bool:
     if writer.knows_type(msgtype):
         return True
-    from rosbags.typesys import get_types_from_msg
     try:
         writer._typestore.register(get_types_from_msg(text, msgtype))  # noqa: SLF001
     except Exception:  # noqa: BLE001 - an unparsable schema: the topic cannot be kept
@@ -228,7 +229,6 @@ def _known_type(writer: Any, msgtype: str, text: str) -> bool:
 
 def recover_bag(path: str | Path) -> str:
     """Recover the bag at ``path`` (directory or one ``.mcap``); return a report line."""
-    from inertia_lab.bag.writer import BagWriter
     path = Path(path)
     if not path.exists():
         raise BagError(f'bag {path} does not exist')
@@ -236,7 +236,6 @@ def recover_bag(path: str | Path) -> str:
         bag_dir, files = path.parent, [path]
     else:
         bag_dir = path
-        from inertia_lab.bag.reader import natural_key
         files = sorted(path.glob('*.mcap'), key=natural_key)
         if not files:
             raise BagError(f'{path} is not a bag (no .mcap file to recover)')

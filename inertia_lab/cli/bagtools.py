@@ -14,12 +14,22 @@ import datetime
 from pathlib import Path
 from typing import Any
 
+from ruamel.yaml import YAML
+from ruamel.yaml.error import YAMLError
+
+from inertia_lab.bag.loss import format_loss, parse_loss
+from inertia_lab.bag.record_cli import add_arguments as add_record_arguments
+from inertia_lab.bag.reader import check_files_complete, read_info
+from inertia_lab.bag.recover import recover_bag
+from inertia_lab.cli.topictools import one_line_errors
+from inertia_lab.nodes import player
+from inertia_lab.ros.introspect import describe_qos
+
 __all__ = ['add_arguments', 'format_info', 'main_bag']
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The ``bag`` subcommands."""
-    from inertia_lab.cli.topictools import one_line_errors
     one_line_errors(parser)
     sub = parser.add_subparsers(dest='bag_command', required=True, metavar='BAG_COMMAND')
     info = sub.add_parser('info', help='describe a bag (directory or one .mcap file)')
@@ -27,13 +37,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     info.set_defaults(func=main_info)
 
     play = sub.add_parser('play', help='publish the messages of a bag')
-    from inertia_lab.nodes import player
     player.add_arguments(play)
     play.set_defaults(func=player.main_play)
 
     rec = sub.add_parser('record', help='record topics into a new bag (the recorder node)')
-    from inertia_lab.nodes.recorder import add_arguments
-    add_arguments(rec)
+    add_record_arguments(rec)
     rec.set_defaults(func=main_record, parser=rec)
 
     rcv = sub.add_parser('recover', help='make a bag whose recorder was killed readable')
@@ -69,8 +77,6 @@ def load_custom_data(path: Path) -> dict[str, Any]:
     meta = path / 'metadata.yaml'
     if not path.is_dir() or not meta.is_file():
         return {}
-    from ruamel.yaml import YAML
-    from ruamel.yaml.error import YAMLError
     try:
         doc = YAML(typ='safe').load(meta.read_text('utf8'))
         data = doc['rosbag2_bagfile_information'].get('custom_data') or {}
@@ -82,9 +88,6 @@ def load_custom_data(path: Path) -> dict[str, Any]:
 
 def format_info(path: Path) -> str:
     """The text ``bag info`` prints."""
-    from inertia_lab.bag.loss import format_loss, parse_loss
-    from inertia_lab.bag.reader import check_files_complete, read_info
-    from inertia_lab.ros.introspect import describe_qos
     info = read_info(path)
     check_files_complete(info.files)
     size = sum(f.stat().st_size for f in info.files)
@@ -129,6 +132,7 @@ def main_info(args: argparse.Namespace) -> int:
 # -- record -------------------------------------------------------------------------------------
 def main_record(args: argparse.Namespace) -> int:
     """``bag record``: run the recorder node in this process."""
+    # rclpy here, not at the top: nodes.recorder loads rclpy, cli.bagtools is imported without it
     from inertia_lab.nodes import recorder
     recorder.check_arguments(args.parser, args)
     return int(recorder.record(args, ['recorder']))
@@ -137,6 +141,5 @@ def main_record(args: argparse.Namespace) -> int:
 # -- recover ------------------------------------------------------------------------------------
 def main_recover(args: argparse.Namespace) -> int:
     """``bag recover BAG``."""
-    from inertia_lab.bag.recover import recover_bag
     print(recover_bag(args.bag))
     return 0

@@ -26,14 +26,16 @@ from inertia_lab.errors import ConfigError, InertiaLabError, LabTimeoutError, Op
 from inertia_lab.offline.params import BAG_PARAMS_NAME
 from inertia_lab.cli.result import CampaignResult
 from inertia_lab.cli.signals import deferred, interruptible
+from inertia_lab.cli.launch import ProcessGroup
 from inertia_lab.params import default_params_file, load_node_parameters, resolve
 from inertia_lab.params.yamlfile import dump_parameters, safe_load
 from inertia_lab.params.nodes import CAMPAIGN_SPECS
+from inertia_lab.params.vehicle import VEHICLE_SPECS, vehicle_model_from
+from inertia_lab.report.pipeline import analyze_and_report
 from inertia_lab.ros.env import ros_environment
 from inertia_lab.topics import PROGRESS_REPORTERS, SIMULATORS, TOPICS
 
 if TYPE_CHECKING:
-    from inertia_lab.cli.launch import ProcessGroup
     from inertia_lab.cli.operator import LabOperator, Thunk
 
 __all__ = ['CampaignResult', 'add_arguments', 'run_campaign']
@@ -180,7 +182,7 @@ def run_campaign(args: argparse.Namespace) -> CampaignResult:
 
 def _run(plan: CampaignPlan, params_file: Path, bag: Path, speed: float, sim_time: bool,
          env: Mapping[str, str], say: Say) -> CampaignResult:
-    from inertia_lab.cli.launch import ProcessGroup
+    # rclpy here, not at the top: cli.campaign is imported without ROS
     from inertia_lab.cli.operator import operator_session
     os.environ.update(env)
 
@@ -450,7 +452,6 @@ def measured_rotating_masses(gravitational_gears: Mapping[str, Mapping[str, str]
 def _vehicle_params(params_file: Path) -> dict[str, Any]:
     """The resolved ``vehicle_dynamics`` parameters of ``params_file`` (the vehicle: its
     ``delta_estimator`` section), the model built once to check them (ConfigError if bad)."""
-    from inertia_lab.params.vehicle import VEHICLE_SPECS, vehicle_model_from
     given = load_node_parameters(params_file, 'vehicle_dynamics')
     given['vehicle_params_file'] = str(params_file)
     p = dict(resolve(VEHICLE_SPECS, given, node='vehicle_dynamics', ignore=('use_sim_time',)))
@@ -835,8 +836,8 @@ def _wait_ready(operator: LabOperator, group: ProcessGroup, sim_time: bool) -> N
 
 def main_campaign(args: argparse.Namespace) -> int:
     """CLI body: run and print the summary (on failure, what was published and recorded)."""
+    # here, not at the top: cli.summary loads diagnostic_msgs, cli.campaign starts without it
     from inertia_lab.cli.summary import print_campaign_summary, print_loss_table
-    from inertia_lab.report.pipeline import analyze_and_report
     try:
         result = run_campaign(args)
     except InertiaLabError as err:

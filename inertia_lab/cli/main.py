@@ -5,6 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 
+from inertia_lab.cli import analyze, bagtools, campaign, report, topictools
+from inertia_lab.cli.signals import exit_code
+from inertia_lab.errors import InertiaLabError
+from inertia_lab.params.argtypes import LabArgumentParser
 from inertia_lab.ros.env import apply_ros_defaults
 
 __all__ = ['build_parser', 'main']
@@ -12,8 +16,6 @@ __all__ = ['build_parser', 'main']
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
-    from inertia_lab.cli import analyze, campaign, report
-    from inertia_lab.params.argtypes import LabArgumentParser
     parser = LabArgumentParser(
         prog='inertia-lab', description='Emulated tracked-vehicle inertia test lab (ROS 2).')
     sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
@@ -26,7 +28,6 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser('report', help='write a markdown report with figures of a bag')
     report.add_arguments(rep)
     rep.set_defaults(func=report.main_report)
-    from inertia_lab.cli import bagtools, topictools
     bag = sub.add_parser('bag', help='bag tools: info, play, record, recover (as ros2 bag)')
     bagtools.add_arguments(bag)
     top = sub.add_parser('topic', help='topic tools: list, echo, hz, bw, info (as ros2 topic)')
@@ -37,7 +38,6 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point: parse, run, and turn lab errors into one ``ERROR:`` line and exit 1."""
     apply_ros_defaults()
-    from inertia_lab.errors import InertiaLabError
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -46,7 +46,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f'ERROR: {err}', file=sys.stderr)
         return 1
     except KeyboardInterrupt as err:      # SIGINT, or SIGTERM in a campaign (cli.signals)
-        from inertia_lab.cli.signals import exit_code
         print('interrupted; the bag was closed', file=sys.stderr)
         return exit_code(err)
 

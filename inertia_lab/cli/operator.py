@@ -34,8 +34,11 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # type: ignor
 from rcl_interfaces.msg import Parameter as ParameterMsg  # type: ignore[import-untyped]
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters  # type: ignore[import-untyped]
+import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Bool, Float64, String  # type: ignore[import-untyped]
 from std_srvs.srv import Trigger  # type: ignore[import-untyped]
 
@@ -45,6 +48,7 @@ from inertia_lab.ros.progress import (PROGRESS, PROGRESS_TOPIC, forget_gone, rep
                                       report_to_msg)
 from inertia_lab.ros.qos import LATCHED, STATUS
 from inertia_lab.ros.runner import make_executor, spin_in_thread
+from inertia_lab.topics import SIMULATORS
 
 if TYPE_CHECKING:
     from rclpy.client import Client
@@ -177,7 +181,6 @@ class LabOperator(Node):
         # Created last: the executor handles ready subscriptions in creation order, so a state
         # a node published before its progress report is taken before that report.
         self.create_subscription(DiagnosticStatus, PROGRESS_TOPIC, self._on_progress, PROGRESS)
-        from rclpy.clock import Clock, ClockType
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.5, self._publish_hold, clock=steady)
         self.create_timer(0.5, self._forget_gone, clock=steady)
@@ -613,7 +616,6 @@ class LabOperator(Node):
         volatile sample written meanwhile never reaches it. Subscriptions of other nodes (e.g.
         a killed process the graph still lists) are not waited for; after ``timeout_s`` (an
         incompatible subscriber never matches) this returns anyway."""
-        from inertia_lab.topics import SIMULATORS
         own = {n.split('#')[0] for n in nodes}
         deadline = time.monotonic() + timeout_s
         for node in sorted(own & set(SIMULATORS)):
@@ -651,8 +653,6 @@ class LabOperator(Node):
 def operator_session(use_sim_time: bool, wall_timeout_s: float = 60.0) -> Iterator[LabOperator]:
     """rclpy initialised, a :class:`LabOperator` spinning in a background thread; all torn
     down on exit. The caller's thread blocks in ``wait_for``; callbacks run in the thread."""
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
 
     # No rclpy signal handlers: they would shut the context down on SIGINT/SIGTERM, and the
     # caller's clean-up (hold lab time, wait for the recorder, stop the nodes) needs it.

@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from inertia_lab.report.pipeline import build_report
+
 __all__ = ['add_arguments', 'main_report']
 
 
@@ -24,7 +26,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main_report(args: argparse.Namespace) -> int:
     """``inertia-lab report``: write the report, print the path of report.md; 0 on success."""
-    from inertia_lab.report.pipeline import build_report
     path = build_report(args.bag, args.output, args.params_file)
     figures = sorted(p.name for p in path.parent.glob('*.png'))
     print(f'report {path} ({len(figures)} figure(s): {", ".join(figures) or "none"})')

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any, Protocol, TextIO, cast
 
 from inertia_lab.bag.reader import read_info, read_messages
 from inertia_lab.cli.result import CampaignResult
+from inertia_lab.estimation.parts import load_parts_catalog
 from inertia_lab.estimation.starting_run import StartingRunResult
 from inertia_lab.offline.analyzers import decode_joint_state
 from inertia_lab.offline.starting import rotating_masses
@@ -147,7 +148,6 @@ def true_delta(analyzers: Sequence[Stage], truth: dict[str, dict[str, float]]
     """δ per gear (and 'IVm') computed from the simulated TRUE inertias — the rig's per gear,
     the catalog's parts reduced by Eq. 26/27 — by the same function the estimates go through;
     the reference the measured δ is compared with. {} when it cannot be computed."""
-    from inertia_lab.estimation.parts import load_parts_catalog
     stage = next((a for a in analyzers if getattr(a, 'name', '') == 'delta'), None)
     if stage is None or getattr(stage, 'config', None) is None:
         return {}

@@ -25,6 +25,8 @@ from typing import TYPE_CHECKING, Any, NoReturn
 
 from inertia_lab.params.argtypes import positive_float, positive_int
 from inertia_lab.errors import InertiaLabError
+from inertia_lab.ros.introspect import (adapted_subscription_qos, describe_qos, get_field,
+                                        import_msg_type, incompatibility, to_csv, to_yaml)
 
 if TYPE_CHECKING:
     from rclpy.executors import Executor
@@ -132,6 +134,7 @@ class _Session:
 
 @contextmanager
 def _session() -> Iterator[_Session]:
+    # rclpy here, not at the top: cli.topictools is imported without ROS
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
@@ -176,9 +179,8 @@ def _wait_for_type(session: _Session, topic: str, duration: float | None) -> str
 
 
 def _subscription_qos(session: _Session, topic: str, args: argparse.Namespace) -> QoSProfile:
+    # rclpy here, not at the top: cli.topictools is imported without ROS
     from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
-
-    from inertia_lab.ros.introspect import adapted_subscription_qos
     offered = [i.qos_profile for i in session.node.get_publishers_info_by_topic(topic)]
     qos = adapted_subscription_qos(offered, getattr(args, 'qos_depth', 10) or 10)
     if getattr(args, 'qos_reliability', None) is not None:
@@ -207,7 +209,6 @@ def main_list(args: argparse.Namespace) -> int:
 # -- echo ---------------------------------------------------------------------------------------
 def main_echo(args: argparse.Namespace) -> int:
     """``topic echo TOPIC``."""
-    from inertia_lab.ros.introspect import get_field, import_msg_type, to_csv, to_yaml
     topic = _absolute(args.topic)
     limit = 1 if args.once else args.count
     if args.field is not None:
@@ -266,7 +267,6 @@ def _monitor(args: argparse.Namespace, on_raw: Callable[[Any], None], report: Ca
              header: bool = False) -> int:
     """Subscribe to ``args.topic`` (raw unless ``header``) and report once a second. ``on_raw``
     takes each message: its bytes, or with ``header`` the message of the topic's type."""
-    from inertia_lab.ros.introspect import import_msg_type
     topic = _absolute(args.topic)
     started = time.monotonic()
     with _session() as session:
@@ -364,7 +364,6 @@ def main_bw(args: argparse.Namespace) -> int:
 # -- info ---------------------------------------------------------------------------------------
 def main_info(args: argparse.Namespace) -> int:
     """``topic info TOPIC [-v]``."""
-    from inertia_lab.ros.introspect import describe_qos, incompatibility
     topic = _absolute(args.topic)
     with _session() as session:
         session.spin_for(args.spin_time)

@@ -35,6 +35,7 @@ import numpy as np
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.gravitational import eq22, eq22_sensitivities
+from inertia_lab.estimation.delta_session import delta_from_results
 from inertia_lab.estimation.parts import PartKind
 
 __all__ = ['Budget', 'Input', 'Term', 'UncertaintySettings', 'budget_delta', 'budget_eq22',
@@ -291,7 +292,6 @@ def budget_delta(quantity: str, gear: str, i_tr: Budget, i_pr: Budget, i_ep: Bud
                  config: Any, s: UncertaintySettings, *,
                  rng: np.random.Generator | None = None, draws: int = 0) -> Budget:
     """delta of ``gear`` through delta_from_results with I_TR, I_pr, I_EP, M_a, m_s, r_rm."""
-    from inertia_lab.estimation.delta_session import delta_from_results
     v = config.vehicle
     cfg0 = dataclasses.replace(config, curve_samples=2)
 

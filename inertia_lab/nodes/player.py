@@ -26,6 +26,8 @@ from typing import Any
 
 from inertia_lab.params.argtypes import non_negative_float, positive_float
 from inertia_lab.errors import BagError, InertiaLabError
+from inertia_lab.bag.reader import check_files_complete, read_info, read_messages
+from inertia_lab.ros.introspect import import_msg_type, qos_from_bag
 
 __all__ = ['NODE_NAME', 'PlayClock', 'add_arguments', 'main_play', 'parse_remaps']
 
@@ -162,12 +164,13 @@ class _Topic:
 
 def _offered_profile(offered: tuple[Any, ...]) -> Any:
     """One rclpy profile for a topic's offered QoS (several publishers: the weakest)."""
-    from inertia_lab.ros.introspect import qos_from_bag
     if not offered:
+        # rclpy here, not at the top: nodes.player is imported without ROS
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
         return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=STREAM_DEPTH,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
+    # rclpy here, not at the top: nodes.player is imported without ROS
     from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
     profiles = [qos_from_bag(q) for q in offered]
     best = profiles[0]
@@ -185,6 +188,7 @@ def _offered_profile(offered: tuple[Any, ...]) -> Any:
 def select_topics(info: Any, args: argparse.Namespace, remaps: dict[str, str]
                   ) -> dict[str, _Topic]:
     """The topics of the bag to play, with their output names and QoS."""
+    # rclpy here, not at the top: nodes.player is imported without ROS
     from rclpy.qos import DurabilityPolicy
     include = _compile('--regex', args.regex)
     exclude = _compile('--exclude-regex', args.exclude_regex)
@@ -210,7 +214,6 @@ def _messages(info: Any, topics: dict[str, _Topic], start_ns: int, end_ns: int |
               ) -> Iterator[tuple[bool, Any]]:
     """``(is_latched_resend, message)``: the latched messages from before ``start_ns``
     first, then every message from ``start_ns`` to ``end_ns``."""
-    from inertia_lab.bag.reader import read_messages
     latched: dict[str, Any] = {}
     resent = False
     for msg in read_messages(info.path, topics=set(topics)):
@@ -234,7 +237,6 @@ def _messages(info: Any, topics: dict[str, _Topic], start_ns: int, end_ns: int |
 def _first_time(info: Any, topics: dict[str, _Topic]) -> int:
     """The bag's start: the earliest of metadata's start and the first message's log time
     (some writers store a start later than their first message)."""
-    from inertia_lab.bag.reader import read_messages
     stream = read_messages(info.path, topics=set(topics), check_counts=False)
     try:
         first = next(iter(stream), None)
@@ -247,17 +249,15 @@ def _first_time(info: Any, topics: dict[str, _Topic]) -> int:
 
 def main_play(args: argparse.Namespace) -> int:
     """``bag play BAG``."""
-    from inertia_lab.bag.reader import read_info
-    from inertia_lab.bag.reader import check_files_complete
     remaps = parse_remaps(args.remap)
     info = read_info(args.bag)
     check_files_complete(info.files)
     topics = select_topics(info, args, remaps)
     if not topics:
         raise BagError(f'bag {args.bag}: no topic selected to play')
-    from inertia_lab.ros.introspect import import_msg_type
     classes = {name: import_msg_type(t.msgtype) for name, t in topics.items()}
 
+    # rclpy here, not at the top: nodes.player is imported without ROS
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
@@ -304,8 +304,10 @@ def main_play(args: argparse.Namespace) -> int:
         node.create_service(Trigger, '~/resume', on_resume)
         node.create_service(Trigger, '~/play_next', on_next)
         if args.clock is not None:
+            # rclpy here, not at the top: nodes.player is imported without ROS
             from rosgraph_msgs.msg import Clock
 
+            # ros.qos loads rclpy: here, not at the top (as above)
             from inertia_lab.ros.qos import CLOCK
             clock_pub = node.create_publisher(Clock, '/clock', CLOCK)
 
@@ -373,6 +375,7 @@ def _wait_for_subscribers(topics: dict[str, _Topic], timeout: float, clock: Play
 
 def _wait_acked(topics: dict[str, _Topic]) -> None:
     """Let reliable subscribers get the last messages before the publishers go."""
+    # rclpy here, not at the top: nodes.player is imported without ROS
     from rclpy.duration import Duration
     from rclpy.qos import ReliabilityPolicy
     deadline = time.monotonic() + 5.0

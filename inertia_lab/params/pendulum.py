@@ -150,6 +150,7 @@ def resolve_catalog_path(value: str) -> Path:
     if DEFAULT_CATALOG.is_file():
         return DEFAULT_CATALOG
     try:
+        # ament_index here, not at the top: the params room is imported without ROS
         from ament_index_python.packages import get_package_share_directory
         share = Path(get_package_share_directory('inertia_lab')) / 'config' / 'parts_catalog.yaml'
     except Exception:  # PackageNotFoundError, or ament_index_python missing offline

@@ -145,6 +145,7 @@ def default_params_file() -> Path:
     if LOCAL_PARAMS.is_file():
         return LOCAL_PARAMS
     try:
+        # ament_index here, not at the top: the params room is imported without ROS
         from ament_index_python.packages import get_package_share_directory
         share = Path(get_package_share_directory('inertia_lab')) / 'config' / 'lab.yaml'
         if share.is_file():

@@ -14,9 +14,10 @@ DPI = 110
 def pyplot() -> Any:
     """``matplotlib.pyplot`` on the Agg backend (no display needed); imported on first use,
     so that the rest of the report loads without matplotlib."""
+    # here, not at the top: the report loads without matplotlib
     import matplotlib
     matplotlib.use('Agg', force=True)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # here too: after use('Agg')
     return plt
 
 

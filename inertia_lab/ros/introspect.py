@@ -175,6 +175,7 @@ def qos_from_bag(qos: Any, depth: int | None = None) -> Any:
     Reliability and durability are kept (system default / unknown → reliable, volatile);
     history keep-last with ``depth`` if given, else the recorded depth (at least 1).
     """
+    # rclpy here, not at the top: the bag tools import ros.introspect without ROS
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     rel = int(getattr(qos.reliability, 'value', qos.reliability))
     dur = int(getattr(qos.durability, 'value', qos.durability))
@@ -223,6 +224,7 @@ def incompatibility(offered: Any, requested: Any) -> list[str]:
 def adapted_subscription_qos(offered: Sequence[Any], depth: int = 10) -> Any:
     """Reliable / transient-local only if every publisher offers it (as ``ros2 topic echo``
     adapts to the publishers): always compatible, and latched samples arrive at once."""
+    # rclpy here, not at the top: the bag tools import ros.introspect without ROS
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     reliable = bool(offered) and all(
         p.reliability == ReliabilityPolicy.RELIABLE for p in offered)

@@ -26,6 +26,7 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
+from rosgraph_msgs.msg import Clock as ClockMsg
 
 from inertia_lab.lockstep import Lockstep, Report, Role, parse_report, report_values
 from inertia_lab.ros.qos import CLOCK, STATUS
@@ -69,7 +70,6 @@ def flush_on_clock(node: Any, flush: Callable[[int], None]) -> None:
     message's lab time: rclpy's own /clock subscription may not have set the node's clock yet
     (the flush takes the later of the two)."""
     if node.get_parameter('use_sim_time').value:
-        from rosgraph_msgs.msg import Clock as ClockMsg
         node.create_subscription(
             ClockMsg, '/clock',
             lambda msg: flush(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec), CLOCK)

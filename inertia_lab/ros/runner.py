@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
@@ -9,6 +10,8 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
+from inertia_lab.errors import ConfigError
+from inertia_lab.params.yamlfile import load_node_parameters
 from inertia_lab.ros.env import apply_ros_defaults
 
 __all__ = ['make_executor', 'run_node', 'spin', 'spin_in_thread']
@@ -22,10 +25,9 @@ def run_node(factory: Callable[[], object], args: list[str] | None = None,
     parameter's name and allowed range on stderr and exit code 2.
     """
     apply_ros_defaults()
+    # rclpy here, not at the top: it loads after apply_ros_defaults()
     import rclpy
     from rclpy.executors import ExternalShutdownException
-
-    from inertia_lab.errors import ConfigError
 
     try:
         check_params_files(sys.argv if args is None else args)
@@ -71,8 +73,6 @@ def run_node(factory: Callable[[], object], args: list[str] | None = None,
 def check_params_files(argv: list[str]) -> None:
     """Read every ``--params-file`` argument with the lab's safe YAML loader first, so that a
     malformed file gives one clear line naming it rather than rcl's parser error."""
-    from inertia_lab.errors import ConfigError
-    from inertia_lab.params.yamlfile import load_node_parameters
     for i, arg in enumerate(argv):
         if arg == '--params-file':
             if i + 1 >= len(argv):
@@ -89,6 +89,7 @@ def spin(executor) -> None:  # type: ignore[no-untyped-def]
     handles its events in C++ (``spin_once`` crossed into Python for each one): on the default
     campaign the two estimators took about a quarter less CPU.
     """
+    # rclpy here, not at the top: ros.runner loads before apply_ros_defaults() runs
     import rclpy
     while rclpy.ok():
         try:
@@ -113,6 +114,7 @@ def spin_turn(executor: Any, timeout_s: float) -> None:
     """
     # rclpy.experimental.EventsExecutor is a factory function; the class is pybind11's
     if type(executor).__name__ == 'EventsExecutor':
+        # rclpy here, not at the top: ros.runner loads before apply_ros_defaults() runs
         from rclpy.task import Future
         executor.spin_until_future_complete(Future(), timeout_sec=timeout_s)
     else:
@@ -146,13 +148,14 @@ def spin_in_thread(executor: Any, period_s: float = 0.05) -> Iterator[None]:
 def make_executor() -> Any:
     """The EventsExecutor (≈3x the throughput of the default one) unless
     ``INERTIA_LAB_EXECUTOR=single`` asks for the SingleThreadedExecutor."""
-    import os
     if os.environ.get('INERTIA_LAB_EXECUTOR') == 'single':
+        # rclpy here, not at the top: ros.runner loads before apply_ros_defaults() runs
         from rclpy.executors import SingleThreadedExecutor
         return SingleThreadedExecutor()
     try:
+        # rclpy here, not at the top: ros.runner loads before apply_ros_defaults() runs
         from rclpy.experimental import EventsExecutor
         return EventsExecutor()
     except ImportError:  # pragma: no cover - older rclpy
-        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.executors import SingleThreadedExecutor  # rclpy here: as above
         return SingleThreadedExecutor()

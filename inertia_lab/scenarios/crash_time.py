@@ -30,6 +30,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -37,7 +38,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from inertia_lab.params.yamlfile import default_params_file
+import numpy as np
+
+from inertia_lab.bag.loss import parse_loss
+from inertia_lab.bag.reader import decode, read_info, read_messages
+from inertia_lab.bag.writer import BagWriter, make_qos
+from inertia_lab.cli.launch import ProcessGroup
+from inertia_lab.instruments.rs38 import RS38Encoder
+from inertia_lab.params import resolve
+from inertia_lab.params.nodes import RIG_SPECS, drop_from, encoder_from, gear_loads_from
+from inertia_lab.params.yamlfile import default_params_file, safe_load
+from inertia_lab.physics.rig import DropTrajectory
+from inertia_lab.ros.env import apply_ros_defaults
+from inertia_lab.ros.runner import spin_in_thread
+from inertia_lab.topics import SIMULATORS
 
 __all__ = ['Outcome', 'campaign_signal', 'clock_stall_and_jump_back',
            'estimator_restart_mid_run', 'looped_replay', 'simulator_restart_mid_run']
@@ -67,9 +81,11 @@ class Outcome:
 
 
 def _watcher_class() -> type:
+    # rclpy here, not at the top: scenarios.crash_time is imported without ROS
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     from sensor_msgs.msg import JointState
 
+    # cli.operator and ros.qos load rclpy: here, not at the top (as above)
     from inertia_lab.cli.operator import LabOperator
     from inertia_lab.ros.qos import LATCHED_EVERY_CHANGE, SENSOR_STREAM, STATUS
 
@@ -130,7 +146,6 @@ class Lab:
     watching operator node in this process."""
 
     def __init__(self, workdir: Path, speed: float, record: bool) -> None:
-        from inertia_lab.cli.launch import ProcessGroup
         self.dir = Path(workdir)
         self.dir.mkdir(parents=True, exist_ok=True)
         self.speed = float(speed)
@@ -222,8 +237,10 @@ class Lab:
 
     def engage(self, gear: str) -> None:
         """Publish ``gear`` engaged (latched, as gear_select does) and no shift."""
+        # rclpy here, not at the top: scenarios.crash_time is imported without ROS
         from std_msgs.msg import Bool, String
 
+        # ros.qos loads rclpy: here, not at the top (as above)
         from inertia_lab.ros.qos import LATCHED
         op = self.op
         if not hasattr(self, '_gear_pub'):
@@ -294,7 +311,6 @@ class Lab:
                 time.sleep(0.25)
             # and until it holds what each simulator says it published (a sample lost on the
             # wire is resent only at the writer's next heartbeat, while the counts stand still)
-            from inertia_lab.topics import SIMULATORS
             for name, process in self.group.processes.items():
                 if name.split('#')[0] in SIMULATORS and process.alive():
                     op.wait_recorded(name.split('#')[0])
@@ -302,7 +318,6 @@ class Lab:
         if self.bag is None:
             return {}
         self.group.stop('recorder', timeout_s=30.0)
-        from inertia_lab.bag.reader import read_info
         return dict(read_info(self.bag).counts)
 
     def stop_parallel(self, names: list[str], timeout_s: float = 15.0) -> None:
@@ -321,6 +336,7 @@ class Lab:
 
     def published(self) -> dict[str, int]:
         """Per-topic counts the simulators logged at a clean exit (``PUBLISHED`` lines)."""
+        # here, not at the top: cli.summary loads diagnostic_msgs (crash_time: without ROS)
         from inertia_lab.cli.summary import published_counts
         return published_counts(self.dir / 'logs')
 
@@ -329,12 +345,10 @@ class Lab:
 def _lab(workdir: Path, speed: float, record: bool) -> Iterator[Lab]:
     """A :class:`Lab` with its watcher spinning (rclpy's default context, no signal handlers:
     the caller's SIGINT stays a KeyboardInterrupt); every process stopped at the end."""
+    # rclpy here, not at the top: scenarios.crash_time is imported without ROS
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
-
-    from inertia_lab.ros.env import apply_ros_defaults
-    from inertia_lab.ros.runner import spin_in_thread
     apply_ros_defaults()
     lab = Lab(workdir, speed, record)
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
@@ -437,7 +451,6 @@ def estimator_restart_mid_run(workdir: Path, speed: float = 25.0) -> list[Outcom
 
 
 def _encoder_stamps(bag: Path) -> list[int]:
-    from inertia_lab.bag.reader import decode, read_messages
     out = []
     for m in read_messages(bag, topics=['/drive_wheel/joint_states']):
         s = decode(m.msgtype, m.data).header.stamp
@@ -603,16 +616,10 @@ def write_drop_bag(path: Path, gear: str = GEAR, mass_kg: float = 600.0) -> dict
     :data:`BAG_RELEASES_S`: /transmission/gear and /rig/drop_mass (latched) at the start and
     /drive_wheel/joint_states at 100 Hz for :data:`BAG_LENGTH_S`. Returns the run instants
     (s from the start: ``release_0``, ``stop_0``, ``landing_1``, ...)."""
-    import numpy as np
+    # rclpy here, not at the top: scenarios.crash_time is imported without ROS
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64, String
-
-    from inertia_lab.bag.writer import BagWriter, make_qos
-    from inertia_lab.instruments.rs38 import RS38Encoder
-    from inertia_lab.params import resolve
-    from inertia_lab.params.nodes import RIG_SPECS, drop_from, encoder_from, gear_loads_from
-    from inertia_lab.physics.rig import DropTrajectory
     p = resolve(RIG_SPECS, {'drop_mass_kg': mass_kg}, node='rs38_encoder')
     trajectories = [DropTrajectory(drop_from(p), gear_loads_from(p)[gear])
                     for _ in BAG_RELEASES_S]
@@ -746,7 +753,7 @@ def campaign_signal(workdir: Path, sig: int = signal.SIGINT) -> list[Outcome]:
     from metadata.yaml), ``read`` (messages read back), ``published`` (simulators' own
     counts), ``lost_by_topic`` (published - recorded), ``recorder_loss`` (received - written).
     """
-    from inertia_lab.bag.reader import read_info, read_messages
+    # here, not at the top: cli.summary loads diagnostic_msgs (crash_time: without ROS)
     from inertia_lab.cli.summary import published_counts
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
@@ -788,8 +795,6 @@ def campaign_signal(workdir: Path, sig: int = signal.SIGINT) -> list[Outcome]:
     read = sum(1 for _ in read_messages(bag))
     published = published_counts(logs)
     lost = {t: n - info.counts.get(t, 0) for t, n in published.items()}
-    from inertia_lab.bag.loss import parse_loss
-    from inertia_lab.params.yamlfile import safe_load
     doc = safe_load((bag / 'metadata.yaml').read_text(encoding='utf-8')) if metadata else {}
     stored = parse_loss((doc or {}).get('rosbag2_bagfile_information', {}).get('custom_data'))
     recorder_loss = {t: int(v.get('received', 0)) - int(v.get('written', 0))
@@ -821,7 +826,6 @@ def run_all(workdir: Path) -> list[Outcome]:
 
 def main(argv: list[str] | None = None) -> int:
     """Run every scenario and print: fault | detected | estimate | lost."""
-    import tempfile
     args = sys.argv[1:] if argv is None else argv
     workdir = Path(args[0]) if args else Path(tempfile.mkdtemp(prefix='crash_time_'))
     rows = run_all(workdir)
