@@ -88,6 +88,7 @@ class Gx1ImuNode(Node):
         self._run: TrifilarRun | None = None
         self._run_config: TrifilarConfig | None = None
         self._release_ns = 0
+        self._last_clock_ns = 0         # the latest /clock message (ns)
         self._rest_since_ns: int | None = None   # None: at rest since start
         self._run_id = 0
         self._run_samples = 0
@@ -162,7 +163,7 @@ class Gx1ImuNode(Node):
         if self._run is not None:
             return False, f'swing {self._run_id} is in progress (call ~/stop first)'
         self._flush()
-        now = self.get_clock().now().nanoseconds
+        now = self._lab_now_ns()
         min_rest = float(self._params['min_rest_s'])
         if self._rest_since_ns is not None and (now - self._rest_since_ns) * 1e-9 < min_rest:
             rested = (now - self._rest_since_ns) * 1e-9
@@ -184,14 +185,21 @@ class Gx1ImuNode(Node):
         self._flush()
         self._publish_run(complete=True)
         self._run = None
-        self._rest_since_ns = self.get_clock().now().nanoseconds
+        self._rest_since_ns = self._lab_now_ns()
         res.success, res.message = True, f'swing {self._run_id} stopped'
         self.get_logger().info(res.message)
         return res
 
     # -- simulation --------------------------------------------------------------------------
+    def _lab_now_ns(self) -> int:
+        """Lab time (ns): the node's clock, or the latest /clock message if rclpy has not
+        applied it yet (a command's instant must not depend on which came first)."""
+        return max(self.get_clock().now().nanoseconds, self._last_clock_ns)
+
     def _flush(self, clock_ns: int = 0) -> None:
         """Publish every sample due up to now (a faster-than-real-time clock jumps)."""
+        if clock_ns:
+            self._last_clock_ns = clock_ns
         now_ns = max(self.get_clock().now().nanoseconds, clock_ns)
         ks = self._grid.due(now_ns)
         if ks.size == 0:
@@ -258,7 +266,7 @@ class Gx1ImuNode(Node):
             'viscous_damping_n_m_s': repr(cfg.viscous_damping_n_m_s),
             'drag_damping_n_m_s2': repr(cfg.drag_damping_n_m_s2),
             'release_ns': self._release_ns,
-            'stop_ns': self.get_clock().now().nanoseconds if complete else '',
+            'stop_ns': self._lab_now_ns() if complete else '',
             'imu_samples_in_run': self._run_samples,
         }
         self._run_pub.publish(status('pendulum_run', 'trifilar_pendulum', 'ok',

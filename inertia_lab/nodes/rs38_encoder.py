@@ -71,6 +71,7 @@ class RS38EncoderNode(Node):
         self._shifting = False
         self._trajectory: DropTrajectory | None = None
         self._release_ns = 0
+        self._last_clock_ns = 0         # the latest /clock message (ns)
         self._angle_offset = 0.0
         self._phase = RigPhase.IDLE
         self._run_id = 0
@@ -161,7 +162,7 @@ class RS38EncoderNode(Node):
             return False, str(err)
         self._flush()
         self._trajectory = trajectory
-        self._release_ns = self.get_clock().now().nanoseconds
+        self._release_ns = self._lab_now_ns()
         self._run_id += 1
         self._run_gear = self._gear
         self._run_samples = 0
@@ -181,8 +182,15 @@ class RS38EncoderNode(Node):
     def _tick(self, clock_ns: int = 0) -> None:
         self._flush(clock_ns)
 
+    def _lab_now_ns(self) -> int:
+        """Lab time (ns): the node's clock, or the latest /clock message if rclpy has not
+        applied it yet (a release's instant must not depend on which came first)."""
+        return max(self.get_clock().now().nanoseconds, self._last_clock_ns)
+
     def _flush(self, clock_ns: int = 0) -> None:
         """Publish every sample due up to now (a faster-than-real-time clock jumps)."""
+        if clock_ns:
+            self._last_clock_ns = clock_ns
         now_ns = max(self.get_clock().now().nanoseconds, clock_ns)
         if self._hold_until is not None and not self._subscribers_matched():
             self._progress.flushed(now_ns)      # nothing is due before it samples again
