@@ -542,10 +542,9 @@ class LabOperator(Node):
         self.wait_lab(f'gear {gear} engaged',
                       lambda: self.gear == gear and not self.shifting, lab_timeout_s)
 
-    def release(self, timeout_lab_s: float, speed_factor: float = 0.0) -> dict[str, str]:
-        """Release the weight and wait (at most ``timeout_lab_s`` of lab time) for the run to
-        complete; return the rig's account. A request sent again because its answer did not
-        come finds the run under way (lab time is held meanwhile): that is the answer."""
+    def start_run(self) -> int:
+        """Release the weight; return the number of the run it starts. A request sent again
+        because its answer did not come finds the run under way: that is the answer."""
         before = max(self.runs, default=0)
         result, requests = self._call(Trigger, '/rs38_encoder/release', Trigger.Request())
         ok, message = bool(result.success), str(result.message)
@@ -556,6 +555,13 @@ class LabOperator(Node):
         run_id = int(message.split()[1].rstrip(':'))
         if run_id <= before:
             raise OperatorError(f'release answered for run {run_id}, not a new one')
+        return run_id
+
+    def release(self, timeout_lab_s: float, speed_factor: float = 0.0) -> dict[str, str]:
+        """Release the weight and wait (at most ``timeout_lab_s`` of lab time) for the run to
+        complete; return the rig's account (lab time is held while the request is answered,
+        see :meth:`start_run`)."""
+        run_id = self.start_run()
         # the rig states the run's stop instant at release: let lab time run there at once
         self.wait_for(f'run {run_id} to start', lambda: run_id in self.runs)
         stop_ns = self.runs[run_id].get('stop_ns', '')

@@ -200,13 +200,32 @@ class Lab:
 
     # -- waiting --------------------------------------------------------------------------------
     def wait(self, what: str, predicate: Callable[[], bool], timeout_s: float = 30.0) -> None:
-        deadline = time.monotonic() + timeout_s
+        """Until ``predicate()``. While lab time moves the wait is in lab time (at most
+        ``timeout_s`` at the scenario's speed, that is ``timeout_s * speed`` lab seconds);
+        while it stands still (a paused clock, or a lab slower than the wall) it is a liveness
+        check: ``timeout_s`` of wall time with neither lab time nor a message moving on."""
+        lab_limit_ns = round(timeout_s * max(self.speed, 1.0) * 1e9)
+        start_ns = last_ns = self.op.now_ns()
+        heard = self._heard()
+        still_since = time.monotonic()
         while not predicate():
             self.check_alive()
-            if time.monotonic() > deadline:
-                raise TimeoutError(f'timed out waiting for {what}')
+            now_ns, now_heard = self.op.now_ns(), self._heard()
+            if now_ns != last_ns or now_heard != heard:
+                last_ns, heard, still_since = now_ns, now_heard, time.monotonic()
+            if now_ns - start_ns > lab_limit_ns:
+                raise TimeoutError(f'timed out waiting for {what} '
+                                   f'({lab_limit_ns * 1e-9:g} s of lab time)')
+            if time.monotonic() - still_since > timeout_s:
+                raise TimeoutError(f'timed out waiting for {what}: neither lab time nor a '
+                                   f'message moved on for {timeout_s:g} s of wall time')
             with self.op._cv:
                 self.op._cv.wait(0.01)
+
+    def _heard(self) -> int:
+        """How many messages the watcher holds (it moves on while the lab is alive)."""
+        op = self.op
+        return len(op.samples) + len(op.run_log) + len(op.runs) + len(op.estimates)
 
     def run_lab_time(self, topics: list[str]) -> None:
         """Once the recorder (if any) is matched with every publisher of ``topics``, start the

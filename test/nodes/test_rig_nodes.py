@@ -31,7 +31,10 @@ def lab(tmp_path: Path) -> Iterator[Lab]:
     group.start('rs38_encoder', 'inertia_lab.nodes.rs38_encoder', ROS)
     try:
         with operator_session(use_sim_time=True, wall_timeout_s=30.0) as operator:
-            operator.wait_for('lab time', lambda: operator.now_s() > 0)
+            # the operator holds lab time: a run stands still while the test talks to the rig,
+            # however long an answer takes on a slow machine
+            operator.hold_lab_time()
+            operator.begin_lab_time()
             yield group, operator
     finally:
         group.stop_all()
@@ -55,12 +58,11 @@ def test_release_is_refused_while_no_gear_is_engaged(lab: Lab) -> None:
 def test_release_and_weight_change_are_refused_during_a_run(lab: Lab) -> None:
     _, operator = lab
     publish_gear(operator, 'I')
-    # at rest the same change is accepted (and the parameter service is found before the
-    # run, which lasts only about 2 s of wall time here)
+    # at rest the same change is accepted
     changed, reason = operator.set_double('rs38_encoder', 'drop_mass_kg', 600.0)
     assert changed, reason
-    ok, message = operator.call_trigger('/rs38_encoder/release')
-    assert ok, message
+    run_id = operator.start_run()
+    operator.wait_for(f'run {run_id} to start', lambda: run_id in operator.runs)
     again, why = operator.call_trigger('/rs38_encoder/release')
     assert not again and 'in progress' in why
     changed, reason = operator.set_double('rs38_encoder', 'drop_mass_kg', 500.0)

@@ -177,19 +177,35 @@ def test_a_bag_written_by_rosbags_alone_plays(ros_node, tmp_path):
         col.close()
 
 
-def _call(node, name: str, timeout: float = 15.0):
+def _call(node, name: str, took_effect=None, attempts: int = 3, wait_s: float = 10.0) -> bool:
+    """Call a std_srvs/Trigger service of the player; return its success. An answer can be
+    lost while the two sides of a new client are still matching: the request is then sent
+    again, unless ``took_effect()`` shows (within a few seconds) that the first one was
+    served, as a second play_next would step twice."""
     from std_srvs.srv import Trigger
     client = node.create_client(Trigger, name)
     try:
-        assert client.wait_for_service(timeout_sec=timeout), name
-        future = client.call_async(Trigger.Request())
-        deadline = time.monotonic() + timeout
-        while not future.done() and time.monotonic() < deadline:
-            time.sleep(0.01)
-        assert future.done(), name
-        return future.result()
+        assert client.wait_for_service(timeout_sec=wait_s), name
+        for _ in range(attempts):
+            future = client.call_async(Trigger.Request())
+            deadline = time.monotonic() + wait_s
+            while not future.done() and time.monotonic() < deadline:
+                time.sleep(0.01)
+            if future.done():
+                return bool(future.result().success)
+            client.remove_pending_request(future)
+            if took_effect is not None and _within(3.0, took_effect):
+                return True
+        raise AssertionError(f'no answer of {name} to {attempts} requests')
     finally:
         node.destroy_client(client)
+
+
+def _within(seconds: float, predicate) -> bool:
+    deadline = time.monotonic() + seconds
+    while not predicate() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return bool(predicate())
 
 
 def test_start_paused_steps_with_play_next_resumes_and_publishes_the_bag_clock(ros_node, bag):
@@ -200,11 +216,11 @@ def test_start_paused_steps_with_play_next_resumes_and_publishes_the_bag_clock(r
     proc = start('bag', 'play', str(bag), '--topics', '/data', '--remap', '/data:=/p3/data',
                  '--start-paused', '--clock', '100', '--wait-for-subscribers', '10')
     try:
-        assert _call(ros_node, '/player/play_next').success
+        assert _call(ros_node, '/player/play_next', lambda: len(col.got['/p3/data']) >= 1)
         assert [int(m.position[0]) for m in col.wait('/p3/data', 1)] == [0]
         time.sleep(0.3)
         assert len(col.got['/p3/data']) == 1                       # still paused
-        assert _call(ros_node, '/player/resume').success
+        assert _call(ros_node, '/player/resume', lambda: len(col.got['/p3/data']) > 1)
         assert len(col.wait('/p3/data', N_DATA)) == N_DATA
         code, out, err = finish(proc, 20)
         assert code == 0, err
