@@ -37,11 +37,17 @@ TOPICS: tuple[Topic, ...] = (
     Topic('/clock', 'rosgraph_msgs/msg/Clock', 'clock', 'lab_clock',
           'Lab time, at most max_lead_s past what /lab/progress acknowledges and at most '
           'speed_factor x wall time; every node runs on use_sim_time.'),
+    Topic('/lab/progress/published', 'diagnostic_msgs/msg/DiagnosticStatus', 'status',
+          '(simulators)',
+          'Closed-loop lab time, what the producers published: name = node, hardware_id = '
+          'producer; progress_ns (every due sample published up to it) and per sample topic '
+          'the stamp (ns) of the last message published. Read by lab_clock, the operator and '
+          'every consumer. Not recorded.'),
     Topic('/lab/progress', 'diagnostic_msgs/msg/DiagnosticStatus', 'status',
-          '(simulators, consumers, the operator)',
-          'Closed-loop lab time: name = node, hardware_id = producer | consumer | hold; '
-          'progress_ns, hold_ns and per sample topic the stamp (ns) of the last message '
-          'published or received. Not recorded.'),
+          '(consumers, the operator)',
+          'Closed-loop lab time, what the consumers received: name = node, hardware_id = '
+          'consumer | hold; progress_ns, hold_ns and per sample topic the stamp (ns) of the '
+          'last message received. Read by lab_clock and the operator. Not recorded.'),
     Topic('/transmission/gear', 'std_msgs/msg/String', 'latched', 'gear_select',
           "Engaged gear label: 'N', 'I', 'II', 'III' or 'IV'."),
     Topic('/transmission/shift_in_progress', 'std_msgs/msg/Bool', 'latched', 'gear_select',
@@ -194,7 +200,7 @@ TOPICS: tuple[Topic, ...] = (
 #: ~/matched_subscriptions).
 SIMULATORS = ('gear_select', 'rs38_encoder', 'gx1_imu', 'vehicle_dynamics')
 
-#: The nodes that take part in closed-loop lab time (report on /lab/progress): the simulators
+#: The nodes that take part in closed-loop lab time (report on /lab/progress*): the simulators
 #: and every consumer that must not lose data.
 PROGRESS_REPORTERS = (*SIMULATORS, 'recorder', 'gravitational_estimator', 'pendulum_estimator',
                       'indirect_delta_estimator')

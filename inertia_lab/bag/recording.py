@@ -7,7 +7,7 @@ its subscriptions.
   and the :class:`TopicSelection`, as ``recorder`` / ``inertia-lab bag record`` options give
   them (:mod:`inertia_lab.bag.record_cli`).
 - :class:`TopicSelection`: whether a topic is recorded (``--topics``, ``--all``, ``-e``/``-x``
-  regexes; hidden topics, ``/rosout``, ``/parameter_events`` and ``/lab/progress`` left out by
+  regexes; hidden topics, ``/rosout``, ``/parameter_events`` and ``/lab/progress*`` left out by
   default), and the lab topics of :data:`inertia_lab.topics.TOPICS` it selects at start.
 - :class:`Recording`: per topic the messages received and written (the closing summary, and
   the loss counters of :mod:`inertia_lab.bag.loss` stored in ``custom_data``), the messages
@@ -38,7 +38,8 @@ __all__ = ['DEFAULT_CHUNK_INTERVAL_S', 'INFRA_TOPICS', 'STATUS_TOPIC', 'Recordin
 #: The recorder's own latched status topic ('recording <path>'), never recorded.
 STATUS_TOPIC = '/recorder/status'
 #: Topics left out of the default selection (recorded with --all or --topics).
-INFRA_TOPICS = frozenset({'/rosout', '/parameter_events', '/lab/progress'})
+INFRA_TOPICS = frozenset({'/rosout', '/parameter_events', '/lab/progress',
+                          '/lab/progress/published'})
 #: Longest wall time (s) a chunk stays open after its first message (--max-chunk-interval).
 DEFAULT_CHUNK_INTERVAL_S = 1.0
 

@@ -45,7 +45,7 @@ from std_srvs.srv import Trigger  # type: ignore[import-untyped]
 from inertia_lab.errors import InertiaLabError, LabTimeoutError, OperatorError
 from inertia_lab.lockstep import Lockstep, Report, Role
 from inertia_lab.ros.progress import (PROGRESS, PROGRESS_TOPIC, forget_gone, report_from_msg,
-                                      report_to_msg)
+                                      report_to_msg, subscribe_progress)
 from inertia_lab.ros.qos import LATCHED, STATUS
 from inertia_lab.ros.runner import make_executor, spin_in_thread
 from inertia_lab.topics import SIMULATORS
@@ -180,7 +180,7 @@ class LabOperator(Node):
         self._hold_pub = self.create_publisher(DiagnosticStatus, PROGRESS_TOPIC, PROGRESS)
         # Created last: the executor handles ready subscriptions in creation order, so a state
         # a node published before its progress report is taken before that report.
-        self.create_subscription(DiagnosticStatus, PROGRESS_TOPIC, self._on_progress, PROGRESS)
+        subscribe_progress(self, self._on_progress)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.5, self._publish_hold, clock=steady)
         self.create_timer(0.5, self._forget_gone, clock=steady)

@@ -36,7 +36,7 @@ from inertia_lab.lab_time_source import LabClock
 from inertia_lab.params.nodes import CLOCK_SPECS
 from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.ros.parameters import declare_and_resolve
-from inertia_lab.ros.progress import PROGRESS, PROGRESS_TOPIC, forget_gone, report_from_msg
+from inertia_lab.ros.progress import forget_gone, report_from_msg, subscribe_progress
 from inertia_lab.ros.qos import CLOCK, STATUS
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.stamps import ns_to_stamp
@@ -69,7 +69,7 @@ class LabClockNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_service(Trigger, '~/start', self._on_start)
         self.create_service(Trigger, '~/pause', self._on_pause)
-        self.create_subscription(DiagnosticStatus, PROGRESS_TOPIC, self._on_report, PROGRESS)
+        subscribe_progress(self, self._on_report)
         self.create_timer(self._lab.tick_s, self._tick)
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(GRAPH_CHECK_S, self._forget_gone, clock=steady)

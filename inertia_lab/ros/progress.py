@@ -1,5 +1,10 @@
 """Progress reports on ``/lab/progress``, the wire form of :mod:`inertia_lab.lockstep`.
 
+Producers report on ``/lab/progress/published``, consumers and holds on ``/lab/progress``
+(:func:`progress_topic`): a consumer reads only what the producers published, so it is not
+woken by every other consumer's report; ``lab_clock`` and the operator read both
+(:func:`subscribe_progress`).
+
 A report is a ``diagnostic_msgs/DiagnosticStatus``: ``name`` = the node, ``hardware_id`` = its
 role (``producer``, ``consumer``, ``hold``), ``values`` = ``instance``, ``progress_ns``,
 ``hold_ns``, ``leaving`` and one key per sample topic (the stamp in ns of the last message
@@ -31,11 +36,16 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from inertia_lab.lockstep import Lockstep, Report, Role, parse_report, report_values
 from inertia_lab.ros.qos import CLOCK, STATUS
 
-__all__ = ['HEARTBEAT_S', 'PROGRESS', 'PROGRESS_TOPIC', 'ProgressReporter', 'flush_on_clock',
-           'forget_gone',
-           'header_stamp_ns', 'report_from_msg', 'report_to_msg']
+__all__ = ['HEARTBEAT_S', 'PROGRESS', 'PROGRESS_TOPIC', 'PROGRESS_TOPICS', 'PUBLISHED_TOPIC',
+           'ProgressReporter', 'flush_on_clock', 'forget_gone', 'header_stamp_ns',
+           'progress_topic', 'report_from_msg', 'report_to_msg', 'subscribe_progress']
 
+#: Where consumers and holds report.
 PROGRESS_TOPIC = '/lab/progress'
+#: Where producers (the simulators) report.
+PUBLISHED_TOPIC = '/lab/progress/published'
+#: Every progress topic.
+PROGRESS_TOPICS = (PUBLISHED_TOPIC, PROGRESS_TOPIC)
 #: Wall seconds between two reports of a participant that has nothing new to say.
 HEARTBEAT_S = 0.5
 #: Reliable and volatile (a report is stale as soon as the next one is out): the status profile.
@@ -50,11 +60,23 @@ def header_stamp_ns(raw: bytes) -> int:
     return sec * 1_000_000_000 + nsec
 
 
+def progress_topic(role: Role) -> str:
+    """The topic a participant of ``role`` reports on."""
+    return PUBLISHED_TOPIC if role is Role.PRODUCER else PROGRESS_TOPIC
+
+
+def subscribe_progress(node: Any, callback: Callable[[DiagnosticStatus], None]) -> None:
+    """Every participant's reports (both progress topics) to ``callback``."""
+    for topic in PROGRESS_TOPICS:
+        node.create_subscription(DiagnosticStatus, topic, callback, PROGRESS)
+
+
 def forget_gone(node: Any, lockstep: Lockstep, wall_s: float, grace_s: float = 0.5) -> list[str]:
-    """Drop from ``lockstep`` the participants whose node no longer publishes on
-    ``/lab/progress`` (a node stopped by a signal cannot say it is leaving: its context is
-    already shut down) and that have been silent for ``grace_s``; return their names."""
-    present = {i.node_name for i in node.get_publishers_info_by_topic(PROGRESS_TOPIC)}
+    """Drop from ``lockstep`` the participants whose node no longer publishes on a progress
+    topic (a node stopped by a signal cannot say it is leaving: its context is already shut
+    down) and that have been silent for ``grace_s``; return their names."""
+    present = {i.node_name for topic in PROGRESS_TOPICS
+               for i in node.get_publishers_info_by_topic(topic)}
     silent = lockstep.silent_s(wall_s)
     gone = [name for name in lockstep.nodes() if name not in present and silent[name] > grace_s]
     for name in gone:
@@ -89,7 +111,7 @@ def report_from_msg(msg: DiagnosticStatus) -> Report:
 
 
 class ProgressReporter:
-    """Reports one node's progress on ``/lab/progress``.
+    """Reports one node's progress (:func:`progress_topic`).
 
     Args:
         node: The rclpy node.
@@ -107,9 +129,9 @@ class ProgressReporter:
         self._sent: tuple[int, tuple[int | None, ...]] | None = None
         #: consumer: topic → stamp a producer has reported and this node has not received yet
         self._waiting: dict[str, int] = {}
-        self._pub = node.create_publisher(DiagnosticStatus, PROGRESS_TOPIC, PROGRESS)
+        self._pub = node.create_publisher(DiagnosticStatus, progress_topic(role), PROGRESS)
         if role is Role.CONSUMER:
-            node.create_subscription(DiagnosticStatus, PROGRESS_TOPIC, self._on_report,
+            node.create_subscription(DiagnosticStatus, PUBLISHED_TOPIC, self._on_report,
                                      PROGRESS)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         node.create_timer(HEARTBEAT_S, self._heartbeat, clock=steady)

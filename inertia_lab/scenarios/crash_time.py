@@ -205,15 +205,17 @@ class Lab:
         while it stands still (a paused clock, or a lab slower than the wall) it is a liveness
         check: ``timeout_s`` of wall time with neither lab time nor a message moving on."""
         lab_limit_ns = round(timeout_s * max(self.speed, 1.0) * 1e9)
-        start_ns = last_ns = self.op.now_ns()
+        last_ns, ran_ns = self.op.now_ns(), 0
         heard = self._heard()
         still_since = time.monotonic()
         while not predicate():
             self.check_alive()
             now_ns, now_heard = self.op.now_ns(), self._heard()
+            if last_ns > 0 and now_ns > last_ns:
+                ran_ns += now_ns - last_ns     # lab time run (a replay's loop jumps back)
             if now_ns != last_ns or now_heard != heard:
                 last_ns, heard, still_since = now_ns, now_heard, time.monotonic()
-            if now_ns - start_ns > lab_limit_ns:
+            if ran_ns > lab_limit_ns:
                 raise TimeoutError(f'timed out waiting for {what} '
                                    f'({lab_limit_ns * 1e-9:g} s of lab time)')
             if time.monotonic() - still_since > timeout_s:

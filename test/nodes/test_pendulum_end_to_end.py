@@ -209,7 +209,8 @@ def test_every_node_exits_cleanly_and_the_simulator_logs_its_counts(session) -> 
 
 def test_the_estimator_subscribes_only_the_imu_and_the_item(session) -> None:
     # /clock and /lab/progress: lab time (the producers' progress tells it when it is caught up)
-    topics = session['estimator_topics'] - {'/clock', '/lab/progress', '/parameter_events'}
+    topics = session['estimator_topics'] - {'/clock', '/lab/progress', '/lab/progress/published',
+                                            '/parameter_events'}
     assert topics == {'/pendulum/imu/data', '/pendulum/item'}
 
 
