@@ -282,7 +282,8 @@ def _drive(plan: CampaignPlan, params_file: Path, bag: Path, speed: float, sim_t
         _report_delta(plan, say, operator)
         if plan['starting_run']:
             _hold_lab_time(operator, group, sim_time)
-            operator.wait_recorded('gx1_imu', RECORDED_TIMEOUT_S)
+            if _alive(group, 'gx1_imu'):    # (no pendulum phase: no IMU to wait for)
+                operator.wait_recorded('gx1_imu', RECORDED_TIMEOUT_S)
             # nothing swings any more: gx1_imu stops while the vehicle's nodes start
             lab0 = _starting_run(plan, params_file, sim_time, say, group, ros, operator,
                                  result, lab0, retire=lambda: group.stop('gx1_imu'))

@@ -595,7 +595,9 @@ class LabOperator(Node):
         fast burst: a reliable sample lost on the wire is resent only at the writer's next
         heartbeat (seconds later, while the counts look settled). Returns after ``timeout_s``
         anyway (the caller's loss check shows what is missing), or at once when ``node`` or
-        the recorder does not answer."""
+        the recorder does not answer (a node that is not in the graph is not waited for)."""
+        if node not in self.get_node_names():
+            return
         try:
             ok, text = self.call_trigger(f'/{node}/published_counts')
         except InertiaLabError:         # the node is gone or does not answer
