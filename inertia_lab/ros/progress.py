@@ -37,7 +37,7 @@ from inertia_lab.lockstep import Lockstep, Report, Role, parse_report, report_va
 from inertia_lab.ros.qos import CLOCK, STATUS
 
 __all__ = ['HEARTBEAT_S', 'PROGRESS', 'PROGRESS_TOPIC', 'PROGRESS_TOPICS', 'PUBLISHED_TOPIC',
-           'ProgressReporter', 'flush_on_clock', 'forget_gone', 'header_stamp_ns',
+           'LabInstant', 'ProgressReporter', 'flush_on_clock', 'forget_gone', 'header_stamp_ns',
            'progress_topic', 'report_from_msg', 'report_to_msg', 'subscribe_progress']
 
 #: Where consumers and holds report.
@@ -95,6 +95,37 @@ def flush_on_clock(node: Any, flush: Callable[[int], None]) -> None:
         node.create_subscription(
             ClockMsg, '/clock',
             lambda msg: flush(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec), CLOCK)
+
+
+class LabInstant:
+    """A simulator's lab time (ns) beside :func:`flush_on_clock`: it remembers the latest
+    /clock message, which rclpy may not have applied to the node's clock yet.
+
+    :meth:`flush_ns` is the instant a flush publishes up to (the later of the node's clock and
+    the /clock message that called it), :meth:`now_ns` the lab instant of a command (a swing,
+    a release): the later of the node's clock and the latest /clock message, so that the
+    instant does not depend on which of the two came first.
+
+    Args:
+        node: The rclpy node (its clock is read at each call).
+    """
+
+    def __init__(self, node: Any) -> None:
+        self._node = node
+        #: Lab time (ns) of the latest /clock message; 0 before the first.
+        self.latest_clock_ns = 0
+
+    def flush_ns(self, clock_ns: int = 0) -> int:
+        """Remember ``clock_ns`` (a /clock message's lab time, ns; 0 from a timer: nothing to
+        remember) and return the later of it and the node's clock (ns)."""
+        if clock_ns:
+            self.latest_clock_ns = clock_ns
+        return max(self._node.get_clock().now().nanoseconds, clock_ns)
+
+    def now_ns(self) -> int:
+        """Lab time (ns): the node's clock, or the latest /clock message if rclpy has not
+        applied it yet."""
+        return max(self._node.get_clock().now().nanoseconds, self.latest_clock_ns)
 
 
 def report_to_msg(report: Report) -> DiagnosticStatus:
