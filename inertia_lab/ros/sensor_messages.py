@@ -1,0 +1,82 @@
+"""The lab's sample streams as messages: a batch of RS-38 samples or of 3DM-GX1 readings
+serialized at once (:mod:`inertia_lab.ros.cdr`: one numpy pass, published as bytes; filling a
+message per sample and letting rclpy serialize it kept a slow machine's core busy in
+``publish()``), the single-joint JointState of a truth topic, refilled per sample
+(``publish()`` serializes it at once), and the fields of a received JointState
+(:func:`joint_state_fields`)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
+
+from inertia_lab.instruments.gx1 import Gx1Batch
+from inertia_lab.instruments.rs38 import EncoderSample
+from inertia_lab.ros.cdr import (JointStateCdrError, JointStateFields, decode_joint_state_fields,
+                                 encode_imus, encode_joint_states)
+
+__all__ = ['EFFORT', 'encoder_messages', 'imu_messages', 'joint_state_fields', 'set_joint',
+           'truth_joint']
+
+#: The effort of a single-joint JointState: NaN, "not measured". Not []: rclpy pads an empty
+#: trailing array in a way rosbags' strict CDR reader rejects.
+EFFORT = math.nan
+
+
+def encoder_messages(joint: str, samples: Sequence[EncoderSample]) -> list[bytes]:
+    """One serialized sensor_msgs/JointState of ``joint`` per sample: stamp, position (rad),
+    velocity (rad/s), effort :data:`EFFORT`."""
+    n = len(samples)
+    return encode_joint_states(
+        joint, np.fromiter((s.stamp_ns for s in samples), np.int64, n),
+        np.fromiter((s.position_rad for s in samples), np.float64, n),
+        np.fromiter((s.velocity_rad_s for s in samples), np.float64, n), EFFORT)
+
+
+def imu_messages(frame_id: str, stamps_ns: ArrayLike, readings: Gx1Batch,
+                 gyro_rad_s: ArrayLike) -> list[bytes]:
+    """One serialized sensor_msgs/Imu per reading: ``readings`` stamped ``stamps_ns`` (ns),
+    with the angular velocity ``gyro_rad_s`` ((n, 3) rad/s; the readings' own, or with the
+    injected sensor faults)."""
+    return encode_imus(frame_id, stamps_ns, readings.orientation_xyzw,
+                       readings.orientation_covariance, gyro_rad_s,
+                       readings.angular_velocity_covariance, readings.accel_m_s2,
+                       readings.linear_acceleration_covariance)
+
+
+def truth_joint(joint: str) -> JointState:
+    """A JointState of the one joint ``joint`` at rest (position 0 rad, velocity 0 rad/s,
+    effort :data:`EFFORT`), to refill with :func:`set_joint`."""
+    msg = JointState()
+    msg.header.frame_id = ''
+    msg.name = [joint]
+    msg.position = [0.0]
+    msg.velocity = [0.0]
+    msg.effort = [EFFORT]
+    return msg
+
+
+def set_joint(msg: JointState, stamp_ns: int, position: float, velocity: float) -> None:
+    """Refill ``msg`` (from :func:`truth_joint`): stamp (ns), position (rad), velocity
+    (rad/s)."""
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
+    msg.position[0] = float(position)
+    msg.velocity[0] = float(velocity)
+
+
+def joint_state_fields(raw: bytes) -> JointStateFields:
+    """``(sec, nanosec, name, position, velocity)`` of a serialized sensor_msgs/JointState:
+    the CDR fast path reads the stamp and arrays with struct (several times less CPU than
+    rclpy's deserialisation); any other encoding goes through rclpy (its sequences as rclpy
+    gives them)."""
+    try:
+        return decode_joint_state_fields(raw)
+    except JointStateCdrError:
+        msg = deserialize_message(raw, JointState)
+        stamp = msg.header.stamp
+        return (stamp.sec, stamp.nanosec, msg.name, msg.position, msg.velocity)
