@@ -8,7 +8,7 @@ package_name = 'inertia_lab'
 
 NODES = ['gear_select', 'rs38_encoder', 'lab_clock', 'recorder', 'gravitational_estimator',
          'gx1_imu', 'pendulum_estimator', 'delta_estimator', 'vehicle_dynamics',
-         'indirect_delta_estimator']
+         'indirect_delta_estimator', 'view']
 
 setup(
     name=package_name,

@@ -15,7 +15,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 NODES = ['gear_select', 'rs38_encoder', 'lab_clock', 'recorder', 'gravitational_estimator',
          'gx1_imu', 'pendulum_estimator', 'delta_estimator', 'vehicle_dynamics',
-         'indirect_delta_estimator']
+         'indirect_delta_estimator', 'view']
 
 
 def test_package_xml_is_format_3_ament_python_with_its_dependencies() -> None:

@@ -126,7 +126,7 @@ class McapFile:
         self._chunk += record
         return channel_id
 
-    def add_message(self, channel_id: int, log_time_ns: int, data: bytes) -> None:
+    def add_message(self, channel_id: int, log_time_ns: int, data: bytes | memoryview) -> None:
         """Add a Message (publish time = log time, sequence 0) to the open chunk."""
         chunk = self._chunk
         offset = len(chunk)

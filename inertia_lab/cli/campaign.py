@@ -34,6 +34,7 @@ from inertia_lab.params.vehicle import VEHICLE_SPECS, vehicle_model_from
 from inertia_lab.report.pipeline import analyze_and_report
 from inertia_lab.ros.env import ros_environment
 from inertia_lab.topics import PROGRESS_REPORTERS, SIMULATORS, TOPICS
+from inertia_lab.view import options as view_options
 
 if TYPE_CHECKING:
     from inertia_lab.cli.operator import LabOperator, Thunk
@@ -87,6 +88,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='override campaign.starting_run (--no-starting-run: no simulated '
                              'start, no δ(t) by Eq. 15)')
     parser.add_argument('--quiet', action='store_true', help='print only the summary')
+    parser.add_argument('--view', action='store_true',
+                        help='serve the lab live to Foxglove while it runs (inertia-lab view)')
+    view_options.add_arguments(parser, prefix='view-')
 
 
 def _speed(text: str) -> float:
@@ -177,11 +181,13 @@ def run_campaign(args: argparse.Namespace) -> CampaignResult:
     bag.parent.mkdir(parents=True, exist_ok=True)
     env = ros_environment(dict(os.environ))
     say: Say = (lambda *_: None) if args.quiet else (lambda text: print(text, flush=True))
-    return _run(plan, params_file, bag, speed, not wall_clock, env, say)
+    view = view_options.node_arguments(args.view_host, args.view_port) \
+        if getattr(args, 'view', False) else None
+    return _run(plan, params_file, bag, speed, not wall_clock, env, say, view)
 
 
 def _run(plan: CampaignPlan, params_file: Path, bag: Path, speed: float, sim_time: bool,
-         env: Mapping[str, str], say: Say) -> CampaignResult:
+         env: Mapping[str, str], say: Say, view: list[str] | None = None) -> CampaignResult:
     # rclpy here, not at the top: cli.campaign is imported without ROS
     from inertia_lab.cli.operator import operator_session
     os.environ.update(env)
@@ -198,7 +204,7 @@ def _run(plan: CampaignPlan, params_file: Path, bag: Path, speed: float, sim_tim
             with operator_session(sim_time, WALL_BACKSTOP_S) as operator:
                 operator.liveness = GroupLiveness(group, operator)
                 _drive(plan, effective, bag, speed, sim_time, say, group, ros, operator,
-                       result)
+                       result, view)
         except InertiaLabError as err:
             err.bag = bag                   # type: ignore[attr-defined]  # the summary's
             raise
@@ -228,10 +234,15 @@ def _effective_params(params_file: Path, plan: CampaignPlan, speed: float,
 
 def _drive(plan: CampaignPlan, params_file: Path, bag: Path, speed: float, sim_time: bool,
            say: Say, group: ProcessGroup, ros: list[str], operator: LabOperator,
-           result: CampaignResult) -> None:
+           result: CampaignResult, view: list[str] | None = None) -> None:
     wall0 = time.monotonic()
     lab0: float | None = None
     try:
+        if view is not None:           # no part in lab time: the lab never waits for it
+            group.start('view', 'inertia_lab.nodes.view', [*view, *ros])
+            where = f'ws://{view[1]}:{view[3]}' if view[3] != '0' else \
+                f'ws://{view[1]} (a free port: {group.log_dir / "view.log"} says which)'
+            say(f'view: Foxglove WebSocket on {where} (layout: config/foxglove_layout.json)')
         say(f'recording to {bag}  (logs: {group.log_dir})')
         group.start('recorder', 'inertia_lab.nodes.recorder',
                     ['-o', str(bag), '--exclude-regex', '^/clock$', *ros])
@@ -309,6 +320,7 @@ def _drive(plan: CampaignPlan, params_file: Path, bag: Path, speed: float, sim_t
                              'delta_estimator', 'indirect_delta_estimator'])
             group.stop('lab_clock')
             group.stop('recorder', timeout_s=30.0)
+            group.stop('view')
 
 
 def _gravitational(plan: CampaignPlan, drops: list[float], speed: float, say: Say,

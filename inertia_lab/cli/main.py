@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from inertia_lab.cli import analyze, bagtools, campaign, report, topictools
+from inertia_lab.cli import analyze, bagtools, campaign, report, topictools, view
 from inertia_lab.cli.signals import exit_code
 from inertia_lab.errors import InertiaLabError
 from inertia_lab.params.argtypes import LabArgumentParser
@@ -32,6 +32,9 @@ def build_parser() -> argparse.ArgumentParser:
     bagtools.add_arguments(bag)
     top = sub.add_parser('topic', help='topic tools: list, echo, hz, bw, info (as ros2 topic)')
     topictools.add_arguments(top)
+    watch = sub.add_parser('view', help='serve the lab live to Foxglove (a WebSocket server)')
+    view.add_arguments(watch)
+    watch.set_defaults(func=view.main_view)
     return parser
 
 

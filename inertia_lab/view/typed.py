@@ -1,0 +1,86 @@
+"""An estimate's key/value text as typed JSON: numbers as numbers, booleans as booleans, an
+absent value as null.
+
+The estimates travel as ``diagnostic_msgs/KeyValue`` text written by
+:func:`inertia_lab.estimation.text.value_text`: a float by ``repr`` (an exact round trip), an
+integer by ``str``, a boolean as ``true``/``false``, "not determined" as ''. This is its inverse
+for a reader that cannot know the type of each key (a plot panel): the text itself says it.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterable
+from typing import Any
+
+__all__ = ['JSON_VALUE', 'TypedValue', 'array_json', 'mapping_schema', 'status_json',
+           'status_schema', 'typed_value', 'typed_values']
+
+#: A typed value: what :func:`typed_value` returns.
+TypedValue = float | int | bool | str | None
+#: JSON Schema of one typed value.
+JSON_VALUE: dict[str, Any] = {'type': ['number', 'integer', 'boolean', 'string', 'null']}
+
+_INT = re.compile(r'[+-]?\d+')
+_BOOL = {'true': True, 'false': False, 'True': True, 'False': False}
+
+
+def typed_value(text: str) -> TypedValue:
+    """``text`` as a JSON value: '' → None; ``true``/``false`` (either case of the first
+    letter) → bool; an integer literal → int; a float literal → float (not finite: None, JSON
+    has no NaN); anything else → the text."""
+    if text == '':
+        return None
+    if text in _BOOL:
+        return _BOOL[text]
+    if _INT.fullmatch(text):
+        return int(text)
+    try:
+        x = float(text)
+    except ValueError:
+        return text
+    return x if math.isfinite(x) else None
+
+
+def typed_values(pairs: Iterable[tuple[str, str]]) -> dict[str, TypedValue]:
+    """Key/value text pairs as a dict of typed values (a later key wins)."""
+    return {str(k): typed_value(str(v)) for k, v in pairs}
+
+
+def status_json(status: Any) -> dict[str, Any]:
+    """One ``diagnostic_msgs/DiagnosticStatus`` (any object with ``level``, ``name``,
+    ``message``, ``hardware_id`` and ``values``) as JSON: its typed values at the top, and
+    ``_level`` (int), ``_name``, ``_message``."""
+    level = status.level
+    level = int.from_bytes(level, 'little') if isinstance(level, bytes) else int(level)
+    out: dict[str, Any] = typed_values((kv.key, kv.value) for kv in status.values)
+    out.update({'_level': level, '_name': str(status.name), '_message': str(status.message)})
+    return out
+
+
+def status_schema(title: str, keys: Iterable[str] = ()) -> dict[str, Any]:
+    """JSON Schema of :func:`status_json`'s output: ``keys`` listed (a plot panel offers
+    them), any other key allowed."""
+    props: dict[str, Any] = {k: JSON_VALUE for k in keys}
+    props.update({'_level': {'type': 'integer'}, '_name': {'type': 'string'},
+                  '_message': {'type': 'string'}})
+    return {'title': title, 'type': 'object', 'properties': props,
+            'additionalProperties': JSON_VALUE}
+
+
+def array_json(statuses: Iterable[Any], key: str = 'gear') -> dict[str, Any]:
+    """A ``DiagnosticArray``'s statuses as JSON, keyed by each status's ``key`` value (its name
+    when it has none): ``{"IV": {...}, ...}``, so that a plot path reads ``.IV.mean_kg_m2``."""
+    out: dict[str, Any] = {}
+    for st in statuses:
+        row = status_json(st)
+        label = row.get(key)
+        out[str(label) if label not in (None, '') else str(st.name)] = row
+    return out
+
+
+def mapping_schema(title: str) -> dict[str, Any]:
+    """JSON Schema of :func:`array_json`'s output."""
+    return {'title': title, 'type': 'object',
+            'additionalProperties': {'type': 'object', 'additionalProperties': JSON_VALUE}}
