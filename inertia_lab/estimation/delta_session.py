@@ -1,26 +1,23 @@
-"""δ from the lab's inertia results: the adapter between the estimators' messages and
+"""δ from the lab's inertia results: the session between the estimators' results and
 :mod:`inertia_lab.estimation.delta`. Pure: no rclpy.
 
-:class:`DeltaSession` reads only results, never ``/sim/...``:
+:class:`DeltaSession` takes only results, never ``/sim/...``, as typed values:
 
-* ``/estimates/gravitational/gears`` (DiagnosticArray): one status per gear with keys ``gear``
-  and ``mean_kg_m2`` - (I_TR_exp)_i at the sprocket (Section 5.1); the latest array replaces
-  the previous one (it is the whole table);
-* ``/estimates/pendulum/reduced`` (DiagnosticStatus): ``I_pr_kg_m2`` (Eq. 26) and
-  ``I_EP_kg_m2`` (Eq. 27), present only once every part of the group is measured; ``status``
-  says what is missing.
+* :meth:`DeltaSession.set_gravitational`: one :class:`GravitationalGear` per gear, the mean
+  (I_TR_exp)_i at the sprocket (Section 5.1) of ``/estimates/gravitational/gears``; the latest
+  table replaces the previous one (it is the whole table);
+* :meth:`DeltaSession.set_pendulum`: the :class:`PendulumInertias` of
+  ``/estimates/pendulum/reduced``, I_pr (Eq. 26) and I_EP (Eq. 27), present only once every
+  part of the group is measured; ``status`` says what is missing.
 
-Messages are duck-typed (``msg.status[k].values[j].key/.value``, ``msg.values``), so rclpy and
-rosbags-decoded messages work alike; :func:`delta_from_results` takes plain numbers (for
-``inertia-lab analyze``).
+The messages are read into these values by :mod:`inertia_lab.ros.delta_values` (for the live
+node, and for the offline analyzers' results, which have the same keys); the key/value layouts
+of the published δ are there too. :func:`delta_from_results` takes plain numbers.
 
 When the pendulum did not measure every part, ``fallback_i_pr_kg_m2`` /
 ``fallback_i_ep_kg_m2`` (> 0) of the config stand in, and every status says
-"I_pr from config" / "I_EP from config". What cannot be computed is published with a reason
-and no δ; everything else still is.
-
-Output layouts (DiagnosticStatus key/value text, floats as ``repr``): :data:`GEAR_KEYS`,
-:data:`LOCKED_KEYS`.
+"I_pr from config" / "I_EP from config". What cannot be computed is given a reason and no δ;
+everything else still is.
 """
 
 from __future__ import annotations
@@ -28,23 +25,21 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
 from inertia_lab.errors import ConfigError, InertiaLabError
-from inertia_lab.estimation.text import value_text
 from inertia_lab.estimation.delta import (DRIVING_GEARS, LOCKED_GEAR, GearDelta, LockedDelta,
                                           VehicleConfig, delta_curve_speed, delta_curve_turbine,
                                           delta_gear, delta_locked)
 
-__all__ = ['GEAR_KEYS', 'GRAVITATIONAL_TOPIC', 'INPUT_TOPICS', 'LOCKED_KEYS',
-           'OPERATING_POINTS', 'PENDULUM_TOPIC', 'DeltaConfig', 'DeltaResults', 'DeltaSession',
-           'GearOutcome', 'LockedOutcome', 'delta_from_results', 'gear_values', 'locked_values']
+__all__ = ['GRAVITATIONAL_TOPIC', 'INPUT_TOPICS', 'OPERATING_POINTS', 'PENDULUM_TOPIC',
+           'DeltaConfig', 'DeltaResults', 'DeltaSession', 'GearOutcome', 'GravitationalGear',
+           'LockedOutcome', 'PendulumInertias', 'delta_from_results']
 
 GRAVITATIONAL_TOPIC = '/estimates/gravitational/gears'
 PENDULUM_TOPIC = '/estimates/pendulum/reduced'
-#: The only topics the session reads.
+#: The only topics whose results the session takes.
 INPUT_TOPICS: tuple[str, ...] = (GRAVITATIONAL_TOPIC, PENDULUM_TOPIC)
 
 #: How the operating point of the per-gear δ is chosen: ``design`` the converter's highest
@@ -52,27 +47,8 @@ INPUT_TOPICS: tuple[str, ...] = (GRAVITATIONAL_TOPIC, PENDULUM_TOPIC)
 #: ``turbine_speed`` the configured ``operating_turbine_speed_rpm``.
 OPERATING_POINTS: tuple[str, ...] = ('design', 'coupling', 'turbine_speed')
 
-#: Keys of one status of ``/estimates/delta/gears``. Always: gear, reason ('' when δ is
-#: computed), I_TR_source, I_pr_source, I_EP_source, notes; the rest only with a δ.
-GEAR_KEYS: tuple[str, ...] = (
-    'gear', 'delta', 'equation', 'operating_point', 'n_t_rpm', 'n_p_rpm', 'speed_ratio',
-    'K_h', 'dnp_dnt', 'converter_efficiency', 'v_m_s', 'v_km_h', 'i_cd', 'eta_cd',
-    'I_TR_kg_m2', 'I_TR_source', 'I_pr_kg_m2', 'I_pr_source', 'I_EP_kg_m2', 'I_EP_source',
-    'vehicle_mass_kg', 'track_mass_kg', 'sprocket_radius_m', 'term_tracks',
-    'term_running_gear', 'term_transmission', 'term_engine_pump', 'reason', 'notes')
-#: Keys of ``/estimates/delta/locked``: as :data:`GEAR_KEYS`, with the chain instead of the
-#: converter (i_t, eta_t, I_t_IVm_kg_m2 at the engine shaft, term_chain).
-LOCKED_KEYS: tuple[str, ...] = (
-    'gear', 'delta', 'equation', 'i_t', 'eta_t', 'I_t_IVm_kg_m2', 'I_TR_kg_m2', 'I_TR_source',
-    'I_pr_kg_m2', 'I_pr_source', 'I_EP_kg_m2', 'I_EP_source', 'vehicle_mass_kg',
-    'track_mass_kg', 'sprocket_radius_m', 'term_tracks', 'term_running_gear', 'term_chain',
-    'reason', 'notes')
-
 _PENDULUM = 'pendulum'
 _GRAVITATIONAL = 'gravitational'
-
-
-_v = value_text
 
 
 @dataclass(frozen=True)
@@ -176,19 +152,6 @@ class DeltaResults:
     locked: LockedOutcome
     vehicle: VehicleConfig = field(repr=False)
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-able: ``{'gears': {G: {key: text}}, 'locked': {key: text}, 'curves': {G:
-        {'n_t_rpm': [...], 'delta_n_t': [...], 'v_m_s': [...], 'delta_v': [...]}}}``."""
-        curves: dict[str, Any] = {}
-        for g, o in self.gears.items():
-            if o.curve_turbine is not None and o.curve_speed is not None:
-                curves[g] = {'n_t_rpm': o.curve_turbine[0].tolist(),
-                             'delta_n_t': o.curve_turbine[1].tolist(),
-                             'v_m_s': o.curve_speed[0].tolist(),
-                             'delta_v': o.curve_speed[1].tolist()}
-        return {'gears': {g: gear_values(o, self.vehicle) for g, o in self.gears.items()},
-                'locked': locked_values(self.locked, self.vehicle), 'curves': curves}
-
 
 def _resolve_part_inertia(key: str, measured: float | None, fallback: float,
                           missing: str) -> _Input:
@@ -277,82 +240,47 @@ def delta_from_results(grav_gears: Mapping[str, float], i_pr: float | None,
     return DeltaResults(gears, locked, vehicle)
 
 
-# -- key/value layouts -------------------------------------------------------------------------
-def _common(vehicle: VehicleConfig) -> dict[str, str]:
-    return {'vehicle_mass_kg': _v(float(vehicle.mass_kg)),
-            'track_mass_kg': _v(float(vehicle.track_mass_kg)),
-            'sprocket_radius_m': _v(float(vehicle.sprocket_radius_m))}
+# -- the session's inputs -------------------------------------------------------------------------
+@dataclass(frozen=True)
+class GravitationalGear:
+    """One gear of the gravitational result (``/estimates/gravitational/gears``).
+
+    Attributes:
+        gear: The gear; only the driving gears I..IV are taken.
+        mean_kg_m2: (I_TR_exp)_i, the mean inertia at the sprocket over the gear's valid runs
+            (kg·m², Eq. 22), or None when the result holds no finite number.
+        mean_text: The mean as the result gave it (its text, '' for none), named in the
+            reason when it is not a positive number.
+    """
+
+    gear: str
+    mean_kg_m2: float | None
+    mean_text: str = ''
 
 
-def gear_values(o: GearOutcome, vehicle: VehicleConfig) -> dict[str, str]:
-    """Keys of one status of ``/estimates/delta/gears`` (:data:`GEAR_KEYS`, in that order;
-    numbers only with a δ). Units: rpm, m/s, km/h, kg·m², kg, m; the rest dimensionless."""
-    r = o.result
-    out: dict[str, str] = {'gear': o.gear}
-    if r is not None:
-        out.update({
-            'delta': _v(r.delta), 'equation': 'Eq. 37 (first line), K_h and dn_p/dn_t by Eq. 12',
-            'operating_point': o.operating_point, 'n_t_rpm': _v(r.n_t_rpm),
-            'n_p_rpm': _v(r.n_p_rpm), 'speed_ratio': _v(r.n_t_rpm / r.n_p_rpm),
-            'K_h': _v(r.k_h), 'dnp_dnt': _v(r.dnp_dnt),
-            'converter_efficiency': _v(r.converter_efficiency), 'v_m_s': _v(r.v_m_s),
-            'v_km_h': _v(3.6 * r.v_m_s), 'i_cd': _v(r.i_cd), 'eta_cd': _v(r.eta_cd),
-            'I_TR_kg_m2': _v(r.i_tr_kg_m2)})
-    out['I_TR_source'] = o.i_tr_source
-    if r is not None:
-        out['I_pr_kg_m2'] = _v(r.i_pr_kg_m2)
-    out['I_pr_source'] = o.i_pr_source
-    if r is not None:
-        out['I_EP_kg_m2'] = _v(r.i_ep_kg_m2)
-    out['I_EP_source'] = o.i_ep_source
-    if r is not None:
-        out.update(_common(vehicle))
-        out.update({f'term_{k}': _v(v) for k, v in r.terms.items()})
-    out['reason'] = o.reason
-    out['notes'] = '; '.join(o.notes)
-    return out
+@dataclass(frozen=True)
+class PendulumInertias:
+    """The pendulum's reduced inertias, as δ takes them (``/estimates/pendulum/reduced``).
 
+    Attributes:
+        i_pr_kg_m2: I_pr, the running gear at the sprocket (kg·m², Eq. 26); None until every
+            running-gear part is measured.
+        i_ep_kg_m2: I_EP, the engine side at the pump (kg·m², Eq. 27); None likewise.
+        status: The pendulum's status text (what is measured, what is still missing; '' for
+            none), quoted in the reason of a δ that lacks I_pr or I_EP.
+        sprocket_radius_m: r_rm the pendulum reduced I_pr to (m), None if not given; a note
+            says so when it differs from the vehicle config's.
+        reducer_ratio: i_R the pendulum reduced I_EP with, None if not given; noted likewise.
+    """
 
-def locked_values(o: LockedOutcome, vehicle: VehicleConfig) -> dict[str, str]:
-    """Keys of ``/estimates/delta/locked`` (:data:`LOCKED_KEYS`; numbers only with a δ)."""
-    r = o.result
-    out: dict[str, str] = {'gear': LOCKED_GEAR}
-    if r is not None:
-        out.update({'delta': _v(r.delta),
-                    'equation': 'Eq. 9 (= Eq. 37 second line), converter locked',
-                    'i_t': _v(r.i_t), 'eta_t': _v(r.eta_t),
-                    'I_t_IVm_kg_m2': _v(r.i_t_ivm_kg_m2), 'I_TR_kg_m2': _v(r.i_tr_kg_m2)})
-    out['I_TR_source'] = o.i_tr_source
-    if r is not None:
-        out['I_pr_kg_m2'] = _v(r.i_pr_kg_m2)
-    out['I_pr_source'] = o.i_pr_source
-    if r is not None:
-        out['I_EP_kg_m2'] = _v(r.i_ep_kg_m2)
-    out['I_EP_source'] = o.i_ep_source
-    if r is not None:
-        out.update(_common(vehicle))
-        out.update({f'term_{k}': _v(v) for k, v in r.terms.items()})
-    out['reason'] = o.reason
-    out['notes'] = '; '.join(o.notes)
-    return out
+    i_pr_kg_m2: float | None = None
+    i_ep_kg_m2: float | None = None
+    status: str = ''
+    sprocket_radius_m: float | None = None
+    reducer_ratio: float | None = None
 
 
 # -- the session ---------------------------------------------------------------------------------
-def _kv(status: Any) -> dict[str, str]:
-    return {str(kv.key): str(kv.value) for kv in getattr(status, 'values', ())}
-
-
-def _number(text: object) -> float | None:
-    """A finite number, or its text; None for anything else."""
-    if not isinstance(text, (str, int, float)) or text == '':
-        return None
-    try:
-        x = float(text)
-    except ValueError:
-        return None
-    return x if math.isfinite(x) else None
-
-
 class DeltaSession:
     """Holds the latest inertia results and computes δ from them on demand."""
 
@@ -360,65 +288,43 @@ class DeltaSession:
         self.config = config
         self.grav: dict[str, float] = {}
         self.grav_missing: dict[str, str] = {}
-        self.grav_runs: dict[str, int] = {}
-        self.pendulum: dict[str, str] | None = None
+        self.pendulum: PendulumInertias | None = None
+        #: Inputs taken (gravitational tables and pendulum results).
         self.messages = 0
 
-    def on_gravitational_gears(self, msg: Any) -> None:
-        """One ``/estimates/gravitational/gears`` DiagnosticArray (replaces the table)."""
-        rows = []
-        for st in getattr(msg, 'status', ()):
-            values: dict[str, Any] = _kv(st)
-            values.setdefault('gear', '')
-            if not values['gear']:
-                values['gear'] = str(getattr(st, 'name', '')).rsplit('_', 1)[-1]
-            rows.append(values)
-        self.set_gravitational(rows)
-
-    def set_gravitational(self, gears: Iterable[Mapping[str, Any]]) -> None:
-        """The gravitational result per gear (replaces the table): rows with ``gear``,
-        ``mean_kg_m2`` (kg·m²) and ``n`` (runs), as numbers or as their text (the keys of
-        ``/estimates/gravitational/gears`` and of the offline analyzer's ``gears``)."""
+    def set_gravitational(self, gears: Iterable[GravitationalGear]) -> None:
+        """The gravitational result per gear (replaces the table): a gear without a positive
+        mean (kg·m²) gets a reason instead of a δ."""
         self.messages += 1
         grav: dict[str, float] = {}
         missing: dict[str, str] = {}
-        runs: dict[str, int] = {}
-        for values in gears:
-            gear = str(values.get('gear') or '')
-            if gear not in DRIVING_GEARS:
+        for g in gears:
+            if g.gear not in DRIVING_GEARS:
                 continue
-            mean = _number(values.get('mean_kg_m2'))
-            if mean is None or mean <= 0:
-                given = values.get('mean_kg_m2')
-                shown = '' if given is None else str(given)    # a number as its message text
-                missing[gear] = (f"gravitational gear {gear}: mean_kg_m2 = {shown!r} is not "
-                                 'a positive number')
+            mean = g.mean_kg_m2
+            if mean is None or not math.isfinite(mean) or mean <= 0:
+                missing[g.gear] = (f'gravitational gear {g.gear}: mean_kg_m2 = '
+                                   f'{g.mean_text!r} is not a positive number')
                 continue
-            grav[gear] = mean
-            n = _number(values.get('n'))
-            if n is not None:
-                runs[gear] = int(n)
-        self.grav, self.grav_missing, self.grav_runs = grav, missing, runs
+            grav[g.gear] = mean
+        self.grav, self.grav_missing = grav, missing
 
-    def on_pendulum_reduced(self, msg: Any) -> None:
-        """One ``/estimates/pendulum/reduced`` DiagnosticStatus."""
-        self.set_pendulum(_kv(msg))
-
-    def set_pendulum(self, reduced: Mapping[str, str]) -> None:
-        """The pendulum's reduced inertias: the key/values of
-        ``/estimates/pendulum/reduced`` (``I_pr_kg_m2``, ``I_EP_kg_m2``, ``status``, ...)."""
+    def set_pendulum(self, reduced: PendulumInertias) -> None:
+        """The pendulum's reduced inertias (replace the previous ones)."""
         self.messages += 1
-        self.pendulum = dict(reduced)
+        self.pendulum = reduced
 
     def _notes(self) -> list[str]:
+        p = self.pendulum
+        if p is None:
+            return []
         notes = []
-        p = self.pendulum or {}
-        r_p = _number(p.get('sprocket_radius_m'))
+        r_p = p.sprocket_radius_m
         r_c = self.config.vehicle.sprocket_radius_m
         if r_p is not None and not math.isclose(r_p, r_c, rel_tol=1e-9):
             notes.append(f'the pendulum reduced I_pr to r_rm = {r_p:g} m, the vehicle config '
                          f'has r_rm = {r_c:g} m')
-        i_r = _number(p.get('reducer_ratio'))
+        i_r = p.reducer_ratio
         reducer = self.config.vehicle.train.reducer
         if i_r is not None and not math.isclose(i_r, reducer.ratio, rel_tol=1e-9):
             notes.append(f'the pendulum reduced I_EP with i_R = {i_r:g}, the vehicle config '
@@ -431,18 +337,9 @@ class DeltaSession:
         i_pr = i_ep = None
         pr_why = ep_why = ''
         if p is not None:
-            i_pr = _number(p.get('I_pr_kg_m2'))
-            i_ep = _number(p.get('I_EP_kg_m2'))
-            pend_status = p.get('status', '')
-            pr_why = f"pendulum: {pend_status}" if pend_status else 'pendulum: no I_pr'
-            ep_why = f"pendulum: {pend_status}" if pend_status else 'pendulum: no I_EP'
+            i_pr, i_ep = p.i_pr_kg_m2, p.i_ep_kg_m2
+            pr_why = f'pendulum: {p.status}' if p.status else 'pendulum: no I_pr'
+            ep_why = f'pendulum: {p.status}' if p.status else 'pendulum: no I_EP'
         return delta_from_results(self.grav, i_pr, i_ep, self.config,
                                   grav_missing=self.grav_missing, i_pr_missing=pr_why,
                                   i_ep_missing=ep_why, notes=self._notes())
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-able result: inputs and :meth:`DeltaResults.to_dict`."""
-        return {'method': 'delta', 'messages': self.messages,
-                'inputs': {'I_TR_kg_m2': dict(self.grav), 'runs': dict(self.grav_runs),
-                           'pendulum': dict(self.pendulum or {})},
-                **self.results().to_dict()}

@@ -4,17 +4,18 @@
 Subscribes ONLY results, never /sim/...: ``/estimates/gravitational/gears`` (I_TR per gear at
 the sprocket) and ``/estimates/pendulum/reduced`` (I_pr, I_EP), both latched. The vehicle
 (masses, sprocket radius, gear train, converter characteristic) comes from its parameters
-(:mod:`inertia_lab.params.delta`). All the work is done by
-:class:`inertia_lab.estimation.delta_session.DeltaSession`, which ``analyze`` can feed from a
-bag alike.
+(:mod:`inertia_lab.params.delta`). The messages are read and the statuses laid out by
+:mod:`inertia_lab.ros.delta_values`; all the work is done by
+:class:`inertia_lab.estimation.delta_session.DeltaSession`, which ``analyze`` feeds from a bag
+alike.
 
 Publishes, latched, at start and after every input:
 
 * ``/estimates/delta/gears`` (DiagnosticArray): one status ``delta_gear_<G>`` per gear I-IV,
   level OK with δ, WARN with a reason and no δ (keys:
-  :data:`~inertia_lab.estimation.delta_session.GEAR_KEYS`);
+  :data:`~inertia_lab.ros.delta_values.GEAR_KEYS`);
 * ``/estimates/delta/locked`` (DiagnosticStatus ``delta_locked``): δ_IVm (keys:
-  :data:`~inertia_lab.estimation.delta_session.LOCKED_KEYS`);
+  :data:`~inertia_lab.ros.delta_values.LOCKED_KEYS`);
 * ``/estimates/delta/curve/n_t/<G>`` and ``/estimates/delta/curve/v/<G>``
   (Float64MultiArray, 2×N, dims 'xy' and 'sample'; row 0 n_t in rpm or v in m/s, row 1 δ),
   for each gear whose δ can be computed.
@@ -31,9 +32,10 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayou
 
 from inertia_lab.estimation.delta import DRIVING_GEARS
 from inertia_lab.estimation.delta_session import (GRAVITATIONAL_TOPIC, PENDULUM_TOPIC,
-                                                  DeltaResults, DeltaSession, gear_values,
-                                                  locked_values)
+                                                  DeltaResults, DeltaSession)
 from inertia_lab.params.delta import DELTA_SPECS, delta_config_from
+from inertia_lab.ros.delta_values import (gear_values, gravitational_gears, locked_values,
+                                          pendulum_reduced)
 from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.ros.logging import log_outcome
 from inertia_lab.ros.parameters import declare_and_resolve
@@ -81,11 +83,11 @@ class DeltaEstimatorNode(Node):
         self._publish()
 
     def _on_gravitational(self, msg: DiagnosticArray) -> None:
-        self.session.on_gravitational_gears(msg)
+        self.session.set_gravitational(gravitational_gears(msg))
         self._publish()
 
     def _on_pendulum(self, msg: DiagnosticStatus) -> None:
-        self.session.on_pendulum_reduced(msg)
+        self.session.set_pendulum(pendulum_reduced(msg))
         self._publish()
 
     def _publish(self) -> None:

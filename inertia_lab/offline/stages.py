@@ -17,6 +17,7 @@ from inertia_lab.params import (default_params_file, load_node_parameters, node_
 from inertia_lab.params.delta import DELTA_SPECS, delta_config_from
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, catalog_from, geometry_from
+from inertia_lab.ros.delta_values import gravitational_gear, pendulum_inertias, results_dict
 
 __all__ = ['DeltaStage', 'UncertaintyStage']
 
@@ -45,22 +46,25 @@ class DeltaStage:
             self.error = f'no δ: the vehicle configuration is invalid or missing ({err})'
 
     def compute(self, grav: Mapping[str, Any], pendulum: Mapping[str, Any]) -> dict[str, Any]:
-        """The δ result dict (see ``DeltaResults.to_dict``) plus the inputs used."""
+        """The δ result dict (see :func:`~inertia_lab.ros.delta_values.results_dict`) plus the
+        inputs used. ``grav``: the gravitational analyzer's result (its ``gears``);
+        ``pendulum``: the pendulum analyzer's (its ``reduced``, text as published or numbers),
+        read by the same :mod:`inertia_lab.ros.delta_values` as the live messages."""
         if self.config is None:
             return {'error': self.error, 'gears': {}, 'locked': {}, 'curves': {}}
         gears = grav.get('gears', {})
         session = DeltaSession(self.config)
-        session.set_gravitational({**v, 'gear': g} for g, v in gears.items())
+        session.set_gravitational(gravitational_gear(g, v) for g, v in gears.items())
         reduced = pendulum.get('reduced')
         if reduced:
-            session.set_pendulum(reduced)
+            session.set_pendulum(pendulum_inertias(reduced))
         results = session.results()
         # the inputs as given: every gear with a mean (N too, which has no δ)
         means = {g: v['mean_kg_m2'] for g, v in gears.items() if v.get('mean_kg_m2')}
         return {'inputs': {'I_TR_kg_m2': means,
                            'I_pr_kg_m2': _number_or_none(reduced, 'I_pr_kg_m2'),
                            'I_EP_kg_m2': _number_or_none(reduced, 'I_EP_kg_m2')},
-                **results.to_dict()}
+                **results_dict(results)}
 
     def format_text(self, result: Mapping[str, Any],
                     truth: Mapping[str, float] | None = None) -> str:

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -18,12 +17,12 @@ from inertia_lab.estimation.delta import (DRIVING_GEARS, ConverterCharacteristic
                                           delta_locked, delta_of_speed, delta_of_turbine_speed,
                                           eq9_delta_locked, eq10_delta, eq13_turbine_speed,
                                           eq13_vehicle_speed, eq37_delta, locked_chain_inertia)
-from inertia_lab.estimation.delta_session import (DeltaConfig, DeltaSession,
-                                                  delta_from_results, gear_values,
-                                                  locked_values)
+from inertia_lab.estimation.delta_session import (DeltaConfig, DeltaSession, GravitationalGear,
+                                                  PendulumInertias, delta_from_results)
 from inertia_lab.params.delta import DELTA_SPECS, delta_config_from
 from inertia_lab.params.spec import resolve
 from inertia_lab.params.yamlfile import load_node_parameters
+from inertia_lab.ros.delta_values import gear_values, locked_values
 
 ROOT = Path(__file__).resolve().parents[2]
 LAB = ROOT / 'config' / 'lab.yaml'
@@ -282,30 +281,23 @@ def test_operating_turbine_speed_outside_the_table_is_a_config_error() -> None:
     assert delta_from_results(PAPER_I_TR, I_PR, I_EP, cfg).gears['I'].result.n_t_rpm == 900.0
 
 
-# -- the session (duck-typed messages) ----------------------------------------------------------
-def _kv(**values: object) -> list[SimpleNamespace]:
-    return [SimpleNamespace(key=k, value=str(v)) for k, v in values.items()]
+# -- the session (typed inputs; the messages are read by inertia_lab.ros.delta_values) ---------
+def _grav(gears: dict[str, float]) -> list[GravitationalGear]:
+    return [GravitationalGear(g, m, repr(m)) for g, m in gears.items()]
 
 
-def _grav_msg(gears: dict[str, float]) -> SimpleNamespace:
-    return SimpleNamespace(status=[
-        SimpleNamespace(name=f'gravitational_gear_{g}', values=_kv(
-            gear=g, n=3, i_echiv_1_kg_m2=repr(m), mean_kg_m2=repr(m), std_kg_m2=''))
-        for g, m in gears.items()])
-
-
-def _pendulum_msg(**values: object) -> SimpleNamespace:
-    base = {'sprocket_radius_m': '0.3', 'reducer_ratio': '1.0', 'reducer_efficiency': '1.0'}
-    base.update({k: str(v) for k, v in values.items()})
-    return SimpleNamespace(values=_kv(**base))
+def _pendulum(i_pr_kg_m2: float | None = None, i_ep_kg_m2: float | None = None,
+              status: str = '', sprocket_radius_m: float = 0.3,
+              reducer_ratio: float = 1.0) -> PendulumInertias:
+    return PendulumInertias(i_pr_kg_m2, i_ep_kg_m2, status, sprocket_radius_m, reducer_ratio)
 
 
 def test_session_equals_delta_from_results_and_reports_missing_inertia_per_gear() -> None:
     cfg = _lab_config()
     s = DeltaSession(cfg)
-    s.on_gravitational_gears(_grav_msg({'N': 506.0, 'I': 7841.0, 'III': 3645.0, 'IV': 840.0}))
-    s.on_pendulum_reduced(_pendulum_msg(I_pr_kg_m2=repr(I_PR), I_EP_kg_m2=repr(I_EP),
-                                        status='I_pr = 47.2; I_EP = 2.05'))
+    s.set_gravitational(_grav({'N': 506.0, 'I': 7841.0, 'III': 3645.0, 'IV': 840.0}))
+    s.set_pendulum(_pendulum(i_pr_kg_m2=I_PR, i_ep_kg_m2=I_EP,
+                             status='I_pr = 47.2; I_EP = 2.05'))
     res = s.results()
     direct = delta_from_results({'I': 7841.0, 'III': 3645.0, 'IV': 840.0}, I_PR, I_EP, cfg)
     for g in ('I', 'III', 'IV'):
@@ -315,21 +307,21 @@ def test_session_equals_delta_from_results_and_reports_missing_inertia_per_gear(
     assert res.locked.result.delta == direct.locked.result.delta
     values = locked_values(res.locked, cfg.vehicle)
     assert values['I_TR_source'] == 'gravitational' and values['I_pr_source'] == 'pendulum'
-    assert s.to_dict()['gears']['I']['delta'] == repr(direct.gears['I'].result.delta)
+    assert gear_values(res.gears['I'], cfg.vehicle)['delta'] == \
+        repr(direct.gears['I'].result.delta)
 
 
 def test_session_uses_the_config_fallback_and_says_so() -> None:
     cfg = _lab_config()
     s = DeltaSession(cfg)
-    s.on_gravitational_gears(_grav_msg(PAPER_I_TR))
-    s.on_pendulum_reduced(_pendulum_msg(I_EP_kg_m2=repr(I_EP),
-                                        status='I_pr: waiting for road_wheel; I_EP = 2.05'))
+    s.set_gravitational(_grav(PAPER_I_TR))
+    s.set_pendulum(_pendulum(i_ep_kg_m2=I_EP, status='I_pr: waiting for road_wheel; I_EP = 2.05'))
     res = s.results()
     assert not res.gears['I'].ok
     assert 'I_pr not measured (pendulum: I_pr: waiting for road_wheel' in res.gears['I'].reason
     fb = DeltaSession(DeltaConfig(cfg.vehicle, fallback_i_pr_kg_m2=I_PR))
-    fb.on_gravitational_gears(_grav_msg(PAPER_I_TR))
-    fb.on_pendulum_reduced(_pendulum_msg(I_EP_kg_m2=repr(I_EP), status='I_pr: waiting'))
+    fb.set_gravitational(_grav(PAPER_I_TR))
+    fb.set_pendulum(_pendulum(i_ep_kg_m2=I_EP, status='I_pr: waiting'))
     out = fb.results()
     assert all(o.ok for o in out.gears.values())
     assert 'I_pr from config' in out.gears['I'].notes
@@ -337,20 +329,30 @@ def test_session_uses_the_config_fallback_and_says_so() -> None:
         'config (fallback_i_pr_kg_m2)'
 
 
+def test_a_pendulum_result_without_a_status_names_the_missing_inertia() -> None:
+    s = DeltaSession(_lab_config())
+    s.set_gravitational(_grav(PAPER_I_TR))
+    s.set_pendulum(_pendulum(i_pr_kg_m2=I_PR))
+    assert 'I_EP not measured (pendulum: no I_EP)' in s.results().gears['I'].reason
+
+
 def test_session_notes_a_sprocket_radius_that_differs_from_the_pendulums() -> None:
     s = DeltaSession(_lab_config())
-    s.on_gravitational_gears(_grav_msg(PAPER_I_TR))
-    s.on_pendulum_reduced(_pendulum_msg(I_pr_kg_m2='47.2', I_EP_kg_m2='2.05',
-                                        sprocket_radius_m='0.32'))
+    s.set_gravitational(_grav(PAPER_I_TR))
+    s.set_pendulum(_pendulum(i_pr_kg_m2=47.2, i_ep_kg_m2=2.05, sprocket_radius_m=0.32))
     assert any('r_rm = 0.32 m' in n for n in s.results().gears['I'].notes)
+    s.set_pendulum(_pendulum(i_pr_kg_m2=47.2, i_ep_kg_m2=2.05, reducer_ratio=1.5))
+    assert any('i_R = 1.5,' in n for n in s.results().gears['I'].notes)
 
 
 def test_a_bad_gravitational_mean_is_a_reason_not_a_crash() -> None:
     s = DeltaSession(_lab_config())
-    msg = _grav_msg(PAPER_I_TR)
-    msg.status[1].values[-2].value = ''            # gear II mean_kg_m2 = ''
-    s.on_gravitational_gears(msg)
-    s.on_pendulum_reduced(_pendulum_msg(I_pr_kg_m2='47.2', I_EP_kg_m2='2.05'))
+    gears = _grav(PAPER_I_TR)
+    gears[1] = GravitationalGear('II', None, '')           # gear II mean_kg_m2 = ''
+    gears[2] = GravitationalGear('III', -1.0, '-1.0')     # gear III a negative one
+    s.set_gravitational(gears)
+    s.set_pendulum(_pendulum(i_pr_kg_m2=47.2, i_ep_kg_m2=2.05))
     res = s.results()
     assert "mean_kg_m2 = '' is not a positive number" in res.gears['II'].reason
+    assert "mean_kg_m2 = '-1.0' is not a positive number" in res.gears['III'].reason
     assert res.gears['I'].ok

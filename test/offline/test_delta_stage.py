@@ -1,4 +1,5 @@
-"""The offline δ stage feeds the same DeltaSession the live delta_estimator feeds."""
+"""The offline δ stage feeds the same DeltaSession the live delta_estimator feeds, through the
+same readers (inertia_lab.ros.delta_values)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ from types import SimpleNamespace
 from inertia_lab.estimation.delta_session import DeltaSession
 from inertia_lab.offline.stages import DeltaStage
 from inertia_lab.params import default_params_file
+from inertia_lab.ros.delta_values import gravitational_gears, pendulum_reduced, results_dict
 
 GEARS = {'N': 506.0, 'I': 7841.25, 'II': 5829.5, 'III': 3645.0, 'IV': 840.125}
 REDUCED = {'I_pr_kg_m2': repr(47.1752), 'I_EP_kg_m2': repr(2.04646), 'status': 'ok',
@@ -35,10 +37,10 @@ def test_offline_delta_equals_the_live_session_fed_with_the_messages() -> None:
     assert stage.config is not None
     live = DeltaSession(stage.config)
     array, reduced = live_messages(GEARS)
-    live.on_gravitational_gears(array)
-    live.on_pendulum_reduced(reduced)
+    live.set_gravitational(gravitational_gears(array))
+    live.set_pendulum(pendulum_reduced(reduced))
     offline = stage.compute(*offline_inputs(GEARS))
-    expected = live.results().to_dict()
+    expected = results_dict(live.results())
     for key in ('gears', 'locked', 'curves'):
         assert offline[key] == expected[key]
     assert offline['gears']['I']['delta'] not in ('', None)
@@ -51,8 +53,8 @@ def test_a_gear_without_a_mean_gets_the_live_reason_offline_too() -> None:
     gears = dict(GEARS, II=0.0)
     live = DeltaSession(stage.config)
     array, reduced = live_messages(gears)
-    live.on_gravitational_gears(array)
-    live.on_pendulum_reduced(reduced)
+    live.set_gravitational(gravitational_gears(array))
+    live.set_pendulum(pendulum_reduced(reduced))
     offline = stage.compute(*offline_inputs(gears))
-    assert offline['gears']['II'] == live.results().to_dict()['gears']['II']
+    assert offline['gears']['II'] == results_dict(live.results())['gears']['II']
     assert 'mean_kg_m2' in offline['gears']['II']['reason']

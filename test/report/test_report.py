@@ -340,7 +340,7 @@ def start_run() -> dict[str, Any]:
 
 def _write_starting(path: Path, run: dict[str, Any]) -> None:
     """A bag in the layout of vehicle_dynamics, indirect_delta_estimator and delta_estimator."""
-    from inertia_lab.estimation.delta_session import gear_values, locked_values
+    from inertia_lab.ros.delta_values import gear_values, locked_values
     ts, T = _writer_types()
     ser = ts.serialize_cdr
     hdr, vec = T['std_msgs/msg/Header'], T['geometry_msgs/msg/Vector3']
