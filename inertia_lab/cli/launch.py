@@ -1,8 +1,16 @@
-"""A small process launcher (``launch`` is not on PyPI): start nodes, watch them, stop them."""
+"""A small process launcher (``launch`` is not on PyPI): start nodes, watch them, stop them.
+
+The instruments' host: when ``INERTIA_LAB_INSTRUMENTS_PREFIX`` is set (a command, split as a
+shell would), the simulators and ``lab_clock`` start under it, e.g. ``ip netns exec lab-a``:
+the lab split over two network namespaces joined by a veth pair, as over two computers
+(docs/two-hosts.md). The prefix must exec the node (its pid is the node's: signals and the
+liveness checks reach it).
+"""
 
 from __future__ import annotations
 
 import os
+import shlex
 import signal
 import subprocess
 import sys
@@ -11,7 +19,14 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ['NodeProcess', 'ProcessGroup']
+from inertia_lab.topics import SIMULATORS
+
+__all__ = ['INSTRUMENT_NODES', 'INSTRUMENTS_PREFIX_ENV', 'NodeProcess', 'ProcessGroup']
+
+#: The environment variable of the instruments' command prefix.
+INSTRUMENTS_PREFIX_ENV = 'INERTIA_LAB_INSTRUMENTS_PREFIX'
+#: The nodes that run on the instruments' host: the simulators and the lab clock.
+INSTRUMENT_NODES = frozenset({*SIMULATORS, 'lab_clock'})
 
 
 @dataclass
@@ -57,13 +72,17 @@ class ProcessGroup:
         self.env = dict(env)
         self.processes: dict[str, NodeProcess] = {}
         self.stopped: set[str] = set()
+        #: Command prefix of the instruments' nodes ([]: this host).
+        self.instruments_prefix = shlex.split(self.env.get(INSTRUMENTS_PREFIX_ENV, ''))
         log_dir.mkdir(parents=True, exist_ok=True)
 
     def start(self, name: str, module: str, args: Sequence[str] = ()) -> NodeProcess:
-        """Start ``python -m module args`` as node ``name``."""
+        """Start ``python -m module args`` as node ``name`` (under the instruments' prefix
+        if it is one of :data:`INSTRUMENT_NODES`)."""
         log_path = self.log_dir / f'{name}.log'
         log = log_path.open('wb')
-        popen = subprocess.Popen([sys.executable, '-m', module, *args], stdout=log,
+        prefix = self.instruments_prefix if name.split('#')[0] in INSTRUMENT_NODES else []
+        popen = subprocess.Popen([*prefix, sys.executable, '-m', module, *args], stdout=log,
                                  stderr=subprocess.STDOUT, env=self.env,
                                  start_new_session=True)
         log.close()
