@@ -28,10 +28,9 @@ parameters, a part's from the catalog (m_p-i = m_p + m_i). Reduction: I_pr (Eq. 
 running-gear part of the catalog is measured, I_EP (Eq. 27) once every engine-side part is.
 
 Uncertainty (addition): each series also carries the exact damped fit of
-:mod:`~inertia_lab.estimation.pendulum_fit` (``inertia_exact_kg_m2``) with u(I) and its 95 %
-interval (``inertia_corrected_u_kg_m2``, ``inertia_corrected_ci95_low/high_kg_m2``; for a part
-``part_inertia_exact_kg_m2``, ``part_inertia_corrected_u_kg_m2`` and ci95), from the period's
-u (samples' scatter vs standard error) and the amplitude's.
+:mod:`~inertia_lab.estimation.pendulum_fit` (:attr:`SeriesRow.fit`: I with u(I) and its 95 %
+interval; for a part :attr:`PartInertia.exact`, I_p-i - I_p with u = sqrt(u_p-i² + u_p²)),
+from the period's u (samples' scatter vs standard error) and the amplitude's.
 
 Sensor faults (:mod:`~inertia_lab.estimation.stream_faults`). A dropout (gap longer
 than ``max_gap_s``) or a NaN rate in a sample makes it invalid (the tracker's reason); a
@@ -41,10 +40,12 @@ mean of the signed half-wave peaks steps by more than ``bias_step_min_rad_s`` an
 errors), makes a sample that the tracker found valid invalid, with the fault in ``reason``. At
 rest a bias step is seen in the means of 1 s blocks of readings (also across a swing) and
 counted; it affects no sample (the period detector cancels a constant bias). Counters:
-:class:`SessionCounts`; the /diagnostics keys: :meth:`PendulumSession.fault_values`.
+:class:`SessionCounts` and :meth:`PendulumSession.faults` (:class:`SensorFaults`).
 
-Output layouts (DiagnosticStatus key/value text; floats as ``repr``) are listed in
-:data:`SAMPLE_KEYS`, :data:`SERIES_KEYS`, :data:`REDUCED_KEYS`.
+Results are typed: :class:`PendulumSample`, :class:`SeriesRow` (a series, a row of the Table 6
+analogue), :class:`Reduction`, carried by :class:`PendulumEvent`. Their published text (the
+DiagnosticStatus key/values, floats as ``repr``) is laid out by
+:mod:`inertia_lab.ros.pendulum_values`.
 """
 
 from __future__ import annotations
@@ -57,7 +58,6 @@ from enum import StrEnum
 from typing import Any
 
 from inertia_lab.errors import ConfigError
-from inertia_lab.estimation.text import value_text
 from inertia_lab.estimation.parts import PartKind, PartsCatalog
 from inertia_lab.estimation.pendulum_fit import (Z95, Geometry, PendulumFitResult,
                                                  combine_period, fit_inertia, period_stderr)
@@ -70,9 +70,10 @@ from inertia_lab.estimation.trifilar import (corrected_inertia_from_rate, mean_p
                                              part_inertia, small_angle_inertia)
 
 __all__ = ['GYRO_RANGE_RAD_S', 'IMU_TOPIC', 'INPUT_TOPICS', 'ITEM_TOPIC', 'PLATFORM_ITEM',
-           'REDUCED_KEYS',
-           'SAMPLE_KEYS', 'SERIES_KEYS', 'PendulumAnalysis', 'PendulumEvent', 'PendulumEventKind',
-           'PendulumSession', 'SessionConfig', 'SessionCounts', 'analyze_pendulum']
+           'InertiaWithU', 'PartInertia', 'PendulumAnalysis', 'PendulumEvent',
+           'PendulumEventKind', 'PendulumSample', 'PendulumSession', 'ReducedGroup',
+           'Reduction', 'SampleMeasurement', 'SensorFaults', 'SeriesRow', 'SessionConfig',
+           'SessionCounts', 'analyze_pendulum']
 
 IMU_TOPIC = '/pendulum/imu/data'
 ITEM_TOPIC = '/pendulum/item'
@@ -82,34 +83,6 @@ PLATFORM_ITEM = 'platform'
 _RUNNING_GEAR = (PartKind.TENSIONING_WHEEL, PartKind.ROAD_WHEEL, PartKind.SUPPORT_ROLLER)
 #: The 3DM-GX1 gyro range (+-300 deg/s) in rad/s: the estimator's default saturation level.
 GYRO_RANGE_RAD_S = math.radians(300.0)
-
-#: Keys of a sample. An invalid sample has only the first six (no numbers).
-SAMPLE_KEYS: tuple[str, ...] = (
-    'item', 'sample_index', 'valid', 'reason', 'n_oscillations', 'swing',
-    'series_index', 'series_sample', 'start_ns', 'end_ns', 't_n_s', 'period_s',
-    'period_endpoint_s', 'period_stderr_s', 'rate_amplitude_rad_s', 'amplitude_deg',
-    'mass_kg', 'inertia_small_angle_kg_m2', 'inertia_corrected_kg_m2')
-#: Keys of a series (and of a table row). The part_* keys only for a part; its inertias only
-#: once a platform series exists (else ``part_inertia_status`` says so).
-SERIES_KEYS: tuple[str, ...] = (
-    'item', 'series_index', 'samples', 'n_oscillations', 'mass_kg', 'periods_s',
-    'mean_period_s', 'period_std_s', 'mean_amplitude_deg', 'inertia_small_angle_kg_m2',
-    'inertia_corrected_kg_m2', 'part_mass_kg', 'part_inertia_status',
-    'part_inertia_small_angle_kg_m2', 'part_inertia_corrected_kg_m2', 'platform_series_index',
-    # uncertainty addition (pendulum_fit): exact damped fit, u(I), 95 % interval
-    'period_u_s', 'inertia_exact_kg_m2', 'inertia_corrected_u_kg_m2',
-    'inertia_corrected_ci95_low_kg_m2', 'inertia_corrected_ci95_high_kg_m2', 'damping_ratio',
-    'part_inertia_exact_kg_m2', 'part_inertia_corrected_u_kg_m2',
-    'part_inertia_corrected_ci95_low_kg_m2', 'part_inertia_corrected_ci95_high_kg_m2')
-#: Keys of the reduction. ``I_pr_*`` / ``I_EP_*`` numbers only when every part of the group
-#: is measured; ``*_missing`` lists the others.
-REDUCED_KEYS: tuple[str, ...] = (
-    'sprocket_radius_m', 'reducer_ratio', 'reducer_efficiency', 'I_pr_parts', 'I_pr_missing',
-    'I_pr_kg_m2', 'I_pr_small_angle_kg_m2', 'I_EP_parts', 'I_EP_missing', 'I_EP_kg_m2',
-    'I_EP_small_angle_kg_m2', 'status')
-
-
-_f = value_text
 
 
 @dataclass(frozen=True)
@@ -147,25 +120,197 @@ class SessionConfig:
         return self.platform_mass_kg + self.catalog.get(item).mass_kg
 
 
+# -- the results ---------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SampleMeasurement:
+    """What a valid sample of n oscillations measured (Eq. 33, Eq. 35).
+
+    Attributes:
+        series_index: The series the sample belongs to (1, 2, ... per item).
+        series_sample: Its place in that series (1..samples_per_series).
+        samples_per_series: Samples that make a series.
+        start_ns, end_ns: Stamps of the sample's first and last crossing (ns).
+        t_n_s: t_n, the time of the n oscillations (s).
+        period_s: T = t_n / n (s, Eq. 33).
+        period_endpoint_s: The raw (t_last - t_first) / n (s; 0 when unknown).
+        period_stderr_s: The tracker's standard error of T (s; NaN when unknown).
+        rate_amplitude_rad_s: Mean of the per-oscillation rate amplitudes (rad/s; 0 when
+            unknown).
+        amplitude_deg: Mean angular amplitude of the platform (deg).
+        mass_kg: Mass that swings (kg): m_p or m_p-i.
+        inertia_small_angle_kg_m2: Total inertia by Eq. 35 (kg·m², small angle).
+        inertia_corrected_kg_m2: Total inertia, amplitude-corrected (kg·m²).
+    """
+
+    series_index: int
+    series_sample: int
+    samples_per_series: int
+    start_ns: int | None
+    end_ns: int | None
+    t_n_s: float
+    period_s: float
+    period_endpoint_s: float
+    period_stderr_s: float
+    rate_amplitude_rad_s: float
+    amplitude_deg: float
+    mass_kg: float
+    inertia_small_angle_kg_m2: float
+    inertia_corrected_kg_m2: float
+
+
+@dataclass(frozen=True)
+class PendulumSample:
+    """One sample, valid or not. An invalid one (``reason`` says why) has no ``measured``.
+
+    Attributes:
+        item: What was on the platform ('' when no item was known).
+        sample_index: Samples of the session before this one (valid or not).
+        valid: The sample measured a period.
+        reason: Why not ('' for a valid sample).
+        n_oscillations: n, oscillations per sample.
+        swing: The swing it belongs to (1, 2, ...).
+        measured: The numbers of a valid sample.
+    """
+
+    item: str
+    sample_index: int
+    valid: bool
+    reason: str
+    n_oscillations: int
+    swing: int
+    measured: SampleMeasurement | None = None
+
+
+@dataclass(frozen=True)
+class InertiaWithU:
+    """An inertia with its standard uncertainty and 95 % interval (all kg·m²)."""
+
+    inertia_kg_m2: float
+    u_kg_m2: float
+    ci95_low_kg_m2: float
+    ci95_high_kg_m2: float
+
+
+@dataclass(frozen=True)
+class PartInertia:
+    """A part's own inertia from its latest series and the platform's (kg·m²).
+
+    Attributes:
+        small_angle_kg_m2: I_i by Eq. 36 from the mean periods (small angle).
+        corrected_kg_m2: I_i = I_p-i - I_p, amplitude-corrected.
+        platform_series_index: The platform series it was taken against.
+        exact: Uncertainty addition: I_p-i - I_p of the exact damped fits, with u =
+            sqrt(u_p-i² + u_p²) (independent swings); None without both fits.
+    """
+
+    small_angle_kg_m2: float
+    corrected_kg_m2: float
+    platform_series_index: int
+    exact: InertiaWithU | None = None
+
+
+@dataclass(frozen=True)
+class SeriesRow:
+    """The latest series of one item: a row of the Table 6 analogue.
+
+    Attributes:
+        item: The platform or a part of the catalog.
+        series_index: The series of this item (1, 2, ...).
+        n_oscillations: n, oscillations per sample.
+        mass_kg: Mass that swings (kg): m_p or m_p-i.
+        periods_s: The samples' periods (s).
+        mean_period_s: Mean period (s, Eq. 34).
+        period_std_s: Standard deviation of the periods (s; NaN below two samples).
+        mean_amplitude_deg: Mean angular amplitude (deg).
+        inertia_small_angle_kg_m2: I_p or I_p-i by Eq. 35 (kg·m², small angle).
+        inertia_corrected_kg_m2: The same, amplitude-corrected (kg·m²).
+        fit: Uncertainty addition: the exact damped fit (pendulum_fit), None if it failed.
+        part_mass_kg: m_i of a part (kg); None for the platform.
+        part: The part's own inertia; None for the platform and while no platform series
+            exists.
+    """
+
+    item: str
+    series_index: int
+    n_oscillations: int
+    mass_kg: float
+    periods_s: tuple[float, ...]
+    mean_period_s: float
+    period_std_s: float
+    mean_amplitude_deg: float
+    inertia_small_angle_kg_m2: float
+    inertia_corrected_kg_m2: float
+    fit: PendulumFitResult | None = None
+    part_mass_kg: float | None = None
+    part: PartInertia | None = None
+
+    @property
+    def samples(self) -> int:
+        """Samples of the series."""
+        return len(self.periods_s)
+
+
+@dataclass(frozen=True)
+class ReducedGroup:
+    """One group of the reduction: the running gear (I_pr, Eq. 26, at the sprocket) or the
+    engine side (I_EP, Eq. 27, at the pump).
+
+    Attributes:
+        parts: The catalog's parts of the group.
+        missing: Those not measured yet.
+        inertia_kg_m2: The reduced inertia from the amplitude-corrected part inertias
+            (kg·m²); None until every part is measured, or when the reduction failed.
+        small_angle_kg_m2: The same from the small-angle part inertias (kg·m²).
+    """
+
+    parts: tuple[str, ...]
+    missing: tuple[str, ...]
+    inertia_kg_m2: float | None = None
+    small_angle_kg_m2: float | None = None
+
+
+@dataclass(frozen=True)
+class Reduction:
+    """I_pr (Eq. 26) and I_EP (Eq. 27) from the parts measured so far.
+
+    Attributes:
+        sprocket_radius_m: r_rm of the catalog (m), I_pr's reference radius.
+        reducer_ratio, reducer_efficiency: i_R and η_R of the catalog's reducer.
+        running_gear: I_pr.
+        engine_side: I_EP.
+        status: One line: each group's value, what it waits for, or why it failed.
+    """
+
+    sprocket_radius_m: float
+    reducer_ratio: float
+    reducer_efficiency: float
+    running_gear: ReducedGroup
+    engine_side: ReducedGroup
+    status: str
+
+
 class PendulumEventKind(StrEnum):
     """What a :class:`PendulumEvent` carries."""
 
     PERIOD = 'period'      # the running period: ``period_s``
-    SAMPLE = 'sample'      # a sample (valid or not): ``values``
-    SERIES = 'series'      # a completed series: ``values``
-    TABLE = 'table'        # every item measured: ``rows``, one per item
-    REDUCED = 'reduced'    # I_pr and I_EP: ``values``
+    SAMPLE = 'sample'      # a sample (valid or not): ``sample``
+    SERIES = 'series'      # a completed series: ``series``
+    TABLE = 'table'        # every item measured: ``table``, one row per item
+    REDUCED = 'reduced'    # I_pr and I_EP: ``reduction``
 
 
 @dataclass(frozen=True)
 class PendulumEvent:
-    """One output, of the :class:`PendulumEventKind` ``kind``. ``ok`` False for an invalid
-    sample; ``message`` is a one-line summary; ``stamp_ns`` the IMU stamp that produced it."""
+    """One output, of the :class:`PendulumEventKind` ``kind``, with the field of its kind set.
+    ``ok`` False for an invalid sample; ``message`` is a one-line summary; ``stamp_ns`` the IMU
+    stamp that produced it."""
 
     kind: PendulumEventKind
     stamp_ns: int
-    values: dict[str, str] = field(default_factory=dict)
-    rows: tuple[dict[str, str], ...] = ()
+    sample: PendulumSample | None = None
+    series: SeriesRow | None = None
+    table: tuple[SeriesRow, ...] = ()
+    reduction: Reduction | None = None
     period_s: float | None = None
     ok: bool = True
     message: str = ''
@@ -195,6 +340,29 @@ class SessionCounts:
     def as_dict(self) -> dict[str, object]:
         """Counters by name."""
         return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class SensorFaults:
+    """The sensor faults detected so far.
+
+    Attributes:
+        dropout: Gaps longer than max_gap_s (in a swing or at rest).
+        nan: NaN/inf rates.
+        saturation: Flat-top runs judged saturated.
+        bias_step: Gyro bias steps (in a sample or at rest).
+        total: Every fault (:meth:`PendulumSession.fault_total`).
+        since_last_sample: Faults detected since the latest sample.
+        last_sample_fault: The latest sample's reason when a fault made it invalid, else ''.
+    """
+
+    dropout: int
+    nan: int
+    saturation: int
+    bias_step: int
+    total: int
+    since_last_sample: int
+    last_sample_fault: str
 
 
 @dataclass(frozen=True)
@@ -360,21 +528,21 @@ class PendulumSession:
         return events
 
     # -- samples and series ------------------------------------------------------------------
-    def _head(self, valid: bool, reason: str) -> dict[str, str]:
-        values = {'item': self.item or '', 'sample_index': str(self._sample_index),
-                  'valid': str(valid), 'reason': reason,
-                  'n_oscillations': str(self.config.period.n_oscillations),
-                  'swing': str(self.counts.swings)}
+    def _new_sample(self, valid: bool, reason: str,
+                    measured: SampleMeasurement | None = None) -> PendulumSample:
+        sample = PendulumSample(self.item or '', self._sample_index, valid, reason,
+                                self.config.period.n_oscillations, self.counts.swings,
+                                measured)
         self._sample_index += 1
-        return values
+        return sample
 
     def _invalid(self, stamp_ns: int, reason: str) -> PendulumEvent:
         self.counts.samples_invalid += 1
         self.counts.last_invalid_reason = reason
         self._mark_sample(reason if self.fault_total() > self._faults_at_sample else '')
-        values = self._head(False, reason)
-        return PendulumEvent(PendulumEventKind.SAMPLE, stamp_ns, values, ok=False,
-                             message=f'invalid sample of {values["item"] or "?"}: {reason}')
+        sample = self._new_sample(False, reason)
+        return PendulumEvent(PendulumEventKind.SAMPLE, stamp_ns, sample=sample, ok=False,
+                             message=f'invalid sample of {sample.item or "?"}: {reason}')
 
     def _sample(self, ps: PeriodSample, stamp_ns: int) -> list[PendulumEvent]:
         cfg, item = self.config, self.item
@@ -401,22 +569,21 @@ class PendulumSession:
                                period_stderr(ps.crossing_stamps_ns)))
         self.counts.samples_valid += 1
         self._mark_sample('')
-        values = self._head(True, '')
-        values.update({
-            'series_index': str(self._series_count.get(item, 0) + 1),
-            'series_sample': f'{len(pending)} of {cfg.samples_per_series}',
-            'start_ns': str(ps.start_ns), 'end_ns': str(ps.end_ns), 't_n_s': _f(ps.t_n_s),
-            'period_s': _f(ps.period_s), 'period_endpoint_s': _f(ps.period_endpoint_s or 0.0),
-            'period_stderr_s': _f(ps.period_stderr_s if ps.period_stderr_s is not None
-                                  else math.nan),
-            'rate_amplitude_rad_s': _f(ps.mean_rate_amplitude_rad_s or 0.0),
-            'amplitude_deg': _f(corr.mean_amplitude_deg), 'mass_kg': _f(mass),
-            'inertia_small_angle_kg_m2': _f(corr.small_angle_inertia_kg_m2),
-            'inertia_corrected_kg_m2': _f(corr.inertia_kg_m2),
-        })
-        events = [PendulumEvent(PendulumEventKind.SAMPLE, stamp_ns, values,
+        measured = SampleMeasurement(
+            series_index=self._series_count.get(item, 0) + 1, series_sample=len(pending),
+            samples_per_series=cfg.samples_per_series, start_ns=ps.start_ns,
+            end_ns=ps.end_ns, t_n_s=ps.t_n_s, period_s=ps.period_s,
+            period_endpoint_s=ps.period_endpoint_s or 0.0,
+            period_stderr_s=(ps.period_stderr_s if ps.period_stderr_s is not None
+                             else math.nan),
+            rate_amplitude_rad_s=ps.mean_rate_amplitude_rad_s or 0.0,
+            amplitude_deg=corr.mean_amplitude_deg, mass_kg=mass,
+            inertia_small_angle_kg_m2=corr.small_angle_inertia_kg_m2,
+            inertia_corrected_kg_m2=corr.inertia_kg_m2)
+        sample = self._new_sample(True, '', measured)
+        events = [PendulumEvent(PendulumEventKind.SAMPLE, stamp_ns, sample=sample,
                                 message=f'{item}: T = {ps.period_s:.6f} s '
-                                f'({values["series_sample"]})')]
+                                f'({len(pending)} of {cfg.samples_per_series})')]
         if len(pending) >= cfg.samples_per_series:
             events += self._complete_series(item, mass, stamp_ns)
         return events
@@ -447,40 +614,32 @@ class PendulumSession:
                                      corr.inertia_kg_m2, corr.mean_amplitude_deg,
                                      cfg.period.n_oscillations, fit)
         self.counts.series_complete += 1
-        row = self._row(item)
-        events = [PendulumEvent(PendulumEventKind.SERIES, stamp_ns, row,
+        events = [PendulumEvent(PendulumEventKind.SERIES, stamp_ns, series=self._row(item),
                                 message=f'{item}: series {index} T = {t_mean:.6f} s, '
                                 f'I = {corr.inertia_kg_m2:.5g} kg m^2')]
-        events.append(PendulumEvent(PendulumEventKind.TABLE, stamp_ns, rows=self.table_rows(),
+        events.append(PendulumEvent(PendulumEventKind.TABLE, stamp_ns, table=self.table_rows(),
                                     message=f'{len(self._series)} items measured'))
-        reduced = self.reduced_values()
-        if reduced is not None:
-            events.append(PendulumEvent(PendulumEventKind.REDUCED, stamp_ns, reduced,
-                                        message=reduced['status']))
+        reduction = self.reduction()
+        if reduction is not None:
+            events.append(PendulumEvent(PendulumEventKind.REDUCED, stamp_ns,
+                                        reduction=reduction, message=reduction.status))
         return events
 
-    def _row(self, item: str) -> dict[str, str]:
+    def _row(self, item: str) -> SeriesRow:
+        """The latest series of ``item`` (a part against the latest platform series)."""
         s = self._series[item]
         std = statistics.stdev(s.periods) if len(s.periods) > 1 else math.nan
-        row = {'item': item, 'series_index': str(s.index), 'samples': str(len(s.periods)),
-               'n_oscillations': str(s.n_oscillations), 'mass_kg': _f(s.mass_kg),
-               'periods_s': ','.join(_f(p) for p in s.periods),
-               'mean_period_s': _f(s.mean_period_s), 'period_std_s': _f(std),
-               'mean_amplitude_deg': _f(s.mean_amplitude_deg),
-               'inertia_small_angle_kg_m2': _f(s.inertia_small),
-               'inertia_corrected_kg_m2': _f(s.inertia_corrected)}
-        row.update(self._uncertainty_keys(item))    # uncertainty addition
+        part_mass: float | None = None
+        part: PartInertia | None = None
         if item != PLATFORM_ITEM:
-            row['part_mass_kg'] = _f(s.mass_kg - self.config.platform_mass_kg)
-            part = self.part_inertias(item)
-            if part is None:
-                row['part_inertia_status'] = 'waiting for a platform series'
-            else:
-                row['part_inertia_status'] = 'ok'
-                row['part_inertia_small_angle_kg_m2'] = _f(part[0])
-                row['part_inertia_corrected_kg_m2'] = _f(part[1])
-                row['platform_series_index'] = str(self._series[PLATFORM_ITEM].index)
-        return row
+            part_mass = s.mass_kg - self.config.platform_mass_kg
+            inertias = self.part_inertias(item)
+            if inertias is not None:
+                part = PartInertia(inertias[0], inertias[1], self._series[PLATFORM_ITEM].index,
+                                   self._part_exact(item))
+        return SeriesRow(item, s.index, s.n_oscillations, s.mass_kg, s.periods,
+                         s.mean_period_s, std, s.mean_amplitude_deg, s.inertia_small,
+                         s.inertia_corrected, s.fit, part_mass, part)
 
     # -- sensor faults -----------------------------------------------------------
     def _sample_fault(self, ps: PeriodSample) -> str:
@@ -503,58 +662,32 @@ class PendulumSession:
         self._last_sample_fault = fault
 
     def fault_total(self) -> int:
-        """Every sensor fault detected so far (sum of :meth:`fault_values` counts)."""
+        """Every sensor fault detected so far: dropouts, NaN rates, saturation events and bias
+        steps (the kinds of :meth:`faults`)."""
         c = self.counts
         return c.gaps + c.nan_rates + c.saturation_events + c.bias_steps + c.bias_steps_at_rest
 
-    def fault_values(self) -> dict[str, str]:
-        """The sensor-fault keys of the estimator's /diagnostics status: ``fault_dropout``
-        (gaps > max_gap_s, in a swing or at rest), ``fault_nan`` (NaN/inf rates),
-        ``fault_saturation`` (flat-top runs judged saturated), ``fault_bias_step`` (in a sample
-        or at rest), ``faults_total``, ``faults_since_last_sample`` and ``last_sample_fault``
-        (the latest sample's reason when a fault made it invalid, else '')."""
+    def faults(self) -> SensorFaults:
+        """The sensor faults detected so far (on /diagnostics: its sensor-fault keys)."""
         c = self.counts
         total = self.fault_total()
-        return {'fault_dropout': str(c.gaps), 'fault_nan': str(c.nan_rates),
-                'fault_saturation': str(c.saturation_events),
-                'fault_bias_step': str(c.bias_steps + c.bias_steps_at_rest),
-                'faults_total': str(total),
-                'faults_since_last_sample': str(total - self._faults_at_sample),
-                'last_sample_fault': self._last_sample_fault}
-
-    def fault_status(self) -> str:
-        """'' when no sensor fault touches the current state, else a summary for the status
-        message (the node then reports WARN): faults since the latest sample, or a fault made
-        the latest sample invalid."""
-        v = self.fault_values()
-        if v['faults_since_last_sample'] == '0' and not v['last_sample_fault']:
-            return ''
-        parts = [f'{k[6:]} {v[k]}' for k in ('fault_dropout', 'fault_nan', 'fault_saturation',
-                                             'fault_bias_step') if v[k] != '0']
-        return 'sensor faults: ' + ', '.join(parts)
+        return SensorFaults(dropout=c.gaps, nan=c.nan_rates, saturation=c.saturation_events,
+                            bias_step=c.bias_steps + c.bias_steps_at_rest, total=total,
+                            since_last_sample=total - self._faults_at_sample,
+                            last_sample_fault=self._last_sample_fault)
 
     # -- uncertainty addition (pendulum_fit) ------------------------------------------------
-    def _uncertainty_keys(self, item: str) -> dict[str, str]:
-        """u(I) and the 95 % interval of the exact damped fit (pendulum_fit) of a series, and
-        for a part I_i = I_p-i - I_p with u = sqrt(u_p-i^2 + u_p^2) (independent swings)."""
-        s = self._series[item]
-        if s.fit is None:
-            return {}
-        f = s.fit
-        out = {'period_u_s': _f(f.u_period_s), 'inertia_exact_kg_m2': _f(f.inertia_kg_m2),
-               'inertia_corrected_u_kg_m2': _f(f.u_kg_m2),
-               'inertia_corrected_ci95_low_kg_m2': _f(f.ci95_low_kg_m2),
-               'inertia_corrected_ci95_high_kg_m2': _f(f.ci95_high_kg_m2),
-               'damping_ratio': _f(f.zeta)}
+    def _part_exact(self, item: str) -> InertiaWithU | None:
+        """I_i = I_p-i - I_p of the exact damped fits (pendulum_fit) of a part's series and the
+        platform's, with u = sqrt(u_p-i^2 + u_p^2) (independent swings) and the 95 % interval;
+        None without both fits."""
+        f = self._series[item].fit
         plat = self._series.get(PLATFORM_ITEM)
-        if item != PLATFORM_ITEM and plat is not None and plat.fit is not None:
-            val = f.inertia_kg_m2 - plat.fit.inertia_kg_m2
-            u = math.hypot(f.u_kg_m2, plat.fit.u_kg_m2)
-            out.update({'part_inertia_exact_kg_m2': _f(val),
-                        'part_inertia_corrected_u_kg_m2': _f(u),
-                        'part_inertia_corrected_ci95_low_kg_m2': _f(val - Z95 * u),
-                        'part_inertia_corrected_ci95_high_kg_m2': _f(val + Z95 * u)})
-        return out
+        if f is None or item == PLATFORM_ITEM or plat is None or plat.fit is None:
+            return None
+        val = f.inertia_kg_m2 - plat.fit.inertia_kg_m2
+        u = math.hypot(f.u_kg_m2, plat.fit.u_kg_m2)
+        return InertiaWithU(val, u, val - Z95 * u, val + Z95 * u)
 
     # -- results -----------------------------------------------------------------------------
     def part_inertias(self, item: str) -> tuple[float, float] | None:
@@ -567,28 +700,26 @@ class PendulumSession:
                              assy.mass_kg, self.config.geometry)
         return small, assy.inertia_corrected - plat.inertia_corrected
 
-    def table_rows(self) -> tuple[dict[str, str], ...]:
+    def table_rows(self) -> tuple[SeriesRow, ...]:
         """Table 6 analogue: the latest series of every item (platform first)."""
         order = sorted(self._series, key=lambda i: (i != PLATFORM_ITEM,
                                                     list(self._series).index(i)))
         return tuple(self._row(item) for item in order)
 
-    def reduced_values(self) -> dict[str, str] | None:
+    def reduction(self) -> Reduction | None:
         """I_pr (Eq. 26) and I_EP (Eq. 27) from the measured parts, or None before any part
         inertia is known."""
         cat = self.config.catalog
         measured = {p.name: v for p in cat.parts if (v := self.part_inertias(p.name))}
         if not measured:
             return None
-        values = {'sprocket_radius_m': _f(cat.sprocket_radius_m),
-                  'reducer_ratio': _f(cat.reducer.ratio),
-                  'reducer_efficiency': _f(cat.reducer.efficiency)}
+        groups: dict[str, ReducedGroup] = {}
         notes = []
         for key, kinds in (('I_pr', _RUNNING_GEAR), ('I_EP', (PartKind.ENGINE_SIDE,))):
             parts = [p for k in kinds for p in cat.of_kind(k)]
             missing = [p.name for p in parts if p.name not in measured]
-            values[f'{key}_parts'] = ','.join(p.name for p in parts)
-            values[f'{key}_missing'] = ','.join(missing)
+            names = tuple(p.name for p in parts)
+            groups[key] = ReducedGroup(names, tuple(missing))
             if not parts:
                 notes.append(f'{key}: no such parts in the catalog')
                 continue
@@ -596,24 +727,25 @@ class PendulumSession:
                 notes.append(f'{key}: waiting for {", ".join(missing)}')
                 continue
             try:
-                for which, col in (('', 1), ('_small_angle', 0)):
+                totals: list[float] = []
+                for col in (1, 0):      # amplitude-corrected, then small angle
                     if key == 'I_pr':
-                        def groups(kind: PartKind, col: int = col) -> list[WheelGroup]:
+                        def groups_of(kind: PartKind, col: int = col) -> list[WheelGroup]:
                             return [WheelGroup(measured[p.name][col], p.radius_m, p.count)
                                     for p in cat.of_kind(kind)]
                         total = reduce_running_gear(cat.sprocket_radius_m,          # Eq. 26
-                                                    *(groups(k) for k in _RUNNING_GEAR))
+                                                    *(groups_of(k) for k in _RUNNING_GEAR))
                     else:
                         total = reduce_engine_side(                                 # Eq. 27
                             [ChainPart(measured[p.name][col] * p.count, p.chain, p.name)
                              for p in parts], cat.reducer)
-                    values[f'{key}{which}_kg_m2'] = _f(total)
-                notes.append(f'{key} = {float(values[f"{key}_kg_m2"]):.5g} kg m^2')
+                    totals.append(total)
+                groups[key] = ReducedGroup(names, tuple(missing), totals[0], totals[1])
+                notes.append(f'{key} = {float(totals[0]):.5g} kg m^2')
             except ConfigError as err:
-                values.pop(f'{key}_kg_m2', None)
                 notes.append(f'{key}: {err}')
-        values['status'] = '; '.join(notes)
-        return values
+        return Reduction(cat.sprocket_radius_m, cat.reducer.ratio, cat.reducer.efficiency,
+                         groups['I_pr'], groups['I_EP'], '; '.join(notes))
 
 
 @dataclass
@@ -621,11 +753,19 @@ class PendulumAnalysis:
     """Everything an offline run produced: events in order, and the final state."""
 
     events: list[PendulumEvent]
-    samples: list[dict[str, str]]
-    series: list[dict[str, str]]
-    table: tuple[dict[str, str], ...]
-    reduced: dict[str, str] | None
+    samples: list[PendulumSample]
+    series: list[SeriesRow]
+    table: tuple[SeriesRow, ...]
+    reduction: Reduction | None
     counts: SessionCounts
+
+    @classmethod
+    def of(cls, events: list[PendulumEvent], session: PendulumSession) -> PendulumAnalysis:
+        """The samples and series of ``events`` (in order) and the session's final table,
+        reduction and counters."""
+        return cls(events, [e.sample for e in events if e.sample is not None],
+                   [e.series for e in events if e.series is not None],
+                   session.table_rows(), session.reduction(), session.counts)
 
 
 def analyze_pendulum(messages: Iterable[tuple[str, Any]],
@@ -637,7 +777,4 @@ def analyze_pendulum(messages: Iterable[tuple[str, Any]],
     for topic, msg in messages:
         events += session.feed(topic, msg)
     events += session.finish()
-    return PendulumAnalysis(events,
-                            [e.values for e in events if e.kind is PendulumEventKind.SAMPLE],
-                            [e.values for e in events if e.kind is PendulumEventKind.SERIES],
-                            session.table_rows(), session.reduced_values(), session.counts)
+    return PendulumAnalysis.of(events, session)

@@ -4,12 +4,14 @@ pendulum (Alexa et al. 2020, Eq. 33-36, Table 6; reduction by Eq. 26/27).
 Subscribes ONLY /pendulum/imu/data and /pendulum/item (never /sim/...). Geometry and platform
 mass come from its parameters, part masses, radii, counts, ratios and efficiencies from the
 parts catalog. All the work is done by
-:class:`inertia_lab.estimation.pendulum_session.PendulumSession` (see there for the method and
-the message layouts). Publishes /estimates/pendulum/period (live, Float64),
-/estimates/pendulum/sample, /estimates/pendulum/series, /estimates/pendulum/reduced (latched
-DiagnosticStatus) and /estimates/pendulum/table (latched DiagnosticArray, one status per item).
-/diagnostics carries the session's counters and its sensor-fault keys (README "Faults";
-``PendulumSession.fault_values``), WARN while a fault touches the latest sample.
+:class:`inertia_lab.estimation.pendulum_session.PendulumSession` (see there for the method);
+its typed results are laid out as key/values by :mod:`inertia_lab.ros.pendulum_values`.
+Publishes /estimates/pendulum/period (live, Float64), /estimates/pendulum/sample,
+/estimates/pendulum/series, /estimates/pendulum/reduced (latched DiagnosticStatus) and
+/estimates/pendulum/table (latched DiagnosticArray, one status per item). /diagnostics carries
+the session's counters and its sensor-fault keys (README "Faults";
+:func:`~inertia_lab.ros.pendulum_values.fault_values`), WARN while a fault touches the latest
+sample.
 """
 
 from __future__ import annotations
@@ -27,6 +29,8 @@ from inertia_lab.ros.cdr import ImuCdrError, decode_imu_rate
 from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
+from inertia_lab.ros.pendulum_values import (diagnostic_values, event_values, fault_status,
+                                             series_values)
 from inertia_lab.ros.progress import ProgressReporter
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
@@ -81,18 +85,19 @@ class PendulumEstimatorNode(Node):
                 self._period_pub.publish(Float64(data=float(e.period_s or 0.0)))
                 continue
             if e.kind is PendulumEventKind.TABLE:
-                rows = [status(f'pendulum_table/{r["item"]}', HARDWARE_ID, 'ok', r['item'], r)
-                        for r in e.rows]
+                rows = [status(f'pendulum_table/{r.item}', HARDWARE_ID, 'ok', r.item,
+                               series_values(r)) for r in e.table]
                 self._table_pub.publish(diagnostic_array(ns_to_stamp(e.stamp_ns), *rows))
             elif e.kind is PendulumEventKind.SAMPLE:
                 self._sample_pub.publish(status('pendulum_sample', HARDWARE_ID,
-                                                'ok' if e.ok else 'warn', e.message, e.values))
+                                                'ok' if e.ok else 'warn', e.message,
+                                                event_values(e)))
             elif e.kind is PendulumEventKind.SERIES:
                 self._series_pub.publish(status('pendulum_series', HARDWARE_ID, 'ok',
-                                                e.message, e.values))
+                                                e.message, event_values(e)))
             elif e.kind is PendulumEventKind.REDUCED:
                 self._reduced_pub.publish(status('pendulum_reduced', HARDWARE_ID, 'ok',
-                                                 e.message, e.values))
+                                                 e.message, event_values(e)))
             # one logging call site per severity: rclpy refuses a site that changes severity
             if e.ok:
                 self.get_logger().info(e.message)
@@ -101,16 +106,14 @@ class PendulumEstimatorNode(Node):
 
     def _diagnostics(self) -> None:
         s = self._session
-        counts = s.counts.as_dict()
-        faults = s.fault_status()               # sensor faults: WARN, say which
+        values = diagnostic_values(s)
+        faults = fault_status(s.faults())       # sensor faults: WARN, say which
         level = 'warn' if s.counts.samples_invalid or s.item is None or faults else 'ok'
-        state = 'swinging' if s.moving else 'at rest'
-        text = f'{state}, item {s.item or "unknown"}'
+        text = f'{values["state"]}, item {s.item or "unknown"}'
         self._diag_pub.publish(diagnostic_array(
             self.get_clock().now().to_msg(),
             status('pendulum_estimator', HARDWARE_ID, level,
-                   f'{text}; {faults}' if faults else text,
-                   {'state': state, 'item': s.item or '', **counts, **s.fault_values()})))
+                   f'{text}; {faults}' if faults else text, values)))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -20,12 +20,14 @@ from inertia_lab.estimation.gravitational_session import (
     drop_config_from,
     joint_fit_config_from,
 )
-from inertia_lab.estimation.pendulum_session import PendulumSession
+from inertia_lab.estimation.pendulum_session import (PendulumAnalysis, PendulumEvent,
+                                                     PendulumSession)
 from inertia_lab.offline.tables import format_gravitational, format_table6
 from inertia_lab.params import node_parameters
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, session_config_from
 from inertia_lab.ros import cdr
+from inertia_lab.ros.pendulum_values import analysis_dict
 
 __all__ = ['Analyzer', 'GravitationalAnalyzer', 'JointStateFields', 'PendulumAnalyzer',
            'decode_imu_rate', 'decode_joint_state']
@@ -133,7 +135,7 @@ class PendulumAnalyzer:
     def __init__(self, params_file: str | Path | None = None) -> None:
         p = node_parameters(PENDULUM_ESTIMATOR_SPECS, params_file, 'pendulum_estimator')
         self.session = PendulumSession(session_config_from(p))
-        self.events: list[Any] = []
+        self.events: list[PendulumEvent] = []
 
     def feed(self, msg: BagMessage) -> None:
         """One message of :attr:`topics`."""
@@ -145,15 +147,10 @@ class PendulumAnalyzer:
             self.events += events
 
     def finish(self) -> dict[str, Any]:
-        """End of the bag; samples, series, the Table 6 analogue, reduction and counters."""
+        """End of the bag; samples, series, the Table 6 analogue, reduction and counters
+        (:func:`~inertia_lab.ros.pendulum_values.analysis_dict`)."""
         self.events += self.session.finish()
-        return {
-            'samples': [e.values for e in self.events if e.kind == 'sample'],
-            'series': [e.values for e in self.events if e.kind == 'series'],
-            'table': list(self.session.table_rows()),
-            'reduced': self.session.reduced_values(),
-            'counts': self.session.counts.as_dict(),
-        }
+        return analysis_dict(PendulumAnalysis.of(self.events, self.session))
 
     def format_text(self, result: Mapping[str, Any],
                     truth: Mapping[str, float] | None = None) -> str:

@@ -45,6 +45,7 @@ from inertia_lab.report.plots import (figure_delta_curves, figure_delta_gears, f
                                       figure_omega, figure_periods, gear_key)
 from inertia_lab.report.starting import (FIGURE_T, FIGURE_V, figure_indirect_delta_t,
                                          figure_indirect_delta_v, starting_run_md)
+from inertia_lab.ros.pendulum_values import analysis_dict
 
 __all__ = ['ReportInputs', 'default_out_dir', 'figure_jobs', 'read_report_inputs', 'report_dir',
            'write_report']
@@ -68,9 +69,7 @@ def _pendulum_result(analysis: Mapping[str, Any], data: ReportData,
     from :func:`analyze_pendulum` over the scanned messages."""
     if 'pendulum' in analysis:
         return dict(analysis['pendulum'])
-    a = analyze_pendulum(data.pendulum_messages, session_config_from(params))
-    return {'samples': a.samples, 'series': a.series, 'table': list(a.table),
-            'reduced': a.reduced, 'counts': a.counts.as_dict()}
+    return analysis_dict(analyze_pendulum(data.pendulum_messages, session_config_from(params)))
 
 
 # -- the report --------------------------------------------------------------------------------

@@ -4,8 +4,8 @@ The gravitational tables take the JSON-able result of
 :meth:`~inertia_lab.estimation.gravitational_session.GravitationalSession.to_dict` (the
 ``gravitational`` entry of :func:`~inertia_lab.offline.run.analyze_bag`), the pendulum tables
 the ``pendulum`` entry (``samples``, ``series``, ``table``, ``reduced``, ``counts``; the
-key/value text layouts of :mod:`inertia_lab.estimation.pendulum_session`). ``truth`` maps a gear
-or an item to its true inertia (kg·m²) and adds the truth and error % columns (the same
+key/value text layouts of :mod:`inertia_lab.ros.pendulum_values`). ``truth`` maps a gear or
+an item to its true inertia (kg·m²) and adds the truth and error % columns (the same
 :func:`~inertia_lab.offline.tables.error_pct` as the text tables). A value that is unknown is
 printed as ``–``.
 """

@@ -43,7 +43,7 @@ from inertia_lab.estimation.joint_fit import JointFitConfig
 from inertia_lab.estimation.parts import load_parts_catalog
 from inertia_lab.estimation.pendulum_fit import Geometry
 from inertia_lab.estimation.pendulum_session import (PendulumEvent, PendulumSession,
-                                                     SessionConfig)
+                                                     PendulumSample, SessionConfig)
 from inertia_lab.instruments.faults import (EncoderFaultInjector, EncoderFaults,
                                             ImuFaultInjector, ImuFaults)
 from inertia_lab.instruments.gx1 import Gx1Config, Gx1Model
@@ -53,6 +53,7 @@ from inertia_lab.params.nodes import DEFAULT_GEAR_LOADS
 from inertia_lab.params.spec import resolve
 from inertia_lab.physics.rig import STANDARD_GRAVITY, Drop, DropTrajectory, GearLoad
 from inertia_lab.physics.trifilar import PLATFORM_INERTIA_KG_M2, TrifilarConfig, TrifilarRun
+from inertia_lab.ros.pendulum_values import fault_values
 
 __all__ = ['SCENARIOS', 'EncoderRun', 'FaultOutcome', 'ImuRun', 'Scenario',
            'run_fault_scenario', 'run_fault_scenarios', 'simulate_drop', 'simulate_swing']
@@ -224,7 +225,7 @@ def simulate_swing(faults: ImuFaults | None = None, seed: int = 5, swing_s: floa
                 sent += 1
                 events += session.feed_rate(int(stamp), float(z))
     events += session.finish()
-    return ImuRun([e for e in events if e.kind == 'sample'], session.fault_values(),
+    return ImuRun([e for e in events if e.kind == 'sample'], fault_values(session.faults()),
                   dict(inject.injected), sent, session.counts.imu_messages,
                   PLATFORM_INERTIA_KG_M2, session)
 
@@ -268,8 +269,15 @@ def _encoder_outcome(name: str, sc: Scenario, seed: int) -> FaultOutcome:
                  'injected': run.injected, 'stamp_jitter': r.stamp_jitter if r else None})
 
 
+def _samples(events: list[PendulumEvent]) -> list[PendulumSample]:
+    """The samples the sample events carry, in order."""
+    return [e.sample for e in events if e.sample is not None]
+
+
 def _sample_inertias(samples: list[PendulumEvent]) -> list[float]:
-    return [float(e.values['inertia_corrected_kg_m2']) for e in samples if e.ok]
+    """The amplitude-corrected inertia (kg·m²) of every valid sample."""
+    return [float(s.measured.inertia_corrected_kg_m2) for s in _samples(samples)
+            if s.measured is not None]
 
 
 def _imu_outcome(name: str, sc: Scenario, seed: int) -> FaultOutcome:
@@ -282,15 +290,15 @@ def _imu_outcome(name: str, sc: Scenario, seed: int) -> FaultOutcome:
         detected=int(run.faults.get(sc.detect, '0')) > 0,
         estimate_marking=_marking(invalid, False),
         messages_lost=run.sent - run.received, samples_withheld=run.injected['dropout'],
-        reason='; '.join(e.values['reason'] or 'valid' for e in run.samples),
+        reason='; '.join(s.reason or 'valid' for s in _samples(run.samples)),
         counters={k: int(v) for k, v in run.faults.items() if k.startswith('fault')},
         estimate=sum(vals) / len(vals) if vals else None, uncertainty=None,
         baseline_estimate=sum(ref) / len(ref) if ref else None, baseline_uncertainty=None,
         truth=run.truth_kg_m2,
         details={'samples': len(run.samples), 'valid_samples': len(vals),
                  'injected': run.injected,
-                 'periods_s': [float(e.values['period_s']) if e.ok else math.nan
-                               for e in run.samples]})
+                 'periods_s': [float(s.measured.period_s) if s.measured is not None
+                               else math.nan for s in _samples(run.samples)]})
 
 
 def run_fault_scenario(name: str, seed: int = 0) -> FaultOutcome:

@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 
 from inertia_lab.estimation.parts import load_parts_catalog
-from inertia_lab.estimation.pendulum_session import (IMU_TOPIC, ITEM_TOPIC, SAMPLE_KEYS,
-                                                     SERIES_KEYS, PendulumEvent,
+from inertia_lab.estimation.pendulum_session import (IMU_TOPIC, ITEM_TOPIC, PendulumEvent,
                                                      PendulumEventKind, PendulumSession,
                                                      SessionConfig, analyze_pendulum)
 from inertia_lab.estimation.period import PeriodConfig, estimate_period
@@ -21,6 +20,8 @@ from inertia_lab.estimation.trifilar import (corrected_inertia_from_rate, mean_p
 from inertia_lab.instruments.gx1 import Gx1Config, Gx1Model
 from inertia_lab.estimation.pendulum_fit import Geometry
 from inertia_lab.physics.trifilar import TrifilarConfig, TrifilarRun
+from inertia_lab.ros.pendulum_values import (SAMPLE_KEYS, SERIES_KEYS, event_values,
+                                             reduced_values, series_values)
 
 T0_NS = 1_700_000_000_000_000_000
 DT_NS = 10_000_000
@@ -80,10 +81,11 @@ def test_a_sample_reproduces_the_period_core_and_eq_35_on_the_same_data() -> Non
     first = int(np.argmax(np.abs(rates) > 0.1))      # the swing starts the tracker here
     core = estimate_period(stamps[first:], rates[first:])
     (sample,) = of(events, 'sample')
-    v = sample.values
+    v = event_values(sample)
     assert v['valid'] == 'True' and v['reason'] == ''
     assert set(v) == set(SAMPLE_KEYS)
     assert float(v['period_s']) == core.period_s
+    assert sample.sample.measured.period_s == core.period_s        # typed, the same number
     assert int(v['start_ns']) == core.start_ns and int(v['end_ns']) == core.end_ns
     corr = corrected_inertia_from_rate(core.period_s, 13.7, core.rate_amplitudes_rad_s)
     assert float(v['inertia_corrected_kg_m2']) == corr.inertia_kg_m2
@@ -104,9 +106,9 @@ def test_a_series_gives_eq_34_eq_35_eq_36_and_the_corrected_part_inertia() -> No
             events += feed(session, *stream.rates(300))
             events += feed(session, *stream.rates(6900, swing(mass, inertia)))
     events += feed(session, *stream.rates(300))
-    samples = [e.values for e in of(events, 'sample')]
+    samples = [event_values(e) for e in of(events, 'sample')]
     assert [s['valid'] for s in samples] == ['True'] * 4
-    plat, wheel = (e.values for e in of(events, 'series'))
+    plat, wheel = (event_values(e) for e in of(events, 'series'))
     assert set(wheel) == set(SERIES_KEYS)
     tp = mean_period([float(s['period_s']) for s in samples[:2]])
     tpi = mean_period([float(s['period_s']) for s in samples[2:]])
@@ -122,8 +124,8 @@ def test_a_series_gives_eq_34_eq_35_eq_36_and_the_corrected_part_inertia() -> No
     # the small-angle route is biased high by the 20-25 deg amplitude (NOTES.md)
     assert float(wheel['part_inertia_small_angle_kg_m2']) > 1.01 * WHEEL.inertia_kg_m2
     (table,) = of(events, 'table')[-1:]
-    assert [r['item'] for r in table.rows] == ['platform', 'tensioning_wheel']
-    reduced = of(events, 'reduced')[-1].values
+    assert [r.item for r in table.table] == ['platform', 'tensioning_wheel']
+    reduced = event_values(of(events, 'reduced')[-1])
     assert 'road_wheel' in reduced['I_pr_missing'] and 'I_pr_kg_m2' not in reduced
 
 
@@ -132,13 +134,15 @@ def test_a_part_measured_before_the_platform_waits_for_the_platform_series() -> 
     session.feed_item(NS(data='tensioning_wheel'))
     events = feed(session, *stream.rates(6900, swing(WHEEL.mass_kg, WHEEL.inertia_kg_m2)))
     (series,) = of(events, 'series')
-    assert series.values['part_inertia_status'] == 'waiting for a platform series'
-    assert 'part_inertia_corrected_kg_m2' not in series.values
+    assert event_values(series)['part_inertia_status'] == 'waiting for a platform series'
+    assert 'part_inertia_corrected_kg_m2' not in event_values(series)
+    assert series.series.part is None
+    assert series.series.part_mass_kg == pytest.approx(WHEEL.mass_kg, rel=1e-12)
     assert not of(events, 'reduced')
     session.feed_item(NS(data='platform'))
     events = feed(session, *stream.rates(300))
     events += feed(session, *stream.rates(6900, swing()))
-    rows = {r['item']: r for r in of(events, 'table')[-1].rows}
+    rows = {r.item: series_values(r) for r in of(events, 'table')[-1].table}
     assert float(rows['tensioning_wheel']['part_inertia_corrected_kg_m2']) == pytest.approx(
         WHEEL.inertia_kg_m2, rel=3e-3)
 
@@ -160,8 +164,10 @@ def test_every_part_measured_gives_i_pr_by_eq_26_and_i_ep_by_eq_27(tmp_path: Pat
         feed(session, *stream.rates(300))
         feed(session, *stream.rates(6900, swing(part.mass_kg if part else 0.0,
                                                 part.inertia_kg_m2 if part else 0.0)))
-    red = session.reduced_values()
-    assert red is not None and red['I_pr_missing'] == '' and red['I_EP_missing'] == ''
+    reduction = session.reduction()
+    assert reduction is not None
+    red = reduced_values(reduction)
+    assert red['I_pr_missing'] == '' and red['I_EP_missing'] == ''
     i_w = session.part_inertias('tensioning_wheel')[1]   # type: ignore[index]
     i_f = session.part_inertias('flywheel')[1]           # type: ignore[index]
     assert float(red['I_pr_kg_m2']) == pytest.approx(2 * i_w * (0.3 / 0.33) ** 2, rel=1e-12)
@@ -188,10 +194,10 @@ def _one_swing_with(fault: str) -> list[PendulumEvent]:
 def test_a_nan_or_a_gap_during_a_swing_gives_an_invalid_sample_with_reason_and_no_number(
         fault: str, words: str) -> None:
     samples = [e for e in _one_swing_with(fault) if e.kind == 'sample']
-    assert samples[0].ok is False and words in samples[0].values['reason']
-    assert set(samples[0].values) == {'item', 'sample_index', 'valid', 'reason',
-                                      'n_oscillations', 'swing'}
-    assert samples[0].values['valid'] == 'False'
+    assert samples[0].ok is False and words in event_values(samples[0])['reason']
+    assert set(event_values(samples[0])) == {'item', 'sample_index', 'valid', 'reason',
+                                             'n_oscillations', 'swing'}
+    assert event_values(samples[0])['valid'] == 'False'
 
 
 def test_a_swing_stopped_early_gives_too_few_oscillations() -> None:
@@ -200,8 +206,8 @@ def test_a_swing_stopped_early_gives_too_few_oscillations() -> None:
     events = feed(session, *stream.rates(2000, swing()))
     events += feed(session, *stream.rates(300))
     (sample,) = of(events, 'sample')
-    assert sample.values['reason'].startswith('too few oscillations: ')
-    assert 'of 20 before the platform came to rest' in sample.values['reason']
+    assert event_values(sample)['reason'].startswith('too few oscillations: ')
+    assert 'of 20 before the platform came to rest' in event_values(sample)['reason']
     assert session.counts.samples_invalid == 1 and not session.moving
 
 
@@ -219,7 +225,7 @@ def test_a_sample_without_an_item_is_invalid() -> None:
     session, stream = PendulumSession(cfg()), Stream(4)
     events = feed(session, *stream.rates(6900, swing()))
     (sample,) = of(events, 'sample')
-    assert 'no item known' in sample.values['reason']
+    assert 'no item known' in event_values(sample)['reason']
 
 
 def test_offline_analysis_equals_the_stream() -> None:
@@ -235,8 +241,9 @@ def test_offline_analysis_equals_the_stream() -> None:
     result = analyze_pendulum(msgs, config)
     live = PendulumSession(config)
     events = [e for topic, m in msgs for e in live.feed(topic, m)]
-    assert result.series == [e.values for e in events if e.kind == 'series']
-    assert len(result.samples) == 2 and result.table[0]['item'] == 'platform'
+    assert [series_values(r) for r in result.series] == \
+        [event_values(e) for e in events if e.kind == 'series']
+    assert len(result.samples) == 2 and result.table[0].item == 'platform'
     assert result.counts.series_complete == 1
 
 
@@ -247,7 +254,7 @@ def test_the_first_item_is_adopted_by_a_swing_already_under_way() -> None:
     events += session.feed_item(NS(data='platform'))
     events += feed(session, stamps[1000:], rates[1000:])
     (sample,) = of(events, 'sample')
-    assert sample.ok and sample.values['item'] == 'platform'
+    assert sample.ok and event_values(sample)['item'] == 'platform'
 
 
 def test_every_event_kind_is_a_pendulum_event_kind_member() -> None:

@@ -29,6 +29,8 @@ from inertia_lab.estimation.pendulum_session import (PendulumEvent,  # noqa: E40
                                                      PendulumSession, SessionConfig)
 from inertia_lab.ros.gravitational_values import (fault_status, fault_values,  # noqa: E402
                                                   run_values)
+from inertia_lab.ros import pendulum_values  # noqa: E402
+from inertia_lab.ros.pendulum_values import event_values  # noqa: E402
 from inertia_lab.estimation.stream_faults import (CountStepTest, FlatTopDetector,  # noqa: E402
                                                   IntervalScatter, RestBiasMonitor,
                                                   peak_bias_step)
@@ -327,7 +329,7 @@ def pendulum(stamps: np.ndarray, rates: np.ndarray) -> tuple[list[PendulumEvent]
 def imu_clean() -> tuple[np.ndarray, np.ndarray, list[PendulumEvent]]:
     stamps, rates = imu_stream()
     samples, session = pendulum(stamps, rates)
-    assert session.fault_total() == 0 and session.fault_status() == ''
+    assert session.fault_total() == 0 and pendulum_values.fault_status(session.faults()) == ''
     return stamps, rates, samples
 
 
@@ -336,17 +338,17 @@ def test_the_clean_swing_gives_two_valid_accurate_samples(imu_clean) -> None:
     assert [e.ok for e in samples] == [True, True]
     truth = TrifilarConfig().total_inertia_kg_m2
     for e in samples:
-        assert float(e.values['inertia_corrected_kg_m2']) == pytest.approx(truth, rel=3e-3)
+        assert float(event_values(e)['inertia_corrected_kg_m2']) == pytest.approx(truth, rel=3e-3)
 
 
 def test_gyro_saturation_is_detected_and_the_clipped_samples_are_invalid(imu_clean) -> None:
     stamps, rates, _ = imu_clean
     samples, session = pendulum(stamps, np.clip(rates, -0.6, 0.6))
     assert [e.ok for e in samples] == [False, False]
-    assert all(e.values['reason'].startswith('gyro saturated') for e in samples)
-    assert all('inertia_corrected_kg_m2' not in e.values for e in samples)
+    assert all(event_values(e)['reason'].startswith('gyro saturated') for e in samples)
+    assert all('inertia_corrected_kg_m2' not in event_values(e) for e in samples)
     assert session.counts.saturation_events > 10 and session.counts.saturated_samples > 1000
-    assert 'saturation' in session.fault_status()
+    assert 'saturation' in pendulum_values.fault_status(session.faults())
 
 
 def test_saturation_of_the_first_peaks_only_invalidates_the_first_sample(imu_clean) -> None:
@@ -354,7 +356,7 @@ def test_saturation_of_the_first_peaks_only_invalidates_the_first_sample(imu_cle
     samples, session = pendulum(stamps, np.clip(rates, -0.8, 0.8))
     assert [e.ok for e in samples] == [False, True]
     for key in ('period_s', 'inertia_corrected_kg_m2', 'start_ns'):   # the second: untouched
-        assert samples[1].values[key] == ref[1].values[key]
+        assert event_values(samples[1])[key] == event_values(ref[1])[key]
 
 
 def test_readings_at_the_gyro_range_are_saturated(imu_clean) -> None:
@@ -373,10 +375,10 @@ def test_a_gyro_bias_step_in_a_sample_invalidates_it(imu_clean) -> None:
     stepped[300 + 3000:] += 0.03                               # 30 s after the release
     samples, session = pendulum(stamps, stepped)
     assert [e.ok for e in samples] == [False, True]
-    assert samples[0].values['reason'].startswith('gyro bias step of +0.0')
+    assert event_values(samples[0])['reason'].startswith('gyro bias step of +0.0')
     assert session.counts.bias_steps == 1
-    assert float(samples[1].values['period_s']) == pytest.approx(
-        float(ref[1].values['period_s']), rel=1e-5)
+    assert float(event_values(samples[1])['period_s']) == pytest.approx(
+        float(event_values(ref[1])['period_s']), rel=1e-5)
 
 
 def test_a_bias_step_at_rest_is_counted_and_affects_no_sample(imu_clean) -> None:
@@ -387,8 +389,8 @@ def test_a_bias_step_at_rest_is_counted_and_affects_no_sample(imu_clean) -> None
     assert session.counts.bias_steps_at_rest == 1 and session.counts.bias_steps == 0
     assert [e.ok for e in samples] == [True, True]
     for a, b in zip(samples, ref):
-        assert float(a.values['inertia_corrected_kg_m2']) == pytest.approx(
-            float(b.values['inertia_corrected_kg_m2']), rel=1e-4)
+        assert float(event_values(a)['inertia_corrected_kg_m2']) == pytest.approx(
+            float(event_values(b)['inertia_corrected_kg_m2']), rel=1e-4)
 
 
 def test_peak_bias_step_finds_a_step_and_not_a_decay_or_drift() -> None:
@@ -446,7 +448,7 @@ def test_imu_nan_and_dropout_invalidate_the_sample_and_are_counted(imu_clean, fa
         stamps, rates = np.delete(stamps, range(k, k + 50)), np.delete(rates, range(k, k + 50))
     samples, session = pendulum(stamps, rates)
     assert [e.ok for e in samples] == [False, True]
-    assert words in samples[0].values['reason']
-    v = session.fault_values()
+    assert words in event_values(samples[0])['reason']
+    v = pendulum_values.fault_values(session.faults())
     assert v['fault_nan' if fault == 'nan' else 'fault_dropout'] == '1'
     assert v['faults_total'] == '1' and v['last_sample_fault'] == ''   # the 2nd was clean
