@@ -167,7 +167,8 @@ def resolve(specs: Iterable[ParamSpec], values: Mapping[str, Any], *,
         Every spec'd parameter's validated value.
 
     Raises:
-        ConfigError: A value is out of range, of the wrong type, or has no spec.
+        ConfigError: A value is out of range, of the wrong type, or has no spec; a required
+            parameter (one whose default is outside its range) is missing.
     """
     by_name = {spec.name: spec for spec in specs}
     unknown = sorted(set(values) - set(by_name) - set(ignore))
@@ -175,4 +176,15 @@ def resolve(specs: Iterable[ParamSpec], values: Mapping[str, Any], *,
         raise ConfigError(
             f"unknown parameter '{unknown[0]}' for node '{node}' "
             f"(known: {', '.join(sorted(by_name))})")
-    return {name: spec.check(values.get(name, spec.default)) for name, spec in by_name.items()}
+    out: dict[str, ParamValue] = {}
+    for name, spec in by_name.items():
+        if name in values:
+            out[name] = spec.check(values[name])
+            continue
+        try:
+            out[name] = spec.check(spec.default)
+        except ConfigError:
+            unit = f' {spec.unit}' if spec.unit else ''
+            raise ConfigError(f"parameter '{name}' of node '{node}' is missing: it has no "
+                              f'default, give it a value in {spec.allowed()}{unit}') from None
+    return out

@@ -35,7 +35,8 @@ def declare_and_resolve(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Par
             dynamic_typing=True)
         param = node.declare_parameter(spec.name, spec.default, descriptor)
         values[spec.name] = param.value
+    # only what was given (a parameter file, -p): a required one left out is 'missing',
+    # not its placeholder default 'out of range'
     overrides = getattr(node, '_parameter_overrides', {})
     given = {name: values.get(name) for name in overrides}
-    given.update(values)
     return resolve(specs, given, node=node.get_name(), ignore=ROS_BUILTIN)

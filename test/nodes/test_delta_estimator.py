@@ -26,7 +26,7 @@ def _run(*ros_args: str) -> subprocess.CompletedProcess[str]:
 
 
 BAD = [
-    ([], "'vehicle_mass_kg' = 0.0 kg", '(0, inf)'),
+    ([], "'vehicle_mass_kg' of node 'delta_estimator' is missing", '(0, inf) kg'),
     (['--params-file', LAB, '-p', 'gears.II.ratio:=-1.0'], "'gears.II.ratio' = -1.0",
      '[0, inf)'),
     (['--params-file', LAB, '-p', 'gears.III.efficiency:=1.5'], "'gears.III.efficiency'",

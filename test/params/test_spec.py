@@ -76,3 +76,15 @@ def test_yaml_tags_that_construct_objects_are_refused(tmp_path: Path) -> None:
     path.write_text('n:\n  ros__parameters:\n    x: !!python/object/apply:os.system [ls]\n')
     with pytest.raises(ConfigError, match='not valid YAML'):
         load_node_parameters(path, 'n')
+
+
+def test_a_required_parameter_left_out_is_missing_not_out_of_range() -> None:
+    spec = ParamSpec('vehicle_mass_kg', 0.0, 'Vehicle mass', 'kg', low=0.0, low_open=True)
+    with pytest.raises(ConfigError) as err:
+        resolve([spec], {}, node='delta_estimator')
+    text = str(err.value)
+    assert "'vehicle_mass_kg' of node 'delta_estimator' is missing" in text
+    assert '(0, inf) kg' in text and '= 0.0' not in text
+    with pytest.raises(ConfigError, match=r"'vehicle_mass_kg' = 0\.0 kg is outside"):
+        resolve([spec], {'vehicle_mass_kg': 0.0}, node='delta_estimator')
+    assert resolve([spec], {'vehicle_mass_kg': 12.5}) == {'vehicle_mass_kg': 12.5}
