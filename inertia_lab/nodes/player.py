@@ -10,145 +10,33 @@ every transient-local (latched) topic from before the offset, so that state topi
 The node ``player`` offers ``~/pause``, ``~/resume`` and ``~/play_next`` (std_srvs/Trigger);
 ``--start-paused`` waits for ``resume`` or ``play_next``. It spins in a background thread;
 the main thread publishes. SIGINT/SIGTERM stop the playback cleanly.
+
+What is played, in which order, and the bag time: :mod:`inertia_lab.bag.play_selection`,
+:mod:`inertia_lab.bag.play_clock`; the options: :mod:`inertia_lab.bag.play_cli`.
 """
 
 from __future__ import annotations
 
 import argparse
-import re
 import signal
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
-from inertia_lab.params.argtypes import non_negative_float, positive_float
-from inertia_lab.errors import BagError, InertiaLabError
-from inertia_lab.bag.reader import check_files_complete, read_info, read_messages
+from inertia_lab.bag.play_cli import add_arguments, parse_remaps
+from inertia_lab.bag.play_clock import PlayClock
+from inertia_lab.bag.play_selection import first_time, messages_to_play, selected_topics
+from inertia_lab.bag.reader import check_files_complete, read_info
+from inertia_lab.errors import BagError
 from inertia_lab.ros.introspect import import_msg_type, qos_from_bag
 
 __all__ = ['NODE_NAME', 'PlayClock', 'add_arguments', 'main_play', 'parse_remaps']
 
 NODE_NAME = 'player'
-_TOPIC = re.compile(r'~?/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*\Z')
 #: Depth of the publishers of volatile topics.
 STREAM_DEPTH = 1000
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The options of ``bag play``."""
-    parser.add_argument('bag', type=Path, help='bag directory or .mcap file')
-    parser.add_argument('-r', '--rate', type=positive_float, default=1.0,
-                        help='playback speed factor (default 1.0)')
-    parser.add_argument('-l', '--loop', action='store_true', help='play again and again')
-    parser.add_argument('--start-offset', type=non_negative_float, default=0.0, metavar='S',
-                        help='start S seconds into the bag (latched topics re-sent)')
-    parser.add_argument('--playback-duration', type=positive_float, default=None, metavar='S',
-                        help='play only S seconds of bag time')
-    parser.add_argument('--topics', nargs='+', metavar='T', default=None,
-                        help='play only these topics')
-    parser.add_argument('-e', '--regex', metavar='R', default=None,
-                        help='play only topics whose name matches R (re.search)')
-    parser.add_argument('-x', '--exclude-regex', metavar='R', default=None,
-                        help='do not play topics whose name matches R (re.search)')
-    parser.add_argument('-m', '--remap', nargs='+', metavar='OLD:=NEW', default=[],
-                        help='publish topic OLD as NEW')
-    parser.add_argument('--clock', type=positive_float, nargs='?', const=40.0, default=None,
-                        metavar='HZ', help='publish /clock from the bag time at HZ '
-                                           '(default 40 Hz)')
-    parser.add_argument('--start-paused', action='store_true',
-                        help='wait for ~/resume or ~/play_next before the first message')
-    parser.add_argument('-d', '--delay', type=non_negative_float, default=0.0, metavar='S',
-                        help='wait S seconds (wall) before playing (discovery)')
-    parser.add_argument('--wait-for-subscribers', type=non_negative_float, nargs='?', const=10.0,
-                        default=None, metavar='S',
-                        help='wait (at most S s, default 10) until every topic played has a '
-                             'subscriber')
-
-
-def parse_remaps(items: list[str]) -> dict[str, str]:
-    """``['/a:=/b', ...]`` → ``{'/a': '/b'}``; InertiaLabError on a malformed item."""
-    out: dict[str, str] = {}
-    for item in items:
-        old, sep, new = item.partition(':=')
-        if not sep or not _TOPIC.match(old) or not _TOPIC.match(new):
-            raise InertiaLabError(f'--remap {item!r}: expected OLD:=NEW with two topic names '
-                                  '(e.g. /a:=/b)')
-        out[old if old.startswith('/') else '/' + old] = new if new.startswith('/') \
-            else '/' + new
-    return out
-
-
-def _compile(option: str, pattern: str | None) -> re.Pattern[str] | None:
-    if pattern is None:
-        return None
-    try:
-        return re.compile(pattern)
-    except (re.error, OverflowError, RecursionError) as exc:   # OverflowError: 'a{99999999999}'
-        raise InertiaLabError(f'{option} {pattern!r}: {exc}') from None
-
-
-class PlayClock:
-    """Bag time (int ns) as a function of wall time: rate, pause, jumps."""
-
-    def __init__(self, start_ns: int, rate: float, paused: bool) -> None:
-        """Bag time ``start_ns`` now; running at ``rate`` unless ``paused``."""
-        self.rate = rate
-        self.cv = threading.Condition()
-        self._anchor_bag = start_ns
-        self._anchor_wall = time.monotonic()
-        self.paused = paused
-        self.stopped = False
-        self.step = 0                       # play_next requests pending
-
-    def now(self) -> int:
-        """Current bag time (ns)."""
-        if self.paused:
-            return self._anchor_bag
-        return self._anchor_bag + int((time.monotonic() - self._anchor_wall) * self.rate * 1e9)
-
-    def jump(self, bag_ns: int) -> None:
-        """Bag time is ``bag_ns`` now."""
-        with self.cv:
-            self._anchor_bag, self._anchor_wall = bag_ns, time.monotonic()
-            self.cv.notify_all()
-
-    def set_paused(self, paused: bool) -> bool:
-        """Pause or resume; return False if it already was so."""
-        with self.cv:
-            if paused == self.paused:
-                return False
-            now = self.now()
-            self.paused = paused
-            self._anchor_bag, self._anchor_wall = now, time.monotonic()
-            self.cv.notify_all()
-            return True
-
-    def stop(self) -> None:
-        """End the playback (wakes the waiting publisher)."""
-        with self.cv:
-            self.stopped = True
-            self.cv.notify_all()
-
-    def wait_until(self, bag_ns: int) -> bool:
-        """Block until bag time reaches ``bag_ns`` (or one play_next while paused); return
-        False if stopped. After a play_next the bag time jumps to ``bag_ns``."""
-        with self.cv:
-            while not self.stopped:
-                if self.paused:
-                    if self.step:
-                        self.step -= 1
-                        self._anchor_bag, self._anchor_wall = bag_ns, time.monotonic()
-                        return True
-                    self.cv.wait(0.1)
-                    continue
-                left = (bag_ns - self.now()) / 1e9 / self.rate
-                if left <= 0:
-                    return True
-                self.cv.wait(min(left, 0.1))
-            return False
 
 
 @dataclass
@@ -190,61 +78,21 @@ def select_topics(info: Any, args: argparse.Namespace, remaps: dict[str, str]
     """The topics of the bag to play, with their output names and QoS."""
     # rclpy here, not at the top: nodes.player is imported without ROS
     from rclpy.qos import DurabilityPolicy
-    include = _compile('--regex', args.regex)
-    exclude = _compile('--exclude-regex', args.exclude_regex)
-    if args.topics:
-        unknown = [t for t in args.topics if t not in info.topics]
-        if unknown:
-            raise BagError(f'bag {info.path} has no topic ' + ', '.join(unknown))
     chosen: dict[str, _Topic] = {}
-    for name, topic in info.topics.items():
-        if args.topics and name not in args.topics:
-            continue
-        if include is not None and not include.search(name):
-            continue
-        if exclude is not None and exclude.search(name):
-            continue
+    for name in selected_topics(info, args.topics, args.regex, args.exclude_regex):
+        topic = info.topics[name]
         qos = _offered_profile(topic.offered_qos)
         chosen[name] = _Topic(name, remaps.get(name, name), topic.type, qos,
                               qos.durability == DurabilityPolicy.TRANSIENT_LOCAL)
     return chosen
 
 
-def _messages(info: Any, topics: dict[str, _Topic], start_ns: int, end_ns: int | None
-              ) -> Iterator[tuple[bool, Any]]:
-    """``(is_latched_resend, message)``: the latched messages from before ``start_ns``
-    first, then every message from ``start_ns`` to ``end_ns``."""
-    latched: dict[str, Any] = {}
-    resent = False
-    for msg in read_messages(info.path, topics=set(topics)):
-        if msg.log_time_ns < start_ns:
-            if topics[msg.topic].latched:
-                latched.pop(msg.topic, None)
-                latched[msg.topic] = msg          # insertion order = order of the last ones
-            continue
-        if not resent:
-            resent = True
-            for old in latched.values():
-                yield True, old
-        if end_ns is not None and msg.log_time_ns > end_ns:
-            break
-        yield False, msg
-    if not resent:
-        for old in latched.values():
-            yield True, old
-
-
-def _first_time(info: Any, topics: dict[str, _Topic]) -> int:
-    """The bag's start: the earliest of metadata's start and the first message's log time
-    (some writers store a start later than their first message)."""
-    stream = read_messages(info.path, topics=set(topics), check_counts=False)
-    try:
-        first = next(iter(stream), None)
-    finally:
-        close = getattr(stream, 'close', None)
-        if callable(close):
-            close()
-    return info.start_ns if first is None else min(info.start_ns, first.log_time_ns)
+def _answer(step: Callable[[], tuple[bool, str]]) -> Callable[[Any, Any], Any]:
+    """A std_srvs/Trigger service callback answering with ``step()``'s (success, message)."""
+    def serve(_req: Any, res: Any) -> Any:
+        res.success, res.message = step()
+        return res
+    return serve
 
 
 def main_play(args: argparse.Namespace) -> int:
@@ -264,9 +112,10 @@ def main_play(args: argparse.Namespace) -> int:
     from rclpy.signals import SignalHandlerOptions
     from std_srvs.srv import Trigger
 
-    start_ns = _first_time(info, topics) + int(round(args.start_offset * 1e9))
+    start_ns = first_time(info, topics) + int(round(args.start_offset * 1e9))
     end_ns = None if args.playback_duration is None \
         else start_ns + int(round(args.playback_duration * 1e9))
+    latched = {name for name, topic in topics.items() if topic.latched}
     clock = PlayClock(start_ns, args.rate, True)   # held until the playback starts
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     previous = {sig: signal.signal(sig, lambda *_: clock.stop())
@@ -280,29 +129,9 @@ def main_play(args: argparse.Namespace) -> int:
     try:
         for name, topic in topics.items():
             topic.publisher = node.create_publisher(classes[name], topic.out, topic.qos)
-
-        def on_pause(_req: Any, res: Any) -> Any:
-            res.success = clock.set_paused(True)
-            res.message = 'paused' if res.success else 'already paused'
-            return res
-
-        def on_resume(_req: Any, res: Any) -> Any:
-            res.success = clock.set_paused(False)
-            res.message = 'resumed' if res.success else 'not paused'
-            return res
-
-        def on_next(_req: Any, res: Any) -> Any:
-            with clock.cv:
-                res.success = clock.paused and not clock.stopped
-                if res.success:
-                    clock.step += 1
-                    clock.cv.notify_all()
-            res.message = 'next message' if res.success else 'not paused'
-            return res
-
-        node.create_service(Trigger, '~/pause', on_pause)
-        node.create_service(Trigger, '~/resume', on_resume)
-        node.create_service(Trigger, '~/play_next', on_next)
+        node.create_service(Trigger, '~/pause', _answer(clock.pause))
+        node.create_service(Trigger, '~/resume', _answer(clock.resume))
+        node.create_service(Trigger, '~/play_next', _answer(clock.play_next))
         if args.clock is not None:
             # rclpy here, not at the top: nodes.player is imported without ROS
             from rosgraph_msgs.msg import Clock
@@ -327,7 +156,7 @@ def main_play(args: argparse.Namespace) -> int:
             clock.set_paused(False)
         sent = 0
         while not clock.stopped:
-            for resend, msg in _messages(info, topics, start_ns, end_ns):
+            for resend, msg in messages_to_play(info, topics, latched, start_ns, end_ns):
                 if not resend and not clock.wait_until(msg.log_time_ns):
                     break
                 topic = topics[msg.topic]

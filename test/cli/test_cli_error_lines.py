@@ -45,10 +45,10 @@ def test_a_regex_with_a_huge_repeat_count_is_a_clean_error(tmp_path: Path) -> No
     code, err = _error_of(['bag', 'record', '-e', 'a{99999999999}', '-o',
                            str(tmp_path / 'new')], tmp_path)
     assert code == 1 and err.startswith('ERROR: '), err
-    from inertia_lab.nodes.player import _compile
+    from inertia_lab.bag.play_cli import compile_pattern
     from inertia_lab.errors import InertiaLabError
     with pytest.raises(InertiaLabError, match=r'a\{99999999999\}'):   # bag play -e
-        _compile('-e', 'a{99999999999}')
+        compile_pattern('-e', 'a{99999999999}')
 
 
 @pytest.mark.parametrize('argv', [
