@@ -19,7 +19,6 @@ taken, 0 (at rest) before any.
 
 from __future__ import annotations
 
-import json
 import math
 
 from rclpy.node import Node
@@ -28,20 +27,18 @@ from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger
 from diagnostic_msgs.msg import DiagnosticArray
 
-from inertia_lab.ros.logging import log_outcome
-from inertia_lab.ros.diagnostics import PUBLISHED_TAG
-from inertia_lab.instruments.gear_select import GearSelector
+from inertia_lab.instruments.gear_select import GearSelector, GearSelectorState
 from inertia_lab.instruments.sampling import SampleGrid
 from inertia_lab.params.nodes import GEAR_SELECT_SPECS, gear_selector_from
 from inertia_lab.params.spec import GEARS
 from inertia_lab.ros.diagnostics import diagnostic_array, status
-from inertia_lab.lockstep import Role
+from inertia_lab.ros.logging import log_outcome
 from inertia_lab.ros.parameters import declare_and_resolve
-from inertia_lab.ros.progress import ProgressReporter, flush_on_clock
+from inertia_lab.ros.progress import flush_on_clock
 from inertia_lab.ros.qos import LATCHED, LATEST_ONLY, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
+from inertia_lab.ros.simulator import SampleStreams
 from inertia_lab.ros.stamps import ns_to_stamp
-from inertia_lab.ros.stream_services import add_stream_services
 
 __all__ = ['GearSelectNode', 'main']
 
@@ -61,7 +58,6 @@ class GearSelectNode(Node):
         self._turning_threshold = float(p['turning_threshold_rad_s'])
         self._sprocket_speed = 0.0
         self._grid = SampleGrid(self._period_ns)
-        self._published = {PRESSURE_TOPIC: 0}
         self._last: tuple[str, bool] | None = None
         self._gear_pub = self.create_publisher(String, '/transmission/gear', LATCHED)
         self._shift_pub = self.create_publisher(Bool, '/transmission/shift_in_progress', LATCHED)
@@ -78,8 +74,7 @@ class GearSelectNode(Node):
                             enable_rosout=False, start_parameter_services=False)
         self._joint_sub = self._reader.create_subscription(
             JointState, self.resolve_topic_name(JOINT_TOPIC), lambda _msg: None, LATEST_ONLY)
-        add_stream_services(self, self._published, {PRESSURE_TOPIC: self._pressure_pub})
-        self._progress = ProgressReporter(self, Role.PRODUCER, (PRESSURE_TOPIC,))
+        self._streams = SampleStreams(self, {PRESSURE_TOPIC: self._pressure_pub})
         for gear in GEARS:
             self.create_service(Trigger, f'~/engage_{gear}',
                                 lambda req, res, g=gear: self._on_engage(g, res))
@@ -120,7 +115,7 @@ class GearSelectNode(Node):
         response.success, response.message = self._command(gear)
         return response
 
-    def _publish_state(self, state) -> None:  # type: ignore[no-untyped-def]
+    def _publish_state(self, state: GearSelectorState) -> None:
         key = (state.engaged, state.shifting)
         if key != self._last:
             self._gear_pub.publish(String(data=state.engaged))
@@ -136,15 +131,13 @@ class GearSelectNode(Node):
             msg.header.stamp = ns_to_stamp(stamp_ns)
             msg.header.frame_id = 'gear_select'
             self._pressure_pub.publish(msg)
-            self._published[PRESSURE_TOPIC] += 1
-            self._progress.published(PRESSURE_TOPIC, stamp_ns)
+            self._streams.sent(PRESSURE_TOPIC, stamp_ns)
             self._publish_state(state)
-        self._progress.flushed(now_ns)
+        self._streams.flushed(now_ns)
 
     def close(self) -> None:
         """Log the per-topic publication counts (read by the campaign's loss check)."""
-        self._progress.leave()
-        print(PUBLISHED_TAG + json.dumps(self._published), flush=True)
+        self._streams.close()
 
     def destroy_node(self) -> None:
         self._reader.destroy_node()
@@ -159,7 +152,7 @@ class GearSelectNode(Node):
                    f'engaged {state.engaged}' + (' (shifting)' if state.shifting else ''),
                    {'engaged': state.engaged, 'commanded': state.commanded,
                     'pressure_gauge_pa': f'{state.pressure_pa:.0f}',
-                    'pressure_messages_published': self._published[PRESSURE_TOPIC]})))
+                    'pressure_messages_published': self._streams.published[PRESSURE_TOPIC]})))
 
 
 def main(args: list[str] | None = None) -> int:

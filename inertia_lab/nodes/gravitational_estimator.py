@@ -42,7 +42,6 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
@@ -55,7 +54,6 @@ from inertia_lab.estimation.gravitational_session import (GravitationalSession,
                                                           drop_config_from,
                                                           joint_fit_config_from)
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
-from inertia_lab.ros.cdr import JointStateCdrError, JointStateFields, decode_joint_state_fields
 from inertia_lab.ros.logging import log_outcome
 from inertia_lab.ros.gravitational_messages import (classical_array, estimator_status,
                                                     fit_status, gears_array,
@@ -67,6 +65,7 @@ from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.progress import ProgressReporter
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
+from inertia_lab.ros.sensor_messages import joint_state_fields
 from inertia_lab.ros.stamps import clock_reader
 from inertia_lab.ros.state_file import StateFile
 
@@ -134,23 +133,13 @@ class GravitationalEstimatorNode(Node):
         self._diagnostics()     # at once: an operator holding lab time waits for it
 
     def _on_joint(self, raw: bytes) -> None:
-        # raw: the CDR fast path reads the stamp and arrays with struct (several times less
-        # CPU than rclpy's deserialisation); any other encoding goes through rclpy
+        fields = joint_state_fields(raw)      # raw: the CDR fast path (ros.sensor_messages)
         try:
-            fields = decode_joint_state_fields(raw)
-        except JointStateCdrError:
-            msg = deserialize_message(raw, JointState)
-            stamp = msg.header.stamp
-            fields = (stamp.sec, stamp.nanosec, msg.name, msg.position, msg.velocity)
-        try:
-            self._take_joint(fields)
+            if self._time.pending:
+                self._time.dispatch()
+            self._emit(self._continuity.on_sample(*fields))
         finally:    # after what it published: lab time goes on once the sample is handled
             self._progress.received('/drive_wheel/joint_states', fields[0] * _NS + fields[1])
-
-    def _take_joint(self, fields: JointStateFields) -> None:
-        if self._time.pending:
-            self._time.dispatch()
-        self._emit(self._continuity.on_sample(*fields))
 
     def _on_time_jump(self, kind: JumpKind, delta_ns: int) -> None:
         self._emit(self._continuity.clock_jumped(kind, delta_ns, time.monotonic()))
