@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from inertia_lab.offline.run import run_analyzers, truth_from_bag
+from inertia_lab.offline.typed_json import typed_json
 
 __all__ = ['add_arguments', 'main_analyze']
 
@@ -22,7 +23,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--params-file', type=Path, default=None,
                         help='parameter file (default: the one the campaign stored in the bag, '
                              'else config/lab.yaml); the estimators read their own sections')
-    parser.add_argument('--json', action='store_true', help='print the result as JSON')
+    parser.add_argument('--json', action='store_true',
+                        help='print the result as JSON (numbers, booleans, null: '
+                             'docs/analyze.schema.json)')
     parser.add_argument('--truth', action='store_true',
                         help='add truth and error %% columns from the simulated truth recorded '
                              'in the bag (/sim/rig/run, /sim/pendulum/run)')
@@ -32,7 +35,7 @@ def main_analyze(args: argparse.Namespace) -> int:
     """``inertia-lab analyze``: print the tables (or JSON); 0 on success."""
     result, active = run_analyzers(args.bag, args.params_file)
     if args.json:
-        json.dump(result, sys.stdout, indent=1, allow_nan=False)
+        json.dump(typed_json(result), sys.stdout, indent=1, allow_nan=False)
         sys.stdout.write('\n')
         return 0
     truth = truth_from_bag(args.bag) if args.truth else {}

@@ -1,10 +1,18 @@
-"""Numbers as the text of ``diagnostic_msgs/KeyValue`` values (the estimates' published form)."""
+"""Numbers as the text of ``diagnostic_msgs/KeyValue`` values (the estimates' published form),
+and back: :func:`value_text` writes it, :func:`text_value` reads it."""
 
 from __future__ import annotations
 
+import math
+import re
 from typing import Any
 
-__all__ = ['value_text']
+__all__ = ['TextValue', 'text_value', 'value_text']
+
+#: What :func:`text_value` gives.
+TextValue = float | int | bool | str | None
+_INT = re.compile(r'[+-]?\d+')
+_BOOL = {'true': True, 'false': False, 'True': True, 'False': False}
 
 
 def value_text(x: Any) -> str:
@@ -18,3 +26,20 @@ def value_text(x: Any) -> str:
     if isinstance(x, float):
         return repr(float(x))       # numpy 2's repr of np.float64 is 'np.float64(...)'
     return str(x)
+
+
+def text_value(text: str) -> TextValue:
+    """The inverse of :func:`value_text`, for JSON: '' → None; ``true``/``false`` (either case
+    of the first letter) → bool; an integer literal → int; a float literal → float (not
+    finite: None, as JSON has no NaN); any other text → itself."""
+    if text == '':
+        return None
+    if text in _BOOL:
+        return _BOOL[text]
+    if _INT.fullmatch(text):
+        return int(text)
+    try:
+        x = float(text)
+    except ValueError:
+        return text
+    return x if math.isfinite(x) else None

@@ -9,38 +9,23 @@ for a reader that cannot know the type of each key (a plot panel): the text itse
 
 from __future__ import annotations
 
-import math
-import re
 from collections.abc import Iterable
 from typing import Any
+
+from inertia_lab.estimation.text import TextValue, text_value
 
 __all__ = ['JSON_VALUE', 'TypedValue', 'array_json', 'mapping_schema', 'status_json',
            'status_schema', 'typed_value', 'typed_values']
 
 #: A typed value: what :func:`typed_value` returns.
-TypedValue = float | int | bool | str | None
+TypedValue = TextValue
 #: JSON Schema of one typed value.
 JSON_VALUE: dict[str, Any] = {'type': ['number', 'integer', 'boolean', 'string', 'null']}
 
-_INT = re.compile(r'[+-]?\d+')
-_BOOL = {'true': True, 'false': False, 'True': True, 'False': False}
-
 
 def typed_value(text: str) -> TypedValue:
-    """``text`` as a JSON value: '' → None; ``true``/``false`` (either case of the first
-    letter) → bool; an integer literal → int; a float literal → float (not finite: None, JSON
-    has no NaN); anything else → the text."""
-    if text == '':
-        return None
-    if text in _BOOL:
-        return _BOOL[text]
-    if _INT.fullmatch(text):
-        return int(text)
-    try:
-        x = float(text)
-    except ValueError:
-        return text
-    return x if math.isfinite(x) else None
+    """``text`` as a JSON value (:func:`inertia_lab.estimation.text.text_value`)."""
+    return text_value(text)
 
 
 def typed_values(pairs: Iterable[tuple[str, str]]) -> dict[str, TypedValue]:

@@ -241,3 +241,20 @@ def test_the_indirect_delta_of_the_start_is_in_the_bag_and_compared(
     assert rows['IVm'].compared > 50 and abs(rows['IVm'].diff_pct) < 1e-6
     assert rows['I'].compared == 0 and rows['I'].valid > 100
     assert rows['all'].masked_fraction < 0.2
+
+
+def test_analyze_json_of_the_campaign_bag_is_typed_and_valid_against_its_schema(
+        campaign: CampaignResult, capsys: pytest.CaptureFixture[str]) -> None:
+    import jsonschema
+
+    from inertia_lab.cli.main import main
+    schema = json.loads((ROOT / 'docs' / 'analyze.schema.json').read_text(encoding='utf-8'))
+    assert main(['analyze', str(campaign.bag), '--json']) == 0
+    out = json.loads(capsys.readouterr().out)
+    jsonschema.Draft202012Validator(schema).validate(out)
+    run = out['gravitational']['runs'][0]
+    assert isinstance(run['i_echiv_kg_m2'], float) and isinstance(run['valid'], bool)
+    row = out['pendulum']['table'][0]
+    assert isinstance(row['mass_kg'], float) and isinstance(row['periods_s'][0], float)
+    out['gravitational']['runs'][0]['i_echiv_kg_m2'] = str(run['i_echiv_kg_m2'])
+    assert not jsonschema.Draft202012Validator(schema).is_valid(out)   # a number as text
