@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import signal
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +27,7 @@ from inertia_lab.bag.recover import recover_bag
 from inertia_lab.cli.topictools import one_line_errors
 from inertia_lab.nodes import player
 from inertia_lab.ros.introspect import describe_qos
+from inertia_lab.view import options as view_options
 
 __all__ = ['add_arguments', 'format_info', 'main_bag']
 
@@ -38,7 +42,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     play = sub.add_parser('play', help='publish the messages of a bag')
     player.add_arguments(play)
-    play.set_defaults(func=player.main_play)
+    play.add_argument('--view', action='store_true',
+                      help='show the played messages live in Foxglove (inertia-lab view; with '
+                           '--clock at the bag time); waits for its subscriptions')
+    view_options.add_arguments(play, prefix='view-')
+    play.set_defaults(func=main_play)
 
     rec = sub.add_parser('record', help='record topics into a new bag (the recorder node)')
     add_record_arguments(rec)
@@ -54,6 +62,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main_bag(args: argparse.Namespace) -> int:  # pragma: no cover - dispatch via func
     """Dispatch (argparse sets ``func`` per subcommand)."""
     return int(args.func(args))
+
+
+# -- play ---------------------------------------------------------------------------------------
+def main_play(args: argparse.Namespace) -> int:
+    """``bag play BAG``, with ``--view`` beside a ``view`` node serving what it plays."""
+    if not args.view:
+        return player.main_play(args)
+    ros = ['--ros-args', '-p', 'use_sim_time:=true'] if args.clock is not None else []
+    view = subprocess.Popen(
+        [sys.executable, '-m', 'inertia_lab.nodes.view',
+         *view_options.node_arguments(args.view_host, args.view_port), *ros],
+        start_new_session=True)
+    print(f'view: Foxglove WebSocket on ws://{args.view_host}:{args.view_port} '
+          '(layout: config/foxglove_layout.json)', flush=True)
+    if args.wait_for_subscribers is None:
+        args.wait_for_subscribers = 10.0       # the view's subscriptions, before the first
+    try:
+        return player.main_play(args)
+    finally:
+        view.send_signal(signal.SIGINT)
+        try:
+            view.wait(10)
+        except subprocess.TimeoutExpired:
+            view.kill()
+            view.wait()
 
 
 # -- info ---------------------------------------------------------------------------------------

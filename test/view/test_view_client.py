@@ -9,8 +9,11 @@ from __future__ import annotations
 import json
 import os
 import re
+import signal
 import socket
 import struct
+import subprocess
+import sys
 import threading
 from collections.abc import Iterator
 from pathlib import Path
@@ -154,3 +157,50 @@ def test_a_client_gets_the_run_estimate_as_published_in_cdr_and_as_typed_json(la
     assert isinstance(t['i_echiv_kg_m2'], float) and t['valid'] is (published['valid'] == 'true')
     assert t['gear'] == 'IV' and t['mass_kg'] == 600.0
     assert not group.failed()
+
+
+def _estimate_bag(path: Path) -> dict[str, str]:
+    """A bag written by rosbags alone: 20 run estimates, 50 ms apart."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    values = {'run_index': '1', 'gear': 'IV', 'mass_kg': '600.0', 'valid': 'true',
+              'i_echiv_kg_m2': '836.4328799511458', 'reason': ''}
+    KeyValue = STORE.types['diagnostic_msgs/msg/KeyValue']
+    Status = STORE.types['diagnostic_msgs/msg/DiagnosticStatus']
+    msg = Status(level=0, name='run', message='', hardware_id='',
+                 values=[KeyValue(key=k, value=v) for k, v in values.items()])
+    raw = bytes(STORE.serialize_cdr(msg, 'diagnostic_msgs/msg/DiagnosticStatus'))
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        conn = writer.add_connection(RUN, 'diagnostic_msgs/msg/DiagnosticStatus', typestore=STORE)
+        for i in range(20):
+            writer.write(conn, 1_700_000_000_000_000_000 + i * 50_000_000, raw)
+    return values
+
+
+def test_bag_play_view_serves_the_bag_to_a_client(tmp_path: Path) -> None:
+    values = _estimate_bag(tmp_path / 'bag')
+    port = _free_port()
+    play = subprocess.Popen(
+        [sys.executable, '-m', 'inertia_lab.cli.main', 'bag', 'play', str(tmp_path / 'bag'),
+         '--view', '--view-port', str(port), '--clock', '--loop'],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    client = None
+    try:
+        while client is None:                 # until the view listens (or the player exits)
+            assert play.poll() is None, play.communicate()[0][-2000:]
+            try:
+                client = FoxgloveClient(f'ws://127.0.0.1:{port}')
+            except OSError:
+                threading.Event().wait(0.1)
+        client.subscribe(RUN, TYPED_RUN)      # the bag loops: its messages keep coming
+        client.wait('a played estimate', lambda: RUN in client.got and TYPED_RUN in client.got)
+        msg = STORE.deserialize_cdr(client.got[RUN][0], 'diagnostic_msgs/msg/DiagnosticStatus')
+        assert {kv.key: kv.value for kv in msg.values} == values
+        typed = json.loads(client.got[TYPED_RUN][0])
+        assert typed['i_echiv_kg_m2'] == 836.4328799511458 and typed['valid'] is True
+        assert typed['reason'] is None and typed['run_index'] == 1
+    finally:
+        if client is not None:
+            client.close()
+        os.killpg(play.pid, signal.SIGINT)
+        out = play.communicate(timeout=30)[0]
+    assert 'view: served' in out, out[-2000:]
