@@ -13,7 +13,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from inertia_lab.estimation.delta import LOCKED_GEAR, VehicleConfig
+from inertia_lab.estimation.delta import LOCKED_GEAR, GearDelta, LockedDelta, VehicleConfig
 from inertia_lab.estimation.delta_session import (DeltaResults, GearOutcome, GravitationalGear,
                                                   LockedOutcome, PendulumInertias)
 from inertia_lab.estimation.text import value_text
@@ -63,6 +63,15 @@ def gear_values(o: GearOutcome, vehicle: VehicleConfig) -> dict[str, str]:
             'converter_efficiency': _v(r.converter_efficiency), 'v_m_s': _v(r.v_m_s),
             'v_km_h': _v(3.6 * r.v_m_s), 'i_cd': _v(r.i_cd), 'eta_cd': _v(r.eta_cd),
             'I_TR_kg_m2': _v(r.i_tr_kg_m2)})
+    return _inputs_and_reason(out, o, r, vehicle)
+
+
+def _inputs_and_reason(out: dict[str, str], o: GearOutcome | LockedOutcome,
+                       r: GearDelta | LockedDelta | None,
+                       vehicle: VehicleConfig) -> dict[str, str]:
+    """The keys a gear's and the locked status share, after their own: where each inertia
+    came from (with its value when δ is computed), the vehicle, the terms of δ, the reason
+    and the notes."""
     out['I_TR_source'] = o.i_tr_source
     if r is not None:
         out['I_pr_kg_m2'] = _v(r.i_pr_kg_m2)
@@ -88,19 +97,7 @@ def locked_values(o: LockedOutcome, vehicle: VehicleConfig) -> dict[str, str]:
                     'equation': 'Eq. 9 (= Eq. 37 second line), converter locked',
                     'i_t': _v(r.i_t), 'eta_t': _v(r.eta_t),
                     'I_t_IVm_kg_m2': _v(r.i_t_ivm_kg_m2), 'I_TR_kg_m2': _v(r.i_tr_kg_m2)})
-    out['I_TR_source'] = o.i_tr_source
-    if r is not None:
-        out['I_pr_kg_m2'] = _v(r.i_pr_kg_m2)
-    out['I_pr_source'] = o.i_pr_source
-    if r is not None:
-        out['I_EP_kg_m2'] = _v(r.i_ep_kg_m2)
-    out['I_EP_source'] = o.i_ep_source
-    if r is not None:
-        out.update(_common(vehicle))
-        out.update({f'term_{k}': _v(v) for k, v in r.terms.items()})
-    out['reason'] = o.reason
-    out['notes'] = '; '.join(o.notes)
-    return out
+    return _inputs_and_reason(out, o, r, vehicle)
 
 
 def results_dict(results: DeltaResults) -> dict[str, Any]:
