@@ -39,8 +39,27 @@ def main_analyze(args: argparse.Namespace) -> int:
         sys.stdout.write('\n')
         return 0
     truth = truth_from_bag(args.bag) if args.truth else {}
-    print(f'bag {result["bag"]}: {result["messages"]} messages analysed')
-    for a in active:
+    shown = [a for a in active if _holds(a.name, result)]
+    absent = [a.name for a in active if a not in shown]
+    print(f'bag {result["bag"]}: {result["messages"]} messages analysed'
+          + (f' (nothing for the {" or ".join(absent)} method)' if absent else ''))
+    for a in shown:
         print()
         print(a.format_text(result[a.name], truth.get(a.name)))
     return 0
+
+
+def _holds(name: str, result: dict[str, object]) -> bool:
+    """True if the bag holds input for the analyzer or stage ``name`` (δ and the budgets
+    need one of the two methods)."""
+    def has(method: str) -> bool:
+        res = result.get(method)
+        if not isinstance(res, dict):
+            return False
+        if method == 'gravitational':
+            return bool(res.get('messages'))
+        counts = res.get('counts')
+        return isinstance(counts, dict) and bool(counts.get('imu_messages'))
+    if name in ('gravitational', 'pendulum'):
+        return has(name)
+    return has('gravitational') or has('pendulum')

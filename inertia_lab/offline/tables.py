@@ -112,6 +112,8 @@ def format_gravitational(result: Mapping[str, Any],
     counts = (f'{result.get("messages", 0)} joint states, {result.get("accepted", 0)} samples '
               f'accepted, rejected: ' + (', '.join(f'{k} {v}' for k, v in rejected.items())
                                          or 'none'))
+    if not result.get('runs'):                   # no drop in the bag: no empty tables
+        return f'{counts}\n  (no drop in the bag: Tables 4, 5 and 3 have nothing to show)'
     return '\n\n'.join([counts, format_table4(result), format_table5(result, truth),
                         format_table3(result, truth)])
 
@@ -174,11 +176,27 @@ def format_delta(result: Mapping[str, Any], truth: Mapping[str, float] | None = 
              f'{"I_TR kg·m²":>11} {"reference":>10} {"diff %":>7}  note']
     rows = [(g, v) for g, v in (result.get('gears') or {}).items()]
     rows.append(('IVm', result.get('locked') or {}))
+    shared = _shared_reason([str(v.get('reason') or '') for _, v in rows])
     for gear, v in rows:
         delta = _num(v.get('delta'))
+        reason = str(v.get('reason') or '')
+        for part in shared:                       # said once, below the table
+            reason = '; '.join(p for p in reason.split('; ') if p != part)
         lines.append(
             f'{gear:<5}{_f(delta, ".4f", 8)} {_f(_num(v.get("n_t_rpm")), ".0f", 8)} '
             f'{_f(_num(v.get("K_h")), ".3f", 6)} {_f(_num(v.get("dnp_dnt")), ".3f", 8)} '
             f'{_f(_num(v.get("I_TR_kg_m2")), ".1f", 11)} {_f(truth.get(gear), ".4f", 10)} '
-            f'{_f(error_pct(delta, truth.get(gear)), "+.2f", 7)}  {v.get("reason", "")}')
+            f'{_f(error_pct(delta, truth.get(gear)), "+.2f", 7)}  '
+            + (reason or ('no δ: see below' if delta is None and shared else '')))
+    if shared:
+        lines.append('  every gear: ' + '; '.join(shared))
     return '\n'.join(lines)
+
+
+def _shared_reason(reasons: list[str]) -> list[str]:
+    """The parts ('; '-separated) of a reason that every row of more than one gives: a
+    missing input that applies to all of them, to be said once."""
+    if len(reasons) < 2 or not all(reasons):
+        return []
+    first = reasons[0].split('; ')
+    return [part for part in first if all(part in r.split('; ') for r in reasons[1:])]
