@@ -282,7 +282,8 @@ class GravitationalSession:
         self._jf_rest_count: int | None = None
         #: One :class:`JointFitResult` per run (same order as :attr:`results`).
         self.joint_fits: list[JointFitResult] = []
-        #: Per gear: the joint fit across all that gear's runs (when they had >= 2 masses).
+        #: Per gear: the joint fit across all that gear's valid runs (two or more, of one mass or
+        #: several: shared I, M_c, c), with u(I) and its 95 % interval.
         self.gear_joint_fits: dict[str, JointFitResult] = {}
         self._jf_runs: dict[str, list[RunData]] = {}
 
@@ -329,7 +330,7 @@ class GravitationalSession:
         runs.append(RunData(run.t_s, run.pos_rad, run.mass_kg, run.origin_ns, run.run_index,
                             (res.params[0], res.params[1], res.params[2], res.params[3],
                              res.params[4])))
-        if len({x.mass_kg for x in runs}) >= 2:
+        if len(runs) >= 2:          # one mass is enough: each run has a fall and a run-down
             if self._eager_gear_fits:
                 self.gear_joint_fits[r.gear] = fit_runs(runs, cfg)
             else:
@@ -337,7 +338,7 @@ class GravitationalSession:
 
     def _fit_due_gears(self) -> None:
         """The gear fits :attr:`_eager_gear_fits` = False left for the end, in the order the
-        gears first had two masses (the order the eager fits take in the dict)."""
+        gears first had two runs (the order the eager fits take in the dict)."""
         due, self._gear_fits_due = self._gear_fits_due, {}
         for gear in due:
             self.gear_joint_fits[gear] = fit_runs(self._jf_runs[gear], self.joint_fit_config)

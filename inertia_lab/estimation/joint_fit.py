@@ -17,7 +17,7 @@ to the encoder *positions* (count × q, in the fall direction), with parameters
 The model is written here from the equations (closed form of both phases, with its analytic
 Jacobian); it does not import the simulator (``inertia_lab.physics.rig``), and the tests compare
 the two. One run is the special case of :func:`fit_runs` with one element; several runs of one
-gear (several masses) are fitted jointly with shared I, M_c, c.
+gear (of one mass or several) are fitted jointly with shared I, M_c, c.
 
 Noise model: each position carries the count quantisation, white with variance q²/12, plus
 an optional extra position noise (``position_noise_rad``); the fit is weighted least squares

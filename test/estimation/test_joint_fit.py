@@ -209,3 +209,30 @@ def test_the_interval_of_i_is_the_propagated_one_not_1_96_se() -> None:
     k = (hi - lo) / 2 / res.se['I']
     # the count error of a smooth motion is lighter-tailed than a normal one
     assert 1.5 < k < 1.96
+
+
+def test_a_gear_dropped_with_one_mass_gets_its_joint_fit_with_u_and_interval() -> None:
+    s = GravitationalSession()
+    s.on_gear('IV')
+    s.on_drop_mass(600.0)
+    names = ['drive_sprocket']
+    base = 1_700_000_000 * 10**9
+    tr = _traj('IV', 600.0)
+    for phi in (0.2, 0.7, 0.45):
+        k0 = (s.last_stamp_ns - base) // 10**7 + 1 if s.last_stamp_ns else 0
+        offset = (s.last_count or 0) * Q
+        t = np.arange(-1.5, tr.stop_time_s + 2.0, 0.01)
+        theta, _, _ = tr.state(t)
+        counts = np.floor((theta + offset + phi * Q) / Q + 1e-9)
+        for k, c in enumerate(counts.tolist()):
+            st = base + (k0 + k) * 10**7
+            s.on_sample(st // 10**9, st % 10**9, names, (c * Q,), (0.0,))
+    s.finish()
+    assert [r.valid for r in s.results] == [True, True, True]
+    gear = s.gear_joint_fits['IV']
+    assert gear.valid and gear.n_runs == 3 and set(gear.masses_kg) == {600.0}
+    lo, hi = gear.ci95['I']
+    assert gear.se['I'] > 0 and lo < gear.inertia_kg_m2 < hi
+    assert lo <= 840.0 <= hi or abs(gear.inertia_kg_m2 - 840.0) < 4 * gear.se['I']
+    # the runs of one mass give u(I) per run too
+    assert all(j.valid and j.se['I'] > 0 for j in s.joint_fits)
