@@ -1,9 +1,10 @@
 """The starting run of a campaign, offline (Alexa et al. 2020, Section 4, Eq. 15, Figure 12),
 and its comparison with δ from the measured inertias (Eq. 13/14, Eq. 37, Figure 27). Pure: no
-rclpy; messages are duck-typed (rosbags-decoded and rclpy messages alike).
+rclpy, no messages: the session takes typed values, read from the recorded messages by
+:func:`inertia_lab.ros.starting_messages.feed_message`.
 
-:class:`StartingRunSession` takes the recorded messages of a start - the stamped
-``/vehicle/...`` samples, lined up by header stamp, the stamped transmission changes, the vehicle
+:class:`StartingRunSession` takes what was recorded of a start - the stamped
+``/vehicle/...`` samples, lined up by stamp, the stamped transmission changes, the vehicle
 mass - and computes δ(t) by Eq. 15 again with the very
 :class:`~inertia_lab.estimation.indirect_join.IndirectDeltaJoin` the live
 ``indirect_delta_estimator`` runs (so that the two agree, and the offline series has the
@@ -34,13 +35,17 @@ from inertia_lab.estimation.delta import DRIVING_GEARS, LOCKED_GEAR
 from inertia_lab.estimation.indirect_delta import MaskedSpan, starting_performance
 from inertia_lab.estimation.indirect_join import IndirectDeltaJoin
 
-__all__ = ['CURVE_V', 'LOCKED_LABEL', 'SAMPLE_TOPICS', 'TOPICS', 'GearComparison',
-           'LiveCheck', 'StartingRunResult', 'StartingRunSession', 'compare_with_measured',
-           'published_shifts', 'reference_delta']
+__all__ = ['CURVE_V', 'LOCKED_LABEL', 'SAMPLE_QUANTITIES', 'SAMPLE_TOPICS', 'TOPICS',
+           'GearComparison', 'LiveCheck', 'StartingRunResult', 'StartingRunSession',
+           'compare_with_measured', 'published_shifts', 'reference_delta']
 
 #: Stamped signals of one sample (F_t, R, a - what Eq. 15 needs - then v and n_t).
 SAMPLE_TOPICS: tuple[str, ...] = ('/vehicle/traction_force', '/vehicle/resistance',
                                   '/vehicle/accel', '/vehicle/twist', '/vehicle/drivetrain')
+#: What each of :data:`SAMPLE_TOPICS` gives (same order): F_t (N), R (N), a (m/s²), v (m/s),
+#: ω_t (rad/s) - see :meth:`StartingRunSession.sample`.
+SAMPLE_QUANTITIES: tuple[str, ...] = ('traction_force_n', 'resistance_n', 'accel_m_s2',
+                                      'speed_m_s', 'turbine_rad_s')
 MASS = '/vehicle/mass'
 TRANSMISSION = '/vehicle/transmission'
 PERFORMANCE = '/vehicle/starting_performance'
@@ -64,31 +69,12 @@ _Series = Sequence[float] | np.ndarray
 _Flags = Sequence[bool] | np.ndarray
 
 
-def _stamp_ns(msg: Any) -> int:
-    st = msg.header.stamp
-    return int(st.sec) * _NS + int(st.nanosec)
-
-
-def _kv(status: Any) -> dict[str, str]:
-    return {str(kv.key): str(kv.value) for kv in status.values}
-
-
 def _number(text: Any) -> float | None:
     try:
         x = float(text)
     except (TypeError, ValueError):
         return None
     return x if math.isfinite(x) else None
-
-
-def _curve(msg: Any) -> tuple[np.ndarray, np.ndarray] | None:
-    data = np.asarray(msg.data, dtype=float)
-    dims = list(msg.layout.dim)
-    n = int(dims[1].size) if len(dims) >= 2 else data.size // 2
-    off = int(msg.layout.data_offset)
-    if n < 2 or data.size < off + 2 * n:
-        return None
-    return data[off:off + n].copy(), data[off + n:off + 2 * n].copy()
 
 
 # -- the comparison ----------------------------------------------------------------------------
@@ -308,8 +294,8 @@ class StartingRunResult:
 
 
 class StartingRunSession:
-    """Collects a start's messages (any order of topics; samples matched by header stamp) and
-    computes :class:`StartingRunResult` in :meth:`result`.
+    """Collects what was recorded of a start (in any order; the signals of a sample matched
+    by stamp) and computes :class:`StartingRunResult` in :meth:`result`.
 
     Args:
         min_abs_accel_m_s2, shift_guard_s: The ``indirect_delta_estimator`` parameters the
@@ -329,67 +315,66 @@ class StartingRunSession:
         self.inertias: dict[str, float] = {}
         self.delta_locked: float | None = None
         self.curves_v: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-        self.messages = 0
 
     @property
     def has_samples(self) -> bool:
-        """A ``/vehicle/...`` sample was fed."""
+        """A signal of a sample was given (:meth:`sample`)."""
         return bool(self._rows)
 
-    def _put(self, msg: Any, slot: int, value: float) -> None:
-        row = self._rows.setdefault(_stamp_ns(msg), [None] * len(SAMPLE_TOPICS))
-        row[slot] = float(value)
+    def sample(self, stamp_ns: int, quantity: str, value: float) -> None:
+        """One stamped signal of a sample (samples are lined up by ``stamp_ns``, ns of lab
+        time): ``quantity`` one of :data:`SAMPLE_QUANTITIES` - traction force F_t (N),
+        resistance R (N), acceleration a (m/s²), speed v (m/s), turbine speed ω_t (rad/s,
+        kept as n_t in rpm).
 
-    def feed(self, topic: str, msg: Any) -> None:
-        """One decoded message of :data:`TOPICS` (others are ignored)."""
-        self.messages += 1
-        if topic == '/vehicle/traction_force':
-            self._put(msg, 0, msg.wrench.force.x)
-        elif topic == '/vehicle/resistance':
-            self._put(msg, 1, msg.wrench.force.x)
-        elif topic == '/vehicle/accel':
-            self._put(msg, 2, msg.accel.linear.x)
-        elif topic == '/vehicle/twist':
-            self._put(msg, 3, msg.twist.linear.x)
-        elif topic == '/vehicle/drivetrain':
-            names = list(msg.name)
-            vel = list(msg.velocity)
-            if 'turbine' in names and names.index('turbine') < len(vel):
-                self._put(msg, 4, vel[names.index('turbine')] * _RAD_S_TO_RPM)
-        elif topic == MASS:
-            if self.mass_kg is None:           # the live node takes the first one too
-                self.mass_kg = float(msg.data)
-        elif topic == TRANSMISSION:
-            for st in msg.status:
-                if st.name == 'transmission':
-                    kv = _kv(st)
-                    self._transitions.append((_stamp_ns(msg), kv.get('gear', ''),
-                                              kv.get('shifting') == 'True',
-                                              kv.get('locked') == 'True'))
-        elif topic == PERFORMANCE:
-            self.performance = _kv(msg)
-        elif topic == LIVE_DELTA:
-            self.live.append(float(msg.data))
-        elif topic == LIVE_STATUS:
-            self.live_status = _kv(msg)
-        elif topic == DELTA_GEARS:             # latched: the last array is the whole table
-            self.delta_per_gear, self.inertias = {}, {}
-            for st in msg.status:
-                kv = _kv(st)
-                gear, d = kv.get('gear', ''), _number(kv.get('delta'))
-                if d is not None:
-                    self.delta_per_gear[gear] = d
-                for key in ('I_pr_kg_m2', 'I_EP_kg_m2'):
-                    if _number(kv.get(key)) is not None:
-                        self.inertias[key] = float(kv[key])
-                if _number(kv.get('I_TR_kg_m2')) is not None:
-                    self.inertias[f'I_TR_{gear}_kg_m2'] = float(kv['I_TR_kg_m2'])
-        elif topic == DELTA_LOCKED:
-            self.delta_locked = _number(_kv(msg).get('delta'))
-        elif topic.startswith(CURVE_V):
-            curve = _curve(msg)
-            if curve is not None:
-                self.curves_v[topic[len(CURVE_V):]] = curve
+        Raises:
+            ValueError: ``quantity`` is none of :data:`SAMPLE_QUANTITIES`.
+        """
+        slot = SAMPLE_QUANTITIES.index(quantity)
+        x = value * _RAD_S_TO_RPM if quantity == 'turbine_rad_s' else value
+        self._rows.setdefault(int(stamp_ns), [None] * len(SAMPLE_QUANTITIES))[slot] = float(x)
+
+    def vehicle_mass(self, mass_kg: float) -> None:
+        """The vehicle mass M (kg); the first one counts (the live node takes it too)."""
+        if self.mass_kg is None:
+            self.mass_kg = float(mass_kg)
+
+    def transmission_change(self, stamp_ns: int, gear: str, shifting: bool,
+                            locked: bool) -> None:
+        """The transmission's state from ``stamp_ns`` (ns of lab time) on: the engaged gear
+        ('N' during a shift), shifting, converter locked."""
+        self._transitions.append((int(stamp_ns), gear, bool(shifting), bool(locked)))
+
+    def published_performance(self, values: Mapping[str, str]) -> None:
+        """The simulator's starting performance as published (key/values as text:
+        ``target_speed_m_s``, ``t_d_s``, ``s_d_m``, ``shifts``, ...); the last one counts."""
+        self.performance = dict(values)
+
+    def live_delta(self, delta: float) -> None:
+        """One δ(t) (dimensionless) the live ``indirect_delta_estimator`` published, in
+        publication order."""
+        self.live.append(float(delta))
+
+    def live_node_status(self, values: Mapping[str, str]) -> None:
+        """The live ``indirect_delta_estimator``'s status key/values (text); the last counts."""
+        self.live_status = dict(values)
+
+    def measured_delta(self, delta_per_gear: Mapping[str, float],
+                       inertias: Mapping[str, float]) -> None:
+        """δ from the measured inertias at each gear's operating point (Eq. 37, dimensionless)
+        and the inertias it used (``I_pr_kg_m2``, ``I_EP_kg_m2``, ``I_TR_<gear>_kg_m2``,
+        kg·m²): the whole table, replacing the one before."""
+        self.delta_per_gear = dict(delta_per_gear)
+        self.inertias = dict(inertias)
+
+    def measured_delta_locked(self, delta: float | None) -> None:
+        """δ_IVm from the measured inertias, converter locked (Eq. 9; None: not computed)."""
+        self.delta_locked = delta
+
+    def measured_curve(self, gear: str, speed_m_s: _Series, delta: _Series) -> None:
+        """δ(v) of ``gear`` from the measured inertias (Eq. 13/14): speeds v (m/s, increasing)
+        and δ at each (dimensionless), one per speed."""
+        self.curves_v[gear] = (np.array(speed_m_s, dtype=float), np.array(delta, dtype=float))
 
     def result(self) -> StartingRunResult:
         """Line up the samples, recompute δ(t), compare, check the live series."""
@@ -397,8 +382,9 @@ class StartingRunSession:
         stamps = sorted(ns for ns, row in self._rows.items() if None not in row[:3])
         incomplete = len(self._rows) - len(stamps)
         cols = np.array([[math.nan if x is None else x for x in self._rows[ns]]
-                         for ns in stamps], dtype=float).reshape(len(stamps), len(SAMPLE_TOPICS))
-        f_t, r, a, v, n_t = (cols[:, k] for k in range(len(SAMPLE_TOPICS)))
+                         for ns in stamps], dtype=float)
+        cols = cols.reshape(len(stamps), len(SAMPLE_QUANTITIES))
+        f_t, r, a, v, n_t = (cols[:, k] for k in range(len(SAMPLE_QUANTITIES)))
         trans = sorted(self._transitions)
         gears: list[str] = []
         shifting = np.zeros(len(stamps), dtype=bool)

@@ -1,6 +1,7 @@
 """The starting run of a bag: the recorded ``/vehicle/...`` signals,
 ``/estimates/indirect_delta/...`` and ``/estimates/delta/...`` through
-:class:`~inertia_lab.estimation.starting_run.StartingRunSession`, and the rotating masses the
+:class:`~inertia_lab.estimation.starting_run.StartingRunSession` (read by
+:func:`~inertia_lab.ros.starting_messages.feed_message`), and the rotating masses the
 vehicle ran with (the ``inertias.*`` parameters of ``vehicle_dynamics``)."""
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from inertia_lab.estimation.starting_run import (SAMPLE_TOPICS, TOPICS, Starting
 from inertia_lab.offline.params import params_file as resolve_params_file
 from inertia_lab.params import node_parameters
 from inertia_lab.params.vehicle import INDIRECT_DELTA_SPECS, VEHICLE_SPECS
+from inertia_lab.ros.starting_messages import feed_message
 
 __all__ = ['MASS_KEYS', 'read_starting_run', 'rotating_masses']
 
@@ -52,5 +54,5 @@ def read_starting_run(bag: str | Path, params_file: str | Path | None = None
                         'indirect_delta_estimator')
     session = StartingRunSession(p['min_abs_accel_m_s2'], p['shift_guard_s'])
     for m in read_messages(bag, topics=[t for t in TOPICS if t in info.topics]):
-        session.feed(m.topic, decode(m.msgtype, m.data))
+        feed_message(session, m.topic, decode(m.msgtype, m.data))
     return session.result()

@@ -1,17 +1,17 @@
 """The starting run offline: the per-gear comparison of δ(t) (Eq. 15) with δ from the measured
-inertias, the reference at each sample, the session that lines up recorded messages, and the
+inertias, the reference at each sample, the session that lines up the recorded samples, and the
 campaign's choice of the vehicle's rotating masses from the measured results."""
 
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace as NS
 
 import numpy as np
 import pytest
 
-from inertia_lab.estimation.starting_run import (LOCKED_LABEL, StartingRunSession,
-                                                 compare_with_measured, reference_delta)
+from inertia_lab.estimation.starting_run import (LOCKED_LABEL, SAMPLE_QUANTITIES,
+                                                 StartingRunSession, compare_with_measured,
+                                                 reference_delta)
 
 #: δ(v) curves of two gears: linear, so that the interpolated reference is known exactly.
 CURVES = {'I': (np.array([0.0, 2.0, 4.0]), np.array([3.0, 3.2, 3.4])),
@@ -88,57 +88,39 @@ def test_bad_curves_are_skipped_and_lengths_must_agree() -> None:
 
 
 # -- the session -------------------------------------------------------------------------------
-def _hdr(ns: int) -> NS:
-    return NS(stamp=NS(sec=ns // 10**9, nanosec=ns % 10**9))
+def _sample(session: StartingRunSession, ns: int, f: float, r: float, a: float,
+            v: float) -> None:
+    for quantity, x in zip(SAMPLE_QUANTITIES, (f, r, a, v, 100.0)):
+        session.sample(ns, quantity, x)
 
 
-def _kv(d: dict[str, str]) -> list[NS]:
-    return [NS(key=k, value=v) for k, v in d.items()]
-
-
-def _sample_msgs(ns: int, f: float, r: float, a: float, v: float) -> list[tuple[str, NS]]:
-    h = _hdr(ns)
-    return [('/vehicle/traction_force', NS(header=h, wrench=NS(force=NS(x=f)))),
-            ('/vehicle/resistance', NS(header=h, wrench=NS(force=NS(x=r)))),
-            ('/vehicle/accel', NS(header=h, accel=NS(linear=NS(x=a)))),
-            ('/vehicle/twist', NS(header=h, twist=NS(linear=NS(x=v)))),
-            ('/vehicle/drivetrain', NS(header=h, name=['pump', 'turbine', 'sprocket'],
-                                       velocity=[200.0, 100.0, 10.0]))]
-
-
-def _transmission(ns: int, gear: str, shifting: bool, locked: bool = False) -> NS:
-    return NS(header=_hdr(ns), status=[NS(name='transmission', values=_kv(
-        {'gear': gear, 'shifting': str(shifting), 'locked': str(locked)}))])
-
-
-def test_session_lines_up_the_messages_recomputes_eq15_and_checks_the_live_values() -> None:
+def test_session_lines_up_the_samples_recomputes_eq15_and_checks_the_live_values() -> None:
     t0 = 1_000 * 10**9
     dt = 20_000_000
     mass = 1000.0
-    msgs: list[tuple[str, NS]] = [('/vehicle/mass', NS(data=mass)),
-                                  ('/vehicle/transmission', _transmission(t0, 'I', False))]
+    session = StartingRunSession(min_abs_accel_m_s2=0.05, shift_guard_s=0.2)
+    # a shift from sample 8 to 10 (stamped changes), guard 0.2 s = 10 samples: 8 ... 19 masked
+    session.transmission_change(t0 + 10 * dt, 'II', False, False)   # in any order
+    session.transmission_change(t0 + 8 * dt, 'I', True, False)
     expected = []
-    for k in range(1, 21):
+    for k in range(20, 0, -1):
         # δ = (F − R)/(a M) = (3000 + 10 k − 1000)/(1 · 1000)
         f, a = 3000.0 + 10 * k, 1.0
-        msgs += _sample_msgs(t0 + k * dt, f, 1000.0, a, 0.1 * k)
-        expected.append((f - 1000.0) / (a * mass))
-    # a shift from sample 8 to 10 (stamped changes), guard 0.2 s = 10 samples: 8 ... 19 masked
-    msgs.append(('/vehicle/transmission', _transmission(t0 + 8 * dt, 'I', True)))
-    msgs.append(('/vehicle/transmission', _transmission(t0 + 10 * dt, 'II', False)))
+        _sample(session, t0 + k * dt, f, 1000.0, a, 0.1 * k)
+        expected.insert(0, (f - 1000.0) / (a * mass))
+    session.transmission_change(t0, 'I', False, False)
+    session.vehicle_mass(mass)
+    session.vehicle_mass(2 * mass)                      # the first one counts
     valid = expected[:7] + expected[19:]
+    session.measured_curve('I', [0.0, 10.0], [2.0, 3.0])
     # live: published in stamp order, the last one not yet evaluated, one value off
     live = valid[:-1]
-    msgs.append(('/estimates/delta/curve/v/I', NS(
-        layout=NS(dim=[NS(size=2), NS(size=2)], data_offset=0), data=[0.0, 10.0, 2.0, 3.0])))
-    session = StartingRunSession(min_abs_accel_m_s2=0.05, shift_guard_s=0.2)
-    for topic, msg in reversed(msgs):                   # the order of arrival does not matter
-        session.feed(topic, msg)
     for x in live[:-1]:
-        session.feed('/estimates/indirect_delta/delta', NS(data=x))
-    session.feed('/estimates/indirect_delta/delta', NS(data=live[-1] + 1e-3))
+        session.live_delta(x)
+    session.live_delta(live[-1] + 1e-3)
     r = session.result()
     assert r.samples == 20 and r.incomplete == 0 and r.t0_s == pytest.approx(1000.0)
+    assert r.mass_kg == mass
     assert r.gears[:8] == ['I'] * 8 and r.gears[9:] == ['II'] * 11
     np.testing.assert_allclose(r.delta[np.isfinite(r.delta)], valid, rtol=1e-15)
     assert [(s.reason, s.samples) for s in r.spans] == [('shift', 12)]
@@ -152,12 +134,26 @@ def test_session_lines_up_the_messages_recomputes_eq15_and_checks_the_live_value
     assert r.shift_instants() == [(pytest.approx(0.2), 'II')]
 
 
-def test_session_without_the_mass_reports_it() -> None:
+def test_session_keeps_the_published_values_the_last_table_replacing_the_one_before() -> None:
     session = StartingRunSession()
-    for topic, msg in _sample_msgs(10**9, 1.0, 0.0, 1.0, 0.0):
-        session.feed(topic, msg)
+    session.published_performance({'target_speed_m_s': '2.0', 'shifts': '[[1.5, "II"]]'})
+    session.live_node_status({'state': 'ok'})
+    session.measured_delta({'I': 3.0, 'II': 2.0}, {'I_pr_kg_m2': 47.0})
+    session.measured_delta({'III': 1.5}, {'I_TR_III_kg_m2': 800.0})
+    session.measured_delta_locked(1.35)
+    r = session.result()
+    assert r.performance['target_speed_m_s'] == '2.0' and r.live.status == {'state': 'ok'}
+    assert r.delta_per_gear == {'III': 1.5} and r.measured_inertias == {'I_TR_III_kg_m2': 800.0}
+    assert r.delta_locked == 1.35 and r.samples == 0 and not session.has_samples
+
+
+def test_session_without_the_mass_reports_it_and_rejects_an_unknown_quantity() -> None:
+    session = StartingRunSession()
+    _sample(session, 10**9, 1.0, 0.0, 1.0, 0.0)
     r = session.result()
     assert r.samples == 1 and 'no /vehicle/mass' in r.error and np.isnan(r.delta).all()
+    with pytest.raises(ValueError):
+        session.sample(10**9, 'pressure_pa', 1.0)
 
 
 def test_campaign_takes_the_rotating_masses_from_the_measured_results_only() -> None:
