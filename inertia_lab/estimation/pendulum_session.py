@@ -1,12 +1,14 @@
 """A three-wire-pendulum measuring session from the 3DM-GX1 stream (Alexa et al. 2020,
-Section 5.2, Eq. 33-36, Table 6; reduction by Eq. 26 and Eq. 27). Pure: no rclpy.
+Section 5.2, Eq. 33-36, Table 6; reduction by Eq. 26 and Eq. 27). Pure: no rclpy, no
+messages.
 
-:class:`PendulumSession` consumes, in stamp order, the IMU messages of ``/pendulum/imu/data``
-and the item messages of ``/pendulum/item``. It is duck-typed on the fields it reads
-(``msg.header.stamp.sec`` / ``.nanosec``, ``msg.angular_velocity.z``, ``msg.data``), so rclpy
-messages and rosbags-decoded ones work alike; :meth:`PendulumSession.feed_rate` takes plain
-numbers. The node ``pendulum_estimator`` and the offline :func:`analyze_pendulum` share it, so
-both give the same numbers.
+:class:`PendulumSession` consumes, in stamp order, the gyro-z samples of ``/pendulum/imu/data``
+(:meth:`PendulumSession.feed_rate`: stamp in ns, rate in rad/s) and the item on the platform of
+``/pendulum/item`` (:meth:`PendulumSession.set_item`: its name). The messages are read by
+:mod:`inertia_lab.ros.pendulum_messages` (and the raw IMU CDR by :mod:`inertia_lab.ros.cdr`).
+The node ``pendulum_estimator`` and the offline ones (``inertia-lab analyze``, the report's
+:func:`~inertia_lab.ros.pendulum_messages.analyze_pendulum`) share it, so all give the same
+numbers.
 
 Swings. The platform is *swinging* from the first |rate| > ``motion_threshold_rad_s`` and *at
 rest* again once |rate| stayed below it for ``rest_duration_s`` (stamp time). Each swing starts a
@@ -52,10 +54,8 @@ from __future__ import annotations
 
 import math
 import statistics
-from collections.abc import Iterable
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Any
 
 from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.parts import PartKind, PartsCatalog
@@ -73,7 +73,7 @@ __all__ = ['GYRO_RANGE_RAD_S', 'IMU_TOPIC', 'INPUT_TOPICS', 'ITEM_TOPIC', 'PLATF
            'InertiaWithU', 'PartInertia', 'PendulumAnalysis', 'PendulumEvent',
            'PendulumEventKind', 'PendulumSample', 'PendulumSession', 'ReducedGroup',
            'Reduction', 'SampleMeasurement', 'SensorFaults', 'SeriesRow', 'SessionConfig',
-           'SessionCounts', 'analyze_pendulum']
+           'SessionCounts']
 
 IMU_TOPIC = '/pendulum/imu/data'
 ITEM_TOPIC = '/pendulum/item'
@@ -416,25 +416,7 @@ class PendulumSession:
         """True while a swing is being measured."""
         return self._moving
 
-    # -- message inputs ----------------------------------------------------------------------
-    def feed_item(self, msg: Any) -> list[PendulumEvent]:
-        """A ``std_msgs/String`` of /pendulum/item (``msg.data``)."""
-        return self.set_item(str(msg.data))
-
-    def feed_imu(self, msg: Any) -> list[PendulumEvent]:
-        """A ``sensor_msgs/Imu`` of /pendulum/imu/data (stamp and angular_velocity.z)."""
-        stamp = msg.header.stamp
-        return self.feed_rate(int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec),
-                              float(msg.angular_velocity.z))
-
-    def feed(self, topic: str, msg: Any) -> list[PendulumEvent]:
-        """Dispatch a message of one of :data:`INPUT_TOPICS`; others are ignored."""
-        if topic == IMU_TOPIC:
-            return self.feed_imu(msg)
-        if topic == ITEM_TOPIC:
-            return self.feed_item(msg)
-        return []
-
+    # -- inputs ------------------------------------------------------------------------------
     def set_item(self, item: str) -> list[PendulumEvent]:
         """What is on the platform from now on. A swing in progress is abandoned if the item
         changes; the first item (nothing known before) is adopted by it."""
@@ -766,15 +748,3 @@ class PendulumAnalysis:
         return cls(events, [e.sample for e in events if e.sample is not None],
                    [e.series for e in events if e.series is not None],
                    session.table_rows(), session.reduction(), session.counts)
-
-
-def analyze_pendulum(messages: Iterable[tuple[str, Any]],
-                     config: SessionConfig) -> PendulumAnalysis:
-    """Run a session over ``(topic, decoded message)`` pairs in stamp order (e.g. from a bag;
-    topics other than :data:`INPUT_TOPICS` are skipped) and return what it found."""
-    session = PendulumSession(config)
-    events: list[PendulumEvent] = []
-    for topic, msg in messages:
-        events += session.feed(topic, msg)
-    events += session.finish()
-    return PendulumAnalysis.of(events, session)

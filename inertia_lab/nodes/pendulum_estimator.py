@@ -29,6 +29,7 @@ from inertia_lab.ros.cdr import ImuCdrError, decode_imu_rate
 from inertia_lab.ros.diagnostics import diagnostic_array, status
 from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
+from inertia_lab.ros.pendulum_messages import imu_rate, item_name
 from inertia_lab.ros.pendulum_values import (diagnostic_values, event_values, fault_status,
                                              series_values)
 from inertia_lab.ros.progress import ProgressReporter
@@ -70,12 +71,12 @@ class PendulumEstimatorNode(Node):
         try:
             events = self._session.feed_rate(*decode_imu_rate(raw))
         except ImuCdrError:
-            events = self._session.feed_imu(deserialize_message(raw, Imu))
+            events = self._session.feed_rate(*imu_rate(deserialize_message(raw, Imu)))
         self._publish(events)
         self._progress.received_raw(IMU_TOPIC, raw)   # after its results: lab time goes on
 
     def _on_item(self, msg: String) -> None:
-        self._publish(self._session.feed_item(msg))
+        self._publish(self._session.set_item(item_name(msg)))
         self.get_logger().info(f'item on the platform: {msg.data}')
         self._diagnostics()     # at once: an operator holding lab time waits for it
 

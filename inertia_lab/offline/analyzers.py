@@ -27,6 +27,7 @@ from inertia_lab.params import node_parameters
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, session_config_from
 from inertia_lab.ros import cdr
+from inertia_lab.ros.pendulum_messages import item_name
 from inertia_lab.ros.pendulum_values import analysis_dict
 
 __all__ = ['Analyzer', 'GravitationalAnalyzer', 'JointStateFields', 'PendulumAnalyzer',
@@ -142,7 +143,7 @@ class PendulumAnalyzer:
         if msg.topic == '/pendulum/imu/data':
             events = self.session.feed_rate(*decode_imu_rate(msg.data))
         else:
-            events = self.session.feed_item(decode(msg.msgtype, msg.data))
+            events = self.session.set_item(item_name(decode(msg.msgtype, msg.data)))
         if events:
             self.events += events
 

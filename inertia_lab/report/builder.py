@@ -31,7 +31,6 @@ from typing import Any
 
 from inertia_lab.bag.reader import BagInfo, read_info
 from inertia_lab.errors import BagError, ConfigError
-from inertia_lab.estimation.pendulum_session import analyze_pendulum
 from inertia_lab.estimation.starting_run import StartingRunResult
 from inertia_lab.offline.params import params_file as resolve_params_file
 from inertia_lab.offline.starting import read_starting_run, rotating_masses
@@ -45,6 +44,7 @@ from inertia_lab.report.plots import (figure_delta_curves, figure_delta_gears, f
                                       figure_omega, figure_periods, gear_key)
 from inertia_lab.report.starting import (FIGURE_T, FIGURE_V, figure_indirect_delta_t,
                                          figure_indirect_delta_v, starting_run_md)
+from inertia_lab.ros.pendulum_messages import analyze_pendulum
 from inertia_lab.ros.pendulum_values import analysis_dict
 
 __all__ = ['ReportInputs', 'default_out_dir', 'figure_jobs', 'read_report_inputs', 'report_dir',
@@ -66,7 +66,8 @@ def _pendulum_params(params_file: str | Path | None) -> dict[str, Any]:
 def _pendulum_result(analysis: Mapping[str, Any], data: ReportData,
                      params: Mapping[str, Any]) -> dict[str, Any]:
     """The analyzer's pendulum result, or (no pendulum analyzer registered) the same layout
-    from :func:`analyze_pendulum` over the scanned messages."""
+    from :func:`~inertia_lab.ros.pendulum_messages.analyze_pendulum` over the scanned
+    messages."""
     if 'pendulum' in analysis:
         return dict(analysis['pendulum'])
     return analysis_dict(analyze_pendulum(data.pendulum_messages, session_config_from(params)))

@@ -86,7 +86,8 @@ def _curve(msg: Any, topic: str) -> tuple[np.ndarray, np.ndarray]:
 
 def scan_bag(path: str | Path, info: BagInfo, *, pendulum_messages: bool = False) -> ReportData:
     """One pass over the bag: encoder velocity, truth runs, δ topics, log-time span; with
-    ``pendulum_messages`` also the decoded pendulum inputs (for :func:`analyze_pendulum`)."""
+    ``pendulum_messages`` also the decoded pendulum inputs (for
+    :func:`~inertia_lab.ros.pendulum_messages.analyze_pendulum`)."""
     out = ReportData()
     ts: list[int] = []
     ws: list[float] = []

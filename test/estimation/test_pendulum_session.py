@@ -1,20 +1,18 @@
 """The pendulum session (Alexa et al. 2020, Eq. 33-36, Table 6, Eq. 26/27) on synthetic
-Imu-like messages from the lab's own pendulum and 3DM-GX1 models."""
+gyro-z samples from the lab's own pendulum and 3DM-GX1 models."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
-from types import SimpleNamespace as NS
 
 import numpy as np
 import pytest
 
 from inertia_lab.estimation.parts import load_parts_catalog
-from inertia_lab.estimation.pendulum_session import (IMU_TOPIC, ITEM_TOPIC, PendulumEvent,
-                                                     PendulumEventKind, PendulumSession,
-                                                     SessionConfig, analyze_pendulum)
-from inertia_lab.estimation.period import PeriodConfig, estimate_period
+from inertia_lab.estimation.pendulum_session import (PendulumEvent, PendulumEventKind,
+                                                     PendulumSession, SessionConfig)
+from inertia_lab.estimation.period import estimate_period
 from inertia_lab.estimation.trifilar import (corrected_inertia_from_rate, mean_period,
                                              part_inertia, small_angle_inertia)
 from inertia_lab.instruments.gx1 import Gx1Config, Gx1Model
@@ -30,7 +28,7 @@ WHEEL = CATALOG.get('tensioning_wheel')
 
 
 class Stream:
-    """IMU messages at 100 Hz: rest, or a release of a TrifilarConfig, through the GX1 model."""
+    """Gyro-z samples at 100 Hz: rest, or a release of a TrifilarConfig, through the GX1 model."""
 
     def __init__(self, seed: int = 5) -> None:
         self.k = 0
@@ -47,16 +45,10 @@ class Stream:
         return T0_NS + ks * DT_NS, self.model.sample(phi, rate, up).gyro_rad_s[:, 2]
 
 
-def imu(stamp_ns: int, rate: float) -> NS:
-    """An object with the fields of a sensor_msgs/Imu the session reads."""
-    return NS(header=NS(stamp=NS(sec=stamp_ns // 10 ** 9, nanosec=stamp_ns % 10 ** 9)),
-              angular_velocity=NS(z=rate))
-
-
 def feed(session: PendulumSession, stamps: np.ndarray, rates: np.ndarray) -> list[PendulumEvent]:
     out: list[PendulumEvent] = []
     for s, r in zip(stamps.tolist(), rates.tolist()):
-        out += session.feed_imu(imu(int(s), float(r)))
+        out += session.feed_rate(int(s), float(r))
     return out
 
 
@@ -74,7 +66,7 @@ def swing(item_mass: float = 0.0, item_inertia: float = 0.0) -> TrifilarConfig:
 
 def test_a_sample_reproduces_the_period_core_and_eq_35_on_the_same_data() -> None:
     session, stream = PendulumSession(cfg()), Stream()
-    session.feed_item(NS(data='platform'))
+    session.set_item('platform')
     events = feed(session, *stream.rates(300))
     stamps, rates = stream.rates(7000, swing())
     events += feed(session, stamps, rates)
@@ -101,7 +93,7 @@ def test_a_series_gives_eq_34_eq_35_eq_36_and_the_corrected_part_inertia() -> No
     events: list[PendulumEvent] = []
     for item, mass, inertia in (('platform', 0.0, 0.0),
                                 ('tensioning_wheel', WHEEL.mass_kg, WHEEL.inertia_kg_m2)):
-        events += session.feed_item(NS(data=item))
+        events += session.set_item(item)
         for _ in range(2):
             events += feed(session, *stream.rates(300))
             events += feed(session, *stream.rates(6900, swing(mass, inertia)))
@@ -131,7 +123,7 @@ def test_a_series_gives_eq_34_eq_35_eq_36_and_the_corrected_part_inertia() -> No
 
 def test_a_part_measured_before_the_platform_waits_for_the_platform_series() -> None:
     session, stream = PendulumSession(cfg(samples_per_series=1)), Stream(9)
-    session.feed_item(NS(data='tensioning_wheel'))
+    session.set_item('tensioning_wheel')
     events = feed(session, *stream.rates(6900, swing(WHEEL.mass_kg, WHEEL.inertia_kg_m2)))
     (series,) = of(events, 'series')
     assert event_values(series)['part_inertia_status'] == 'waiting for a platform series'
@@ -139,7 +131,7 @@ def test_a_part_measured_before_the_platform_waits_for_the_platform_series() -> 
     assert series.series.part is None
     assert series.series.part_mass_kg == pytest.approx(WHEEL.mass_kg, rel=1e-12)
     assert not of(events, 'reduced')
-    session.feed_item(NS(data='platform'))
+    session.set_item('platform')
     events = feed(session, *stream.rates(300))
     events += feed(session, *stream.rates(6900, swing()))
     rows = {r.item: series_values(r) for r in of(events, 'table')[-1].table}
@@ -159,7 +151,7 @@ def test_every_part_measured_gives_i_pr_by_eq_26_and_i_ep_by_eq_27(tmp_path: Pat
     session = PendulumSession(SessionConfig(Geometry(), cat, samples_per_series=1))
     stream = Stream(3)
     for item in ('platform', 'tensioning_wheel', 'flywheel'):
-        session.feed_item(NS(data=item))
+        session.set_item(item)
         part = cat.get(item) if item != 'platform' else None
         feed(session, *stream.rates(300))
         feed(session, *stream.rates(6900, swing(part.mass_kg if part else 0.0,
@@ -179,7 +171,7 @@ def test_every_part_measured_gives_i_pr_by_eq_26_and_i_ep_by_eq_27(tmp_path: Pat
 
 def _one_swing_with(fault: str) -> list[PendulumEvent]:
     session, stream = PendulumSession(cfg()), Stream(2)
-    session.feed_item(NS(data='platform'))
+    session.set_item('platform')
     feed(session, *stream.rates(300))
     stamps, rates = stream.rates(3000, swing())
     if fault == 'nan':
@@ -202,7 +194,7 @@ def test_a_nan_or_a_gap_during_a_swing_gives_an_invalid_sample_with_reason_and_n
 
 def test_a_swing_stopped_early_gives_too_few_oscillations() -> None:
     session, stream = PendulumSession(cfg()), Stream(4)
-    session.feed_item(NS(data='platform'))
+    session.set_item('platform')
     events = feed(session, *stream.rates(2000, swing()))
     events += feed(session, *stream.rates(300))
     (sample,) = of(events, 'sample')
@@ -213,7 +205,7 @@ def test_a_swing_stopped_early_gives_too_few_oscillations() -> None:
 
 def test_nan_and_gaps_at_rest_are_counted_not_reported() -> None:
     session, stream = PendulumSession(cfg()), Stream(4)
-    session.feed_item(NS(data='platform'))
+    session.set_item('platform')
     stamps, rates = stream.rates(500)
     rates[100] = math.nan
     events = feed(session, np.delete(stamps, range(200, 260)), np.delete(rates, range(200, 260)))
@@ -228,30 +220,11 @@ def test_a_sample_without_an_item_is_invalid() -> None:
     assert 'no item known' in event_values(sample)['reason']
 
 
-def test_offline_analysis_equals_the_stream() -> None:
-    stream = Stream(8)
-    msgs: list[tuple[str, object]] = [(ITEM_TOPIC, NS(data='platform'))]
-    for _ in range(2):
-        for s, r in zip(*stream.rates(300)):
-            msgs.append((IMU_TOPIC, imu(int(s), float(r))))
-        for s, r in zip(*stream.rates(6900, swing())):
-            msgs.append((IMU_TOPIC, imu(int(s), float(r))))
-    msgs.append(('/sim/pendulum/state', object()))      # not an input: skipped
-    config = cfg(samples_per_series=2, period=PeriodConfig())
-    result = analyze_pendulum(msgs, config)
-    live = PendulumSession(config)
-    events = [e for topic, m in msgs for e in live.feed(topic, m)]
-    assert [series_values(r) for r in result.series] == \
-        [event_values(e) for e in events if e.kind == 'series']
-    assert len(result.samples) == 2 and result.table[0].item == 'platform'
-    assert result.counts.series_complete == 1
-
-
 def test_the_first_item_is_adopted_by_a_swing_already_under_way() -> None:
     session, stream = PendulumSession(cfg()), Stream(6)
     stamps, rates = stream.rates(6900, swing())
     events = feed(session, stamps[:1000], rates[:1000])
-    events += session.feed_item(NS(data='platform'))
+    events += session.set_item('platform')
     events += feed(session, stamps[1000:], rates[1000:])
     (sample,) = of(events, 'sample')
     assert sample.ok and event_values(sample)['item'] == 'platform'
@@ -264,7 +237,7 @@ def test_every_event_kind_is_a_pendulum_event_kind_member() -> None:
     events: list[PendulumEvent] = []
     for item, mass, inertia in (('platform', 0.0, 0.0),
                                 ('tensioning_wheel', WHEEL.mass_kg, WHEEL.inertia_kg_m2)):
-        events += session.feed_item(NS(data=item))
+        events += session.set_item(item)
         events += feed(session, *stream.rates(300))
         events += feed(session, *stream.rates(6900, swing(mass, inertia)))
     assert {type(e.kind) for e in events} == {PendulumEventKind}

@@ -1,0 +1,56 @@
+"""The reading of the pendulum's input messages into a
+:class:`~inertia_lab.estimation.pendulum_session.PendulumSession`'s typed values: the gyro-z
+sample of a ``/pendulum/imu/data`` Imu and the item of a ``/pendulum/item`` String, and the
+offline run of a session over decoded messages (:func:`analyze_pendulum`). Pure: no rclpy;
+messages are duck-typed (``msg.header.stamp.sec`` / ``.nanosec``, ``msg.angular_velocity.z``,
+``msg.data``), so rclpy and bag-decoded messages read alike. (A raw IMU CDR is read at fixed
+offsets by :func:`inertia_lab.ros.cdr.decode_imu_rate`.)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+from inertia_lab.estimation.pendulum_session import (IMU_TOPIC, ITEM_TOPIC, PendulumAnalysis,
+                                                     PendulumEvent, PendulumSession,
+                                                     SessionConfig)
+
+__all__ = ['analyze_pendulum', 'feed_message', 'imu_rate', 'item_name']
+
+
+def imu_rate(msg: Any) -> tuple[int, float]:
+    """(stamp in ns, gyro z in rad/s) of a ``sensor_msgs/Imu``: what
+    :meth:`~inertia_lab.estimation.pendulum_session.PendulumSession.feed_rate` takes."""
+    stamp = msg.header.stamp
+    return (int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec),
+            float(msg.angular_velocity.z))
+
+
+def item_name(msg: Any) -> str:
+    """The item on the platform, of a ``std_msgs/String`` of ``/pendulum/item``."""
+    return str(msg.data)
+
+
+def feed_message(session: PendulumSession, topic: str, msg: Any) -> list[PendulumEvent]:
+    """Give ``session`` one decoded message of
+    :data:`~inertia_lab.estimation.pendulum_session.INPUT_TOPICS` (others are ignored: no
+    events); the session's events."""
+    if topic == IMU_TOPIC:
+        return session.feed_rate(*imu_rate(msg))
+    if topic == ITEM_TOPIC:
+        return session.set_item(item_name(msg))
+    return []
+
+
+def analyze_pendulum(messages: Iterable[tuple[str, Any]],
+                     config: SessionConfig) -> PendulumAnalysis:
+    """Run a session over ``(topic, decoded message)`` pairs in stamp order (e.g. from a bag;
+    topics other than :data:`~inertia_lab.estimation.pendulum_session.INPUT_TOPICS` are
+    skipped) and return what it found."""
+    session = PendulumSession(config)
+    events: list[PendulumEvent] = []
+    for topic, msg in messages:
+        events += feed_message(session, topic, msg)
+    events += session.finish()
+    return PendulumAnalysis.of(events, session)
