@@ -91,11 +91,7 @@ def main(args: Sequence[str] | None = None) -> int:
 
 def serve(host: str, port: int, argv: Sequence[str]) -> int:
     """Serve the lab on ``host``:``port`` until SIGINT/SIGTERM; ``argv`` goes to rclpy."""
-    try:
-        view = LabView(host, port)
-    except (ValueError, RuntimeError, OSError) as exc:
-        print(f'ERROR: view cannot serve on {host}:{port}: {exc}', file=sys.stderr)
-        return 1
+    view = LabView(host, port)
     stop = threading.Event()
     previous = {sig: signal.signal(sig, lambda _signum, _frame: stop.set())
                 for sig in (signal.SIGINT, signal.SIGTERM)}
@@ -103,7 +99,12 @@ def serve(host: str, port: int, argv: Sequence[str]) -> int:
     try:
         rclpy.init(args=list(argv), signal_handler_options=SignalHandlerOptions.NO)
         node = Node(NODE_NAME)
-        ViewNode(node, view)
+        ViewNode(node, view)                  # every lab topic's channels, then listen
+        try:
+            view.start()
+        except (ValueError, RuntimeError, OSError) as exc:
+            print(f'ERROR: view cannot serve on {host}:{port}: {exc}', file=sys.stderr)
+            return 1
         executor = make_executor()
         executor.add_node(node)
         print(f'view: serving the lab on ws://{host}:{view.port}', flush=True)

@@ -70,14 +70,22 @@ class LabView:
                  name: str = 'inertia_lab') -> None:
         # here, not at the top: foxglove-sdk loads its Rust core, which only the view needs
         import foxglove
-        from foxglove.websocket import Capability
         self._foxglove = foxglove
-        self._server = foxglove.start_server(name=name, host=host, port=port,
-                                             capabilities=[Capability.Time])
+        self._address = (name, host, port)
+        self._server: Any = None
         self._store = default_typestore()
         self._channels: dict[str, Any] = {}
         self._typed: dict[str, Any] = {}
         self.counts = ViewCounts(messages={})
+
+    def start(self) -> None:
+        """Start listening. Advertise the channels known at start first (:meth:`advertise`):
+        a client that connects at once then finds them all registered (a channel created
+        while a client subscribes to it was answered 'Unknown channel ID')."""
+        from foxglove.websocket import Capability   # (foxglove imported in __init__)
+        name, host, port = self._address
+        self._server = self._foxglove.start_server(name=name, host=host, port=port,
+                                                   capabilities=[Capability.Time])
 
     @property
     def port(self) -> int:
@@ -118,16 +126,14 @@ class LabView:
         """One message of ``topic`` (``pkg/msg/Type``, its CDR bytes), arrived at lab time
         ``lab_ns`` (ns): out on its raw channel and, for an estimate, on its typed one."""
         self.counts.messages[topic] = self.counts.messages.get(topic, 0) + 1
-        if msgtype == _CLOCK:
+        if msgtype == _CLOCK and self._server is not None:
             sec, nsec = _STAMP.unpack_from(raw, 4)
             self._server.broadcast_time(sec * 1_000_000_000 + nsec)
         self._channel(topic, msgtype).log(bytes(raw), log_time=lab_ns)
         if not _is_estimate(topic, msgtype):
             return
         typed = self._typed_channel(topic, msgtype)
-        if not typed.has_sinks():
-            return                               # nobody watches it: no decoding
-        try:
+        try:                    # (estimates are few: decoded whether a client watches or not)
             msg: Any = self._store.deserialize_cdr(bytes(raw), msgtype)
             data = status_json(msg) if msgtype == _STATUS else array_json(msg.status)
         except Exception:  # noqa: BLE001 - a bad message is counted, never served
@@ -138,4 +144,5 @@ class LabView:
 
     def stop(self) -> None:
         """Stop the server (clients are disconnected)."""
-        self._server.stop()
+        if self._server is not None:
+            self._server.stop()

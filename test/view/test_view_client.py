@@ -192,7 +192,14 @@ def test_bag_play_view_serves_the_bag_to_a_client(tmp_path: Path) -> None:
             except OSError:
                 threading.Event().wait(0.1)
         client.subscribe(RUN, TYPED_RUN)      # the bag loops: its messages keep coming
-        client.wait('a played estimate', lambda: RUN in client.got and TYPED_RUN in client.got)
+        try:
+            client.wait('a played estimate',
+                        lambda: RUN in client.got and TYPED_RUN in client.got)
+        except AssertionError:
+            os.killpg(play.pid, signal.SIGINT)
+            raise AssertionError(f'no played estimate; channels {sorted(client.channels)}; '
+                                 f'got {sorted(client.got)}; player and view said:\n'
+                                 + play.communicate(timeout=30)[0][-3000:]) from None
         msg = STORE.deserialize_cdr(client.got[RUN][0], 'diagnostic_msgs/msg/DiagnosticStatus')
         assert {kv.key: kv.value for kv in msg.values} == values
         typed = json.loads(client.got[TYPED_RUN][0])
@@ -201,6 +208,7 @@ def test_bag_play_view_serves_the_bag_to_a_client(tmp_path: Path) -> None:
     finally:
         if client is not None:
             client.close()
-        os.killpg(play.pid, signal.SIGINT)
-        out = play.communicate(timeout=30)[0]
+        if play.poll() is None:
+            os.killpg(play.pid, signal.SIGINT)
+        out = play.communicate(timeout=30)[0] if play.stdout and not play.stdout.closed else ''
     assert 'view: served' in out, out[-2000:]
