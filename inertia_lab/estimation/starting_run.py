@@ -34,6 +34,7 @@ import numpy as np
 from inertia_lab.estimation.delta import DRIVING_GEARS, LOCKED_GEAR
 from inertia_lab.estimation.indirect_delta import MaskedSpan, starting_performance
 from inertia_lab.estimation.indirect_join import IndirectDeltaJoin
+from inertia_lab.estimation.text import finite_number
 
 __all__ = ['CURVE_V', 'LOCKED_LABEL', 'SAMPLE_QUANTITIES', 'SAMPLE_TOPICS', 'TOPICS',
            'GearComparison', 'LiveCheck', 'StartingRunResult', 'StartingRunSession',
@@ -67,14 +68,6 @@ _NS = 1_000_000_000
 #: Samples, one per instant: a sequence of floats (of flags) or an array.
 _Series = Sequence[float] | np.ndarray
 _Flags = Sequence[bool] | np.ndarray
-
-
-def _number(text: Any) -> float | None:
-    try:
-        x = float(text)
-    except (TypeError, ValueError):
-        return None
-    return x if math.isfinite(x) else None
 
 
 # -- the comparison ----------------------------------------------------------------------------
@@ -452,7 +445,7 @@ def _offline_performance(t: np.ndarray, t0: float, v: np.ndarray, a: np.ndarray,
                          published: Mapping[str, str]) -> dict[str, Any]:
     """t_d and s_d from the recorded samples (the run starts at rest at ``t0``; s by the
     trapezoid rule over the samples), to set beside the published ones."""
-    target = _number(published.get('target_speed_m_s'))
+    target = finite_number(published.get('target_speed_m_s'))
     keep = np.isfinite(v) & np.isfinite(a)
     t, v, a = t[keep], v[keep], a[keep]
     if target is None or target <= 0 or t.size < 2:

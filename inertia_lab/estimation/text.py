@@ -7,7 +7,7 @@ import math
 import re
 from typing import Any
 
-__all__ = ['TextValue', 'text_value', 'value_text']
+__all__ = ['TextValue', 'finite_number', 'text_value', 'value_text']
 
 #: What :func:`text_value` gives.
 TextValue = float | int | bool | str | None
@@ -42,4 +42,16 @@ def text_value(text: str) -> TextValue:
         x = float(text)
     except ValueError:
         return text
+    return x if math.isfinite(x) else None
+
+
+def finite_number(value: object) -> float | None:
+    """A finite number, given as such or as its text (a published value); None for anything
+    else ('' and 'nan' included)."""
+    if not isinstance(value, (str, int, float)) or value == '':
+        return None
+    try:
+        x = float(value)
+    except ValueError:
+        return None
     return x if math.isfinite(x) else None

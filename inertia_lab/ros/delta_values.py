@@ -9,14 +9,13 @@ values. Pure: no rclpy; messages are duck-typed (``msg.status[k].values[j].key/.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from typing import Any
 
 from inertia_lab.estimation.delta import LOCKED_GEAR, GearDelta, LockedDelta, VehicleConfig
 from inertia_lab.estimation.delta_session import (DeltaResults, GearOutcome, GravitationalGear,
                                                   LockedOutcome, PendulumInertias)
-from inertia_lab.estimation.text import value_text
+from inertia_lab.estimation.text import finite_number, value_text
 
 __all__ = ['GEAR_KEYS', 'LOCKED_KEYS', 'gear_values', 'gravitational_gear',
            'gravitational_gears', 'locked_values', 'pendulum_inertias', 'pendulum_reduced',
@@ -122,23 +121,12 @@ def _kv(status: Any) -> dict[str, str]:
     return {str(kv.key): str(kv.value) for kv in getattr(status, 'values', ())}
 
 
-def _number(value: object) -> float | None:
-    """A finite number, given as such or as its text; None for anything else."""
-    if not isinstance(value, (str, int, float)) or value == '':
-        return None
-    try:
-        x = float(value)
-    except ValueError:
-        return None
-    return x if math.isfinite(x) else None
-
-
 def gravitational_gear(gear: str, values: Mapping[str, object]) -> GravitationalGear:
     """Gear ``gear`` of a gravitational result: ``mean_kg_m2`` (kg·m²) as the text of a status
     of ``/estimates/gravitational/gears`` or as the number of the offline analyzer's
     ``gears`` entry (the same key)."""
     given = values.get('mean_kg_m2')
-    return GravitationalGear(gear, _number(given), '' if given is None else str(given))
+    return GravitationalGear(gear, finite_number(given), '' if given is None else str(given))
 
 
 def gravitational_gears(msg: Any) -> list[GravitationalGear]:
@@ -157,11 +145,11 @@ def pendulum_inertias(values: Mapping[str, object]) -> PendulumInertias:
     published, or numbers under the same keys): ``I_pr_kg_m2``, ``I_EP_kg_m2`` (kg·m²),
     ``status``, ``sprocket_radius_m`` (m), ``reducer_ratio``; an absent key, '' or a value that
     is not a finite number is None."""
-    return PendulumInertias(i_pr_kg_m2=_number(values.get('I_pr_kg_m2')),
-                            i_ep_kg_m2=_number(values.get('I_EP_kg_m2')),
+    return PendulumInertias(i_pr_kg_m2=finite_number(values.get('I_pr_kg_m2')),
+                            i_ep_kg_m2=finite_number(values.get('I_EP_kg_m2')),
                             status=str(values.get('status', '')),
-                            sprocket_radius_m=_number(values.get('sprocket_radius_m')),
-                            reducer_ratio=_number(values.get('reducer_ratio')))
+                            sprocket_radius_m=finite_number(values.get('sprocket_radius_m')),
+                            reducer_ratio=finite_number(values.get('reducer_ratio')))
 
 
 def pendulum_reduced(msg: Any) -> PendulumInertias:

@@ -9,7 +9,6 @@ bag-decoded messages read alike.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -18,6 +17,7 @@ from inertia_lab.estimation.starting_run import (CURVE_V, DELTA_GEARS, DELTA_LOC
                                                  LIVE_DELTA, LIVE_STATUS, MASS, PERFORMANCE,
                                                  SAMPLE_QUANTITIES, SAMPLE_TOPICS, TRANSMISSION,
                                                  StartingRunSession)
+from inertia_lab.estimation.text import finite_number
 
 __all__ = ['curve_v', 'delta_table', 'feed_message', 'key_values', 'stamp_ns',
            'transmission_changes', 'turbine_rad_s']
@@ -41,15 +41,6 @@ def stamp_ns(msg: Any) -> int:
 def key_values(status: Any) -> dict[str, str]:
     """The key/values of a DiagnosticStatus, as text."""
     return {str(kv.key): str(kv.value) for kv in status.values}
-
-
-def _number(text: Any) -> float | None:
-    """A finite number from its text; None for anything else ('' included)."""
-    try:
-        x = float(text)
-    except (TypeError, ValueError):
-        return None
-    return x if math.isfinite(x) else None
 
 
 def turbine_rad_s(msg: Any) -> float | None:
@@ -82,13 +73,13 @@ def delta_table(msg: Any) -> tuple[dict[str, float], dict[str, float]]:
     inertias: dict[str, float] = {}
     for st in msg.status:
         kv = key_values(st)
-        gear, d = kv.get('gear', ''), _number(kv.get('delta'))
+        gear, d = kv.get('gear', ''), finite_number(kv.get('delta'))
         if d is not None:
             per_gear[gear] = d
         for key in ('I_pr_kg_m2', 'I_EP_kg_m2'):
-            if _number(kv.get(key)) is not None:
+            if finite_number(kv.get(key)) is not None:
                 inertias[key] = float(kv[key])
-        if _number(kv.get('I_TR_kg_m2')) is not None:
+        if finite_number(kv.get('I_TR_kg_m2')) is not None:
             inertias[f'I_TR_{gear}_kg_m2'] = float(kv['I_TR_kg_m2'])
     return per_gear, inertias
 
@@ -132,7 +123,7 @@ def feed_message(session: StartingRunSession, topic: str, msg: Any) -> None:
     elif topic == DELTA_GEARS:             # latched: the last array is the whole table
         session.measured_delta(*delta_table(msg))
     elif topic == DELTA_LOCKED:
-        session.measured_delta_locked(_number(key_values(msg).get('delta')))
+        session.measured_delta_locked(finite_number(key_values(msg).get('delta')))
     elif topic.startswith(CURVE_V):
         curve = curve_v(msg)
         if curve is not None:

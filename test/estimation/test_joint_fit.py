@@ -144,22 +144,28 @@ def test_coverage_small_monte_carlo() -> None:
     assert 0.85 <= np.mean(hits) <= 1.0
 
 
+def _drop(s: GravitationalSession, tr, phi: float) -> None:
+    """One drop of trajectory ``tr`` into ``s``: 100 Hz encoder counts (count phase ``phi``)
+    from 1.5 s before the release to 2 s after the stop, continuing the session's stamps and
+    count."""
+    names = ['drive_sprocket']
+    base = 1_700_000_000 * 10**9
+    k0 = (s.last_stamp_ns - base) // 10**7 + 1 if s.last_stamp_ns else 0
+    offset = (s.last_count or 0) * Q
+    t = np.arange(-1.5, tr.stop_time_s + 2.0, 0.01)
+    theta, _, _ = tr.state(t)
+    counts = np.floor((theta + offset + phi * Q) / Q + 1e-9)
+    for k, c in enumerate(counts.tolist()):
+        st = base + (k0 + k) * 10**7
+        s.on_sample(st // 10**9, st % 10**9, names, (c * Q,), (0.0,))
+
+
 def test_session_publishes_joint_fit_beside_paper() -> None:
     s = GravitationalSession()
     s.on_gear('IV')
-    names = ['drive_sprocket']
-    base = 1_700_000_000 * 10**9
     for mass, phi in ((600.0, 0.2), (500.0, 0.7)):
         s.on_drop_mass(mass)
-        tr = _traj('IV', mass)
-        k0 = (s.last_stamp_ns - base) // 10**7 + 1 if s.last_stamp_ns else 0
-        offset = (s.last_count or 0) * Q
-        t = np.arange(-1.5, tr.stop_time_s + 2.0, 0.01)
-        theta, _, _ = tr.state(t)
-        counts = np.floor((theta + offset + phi * Q) / Q + 1e-9)
-        for k, c in enumerate(counts.tolist()):
-            st = base + (k0 + k) * 10**7
-            s.on_sample(st // 10**9, st % 10**9, names, (c * Q,), (0.0,))
+        _drop(s, _traj('IV', mass), phi)
     s.finish()
     assert len(s.results) == len(s.joint_fits) == 2
     for r, j in zip(s.results, s.joint_fits):
@@ -215,18 +221,8 @@ def test_a_gear_dropped_with_one_mass_gets_its_joint_fit_with_u_and_interval() -
     s = GravitationalSession()
     s.on_gear('IV')
     s.on_drop_mass(600.0)
-    names = ['drive_sprocket']
-    base = 1_700_000_000 * 10**9
-    tr = _traj('IV', 600.0)
     for phi in (0.2, 0.7, 0.45):
-        k0 = (s.last_stamp_ns - base) // 10**7 + 1 if s.last_stamp_ns else 0
-        offset = (s.last_count or 0) * Q
-        t = np.arange(-1.5, tr.stop_time_s + 2.0, 0.01)
-        theta, _, _ = tr.state(t)
-        counts = np.floor((theta + offset + phi * Q) / Q + 1e-9)
-        for k, c in enumerate(counts.tolist()):
-            st = base + (k0 + k) * 10**7
-            s.on_sample(st // 10**9, st % 10**9, names, (c * Q,), (0.0,))
+        _drop(s, _traj('IV', 600.0), phi)
     s.finish()
     assert [r.valid for r in s.results] == [True, True, True]
     gear = s.gear_joint_fits['IV']
