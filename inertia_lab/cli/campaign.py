@@ -181,13 +181,12 @@ def run_campaign(args: argparse.Namespace) -> CampaignResult:
     bag.parent.mkdir(parents=True, exist_ok=True)
     env = ros_environment(dict(os.environ))
     say: Say = (lambda *_: None) if args.quiet else (lambda text: print(text, flush=True))
-    view = view_options.node_arguments(args.view_host, args.view_port) \
-        if getattr(args, 'view', False) else None
+    view = (str(args.view_host), int(args.view_port)) if getattr(args, 'view', False) else None
     return _run(plan, params_file, bag, speed, not wall_clock, env, say, view)
 
 
 def _run(plan: CampaignPlan, params_file: Path, bag: Path, speed: float, sim_time: bool,
-         env: Mapping[str, str], say: Say, view: list[str] | None = None) -> CampaignResult:
+         env: Mapping[str, str], say: Say, view: tuple[str, int] | None = None) -> CampaignResult:
     # rclpy here, not at the top: cli.campaign is imported without ROS
     from inertia_lab.cli.operator import operator_session
     os.environ.update(env)
@@ -234,14 +233,16 @@ def _effective_params(params_file: Path, plan: CampaignPlan, speed: float,
 
 def _drive(plan: CampaignPlan, params_file: Path, bag: Path, speed: float, sim_time: bool,
            say: Say, group: ProcessGroup, ros: list[str], operator: LabOperator,
-           result: CampaignResult, view: list[str] | None = None) -> None:
+           result: CampaignResult, view: tuple[str, int] | None = None) -> None:
     wall0 = time.monotonic()
     lab0: float | None = None
     try:
         if view is not None:           # no part in lab time: the lab never waits for it
-            group.start('view', 'inertia_lab.nodes.view', [*view, *ros])
-            where = f'ws://{view[1]}:{view[3]}' if view[3] != '0' else \
-                f'ws://{view[1]} (a free port: {group.log_dir / "view.log"} says which)'
+            host, port = view
+            group.start('view', 'inertia_lab.nodes.view',
+                        [*view_options.node_arguments(host, port), *ros])
+            where = f'ws://{host}:{port}' if port else \
+                f'ws://{host} (a free port: {group.log_dir / "view.log"} says which)'
             say(f'view: Foxglove WebSocket on {where} (layout: config/foxglove_layout.json)')
         say(f'recording to {bag}  (logs: {group.log_dir})')
         group.start('recorder', 'inertia_lab.nodes.recorder',

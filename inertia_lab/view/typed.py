@@ -23,9 +23,9 @@ TypedValue = TextValue
 JSON_VALUE: dict[str, Any] = {'type': ['number', 'integer', 'boolean', 'string', 'null']}
 
 
-def typed_value(text: str) -> TypedValue:
-    """``text`` as a JSON value (:func:`inertia_lab.estimation.text.text_value`)."""
-    return text_value(text)
+#: ``text`` as a JSON value: the inverse of the estimators' text
+#: (:func:`inertia_lab.estimation.text.text_value`).
+typed_value = text_value
 
 
 def typed_values(pairs: Iterable[tuple[str, str]]) -> dict[str, TypedValue]:

@@ -75,10 +75,10 @@ def _estimates(bag: Path) -> list[dict[str, str]]:
 
 
 def _tx_bytes(ns: str, dev: str) -> int:
-    return int(Path(f'/sys/class/net/{dev}/statistics/tx_bytes').read_text()) if not ns else \
-        int(subprocess.run(['ip', 'netns', 'exec', ns, 'cat',
-                            f'/sys/class/net/{dev}/statistics/tx_bytes'],
-                           capture_output=True, text=True, timeout=20).stdout)
+    """Bytes sent so far by interface ``dev`` of namespace ``ns``."""
+    return int(subprocess.run(['ip', 'netns', 'exec', ns, 'cat',
+                               f'/sys/class/net/{dev}/statistics/tx_bytes'],
+                              capture_output=True, text=True, timeout=20).stdout)
 
 
 def test_a_run_across_two_namespaces_equals_the_same_run_on_one_host(hosts, tmp_path) -> None:
