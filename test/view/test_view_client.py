@@ -132,9 +132,14 @@ def test_a_client_gets_the_run_estimate_as_published_in_cdr_and_as_typed_json(la
     operator.wait_for('the estimator to see gear and mass', lambda: (
         operator.diagnostic('gravitational_estimator', 'gear') == 'IV'
         and operator.diagnostic('gravitational_estimator', 'mass_kg') == '600.0'))
+    # the estimator must see the sprocket at rest before the release, as in a campaign
+    # (``settle_before_release_s``); else it rightly calls the run one it never saw start
+    operator.sleep_lab(1.0)
+    operator.wait_for('the estimator to see the sprocket at rest', lambda: operator.diagnostic(
+        'gravitational_estimator', 'phase') == 'rest')
     operator.release(timeout_lab_s=120.0)
     published = operator.wait_estimate(1, lab_timeout_s=60.0)
-    assert published.get('i_echiv_kg_m2'), published
+    assert published.get("i_echiv_kg_m2"), "\n".join(f"{k}={v}" for k, v in published.items() if v)
 
     def decoded() -> list[dict[str, str]]:
         msgs = [STORE.deserialize_cdr(p, 'diagnostic_msgs/msg/DiagnosticStatus')
