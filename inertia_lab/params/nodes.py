@@ -6,6 +6,7 @@ offline tools (resolved from the same parameter files) and the README's paramete
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -74,6 +75,26 @@ RIG_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('jitter_s', 0.0, 'Standard deviation of the sampling instant (0 = none)', 's',
               low=0.0, high=0.01),
     ParamSpec('seed', 0, 'Seed of the jitter generator', '', low=0),
+    # systematic errors of the RS-38 (default 0: none)
+    ParamSpec('eccentricity_counts', 0.0, 'Amplitude e of the once-per-revolution angle error '
+              'e·q·sin(θ + φ) (coupling misalignment, disc eccentricity; 0 = none)', 'counts',
+              low=0.0, high=64.0, high_open=True),
+    ParamSpec('eccentricity_phase_rad', 0.0, 'Phase φ of the once-per-revolution angle error',
+              'rad', low=-math.pi, high=math.pi),
+    ParamSpec('eccentricity2_counts', 0.0, 'Amplitude e2 of the twice-per-revolution angle '
+              'error e2·q·sin(2θ + φ2) (0 = none)', 'counts', low=0.0, high=64.0,
+              high_open=True),
+    ParamSpec('eccentricity2_phase_rad', 0.0, 'Phase φ2 of the twice-per-revolution angle '
+              'error', 'rad', low=-math.pi, high=math.pi),
+    ParamSpec('line_error_counts', 0.0, 'Standard deviation of the position error of each '
+              'edge of the code disc (clipped to ±0.45 count; 0 = none)', 'counts', low=0.0,
+              high=0.15),
+    ParamSpec('line_error_seed', 0, 'Seed of the edge errors (a generator of their own)', '',
+              low=0),
+    ParamSpec('clock_drift_ppm', 0.0, 'The acquisition clock runs fast by this much: a sample '
+              'stamped s is taken at t0 + (s − t0)/(1 + d·1e-6), t0 the first stamp (0 = none)',
+              'ppm',
+              low=-1000.0, high=1000.0),
     ParamSpec('truth_decimation', 10,
               'Publish /sim/rig/joint_states every N-th encoder sample (1 = every sample)', '',
               low=1, high=1_000_000),
@@ -204,7 +225,14 @@ def drop_from(p: Mapping[str, Any], mass_kg: float | None = None) -> Drop:
 
 def encoder_from(p: Mapping[str, Any]) -> EncoderConfig:
     """Encoder settings from resolved rig parameters."""
-    return EncoderConfig(p['pulses_per_rev'], p['sample_rate_hz'], p['jitter_s'])
+    return EncoderConfig(p['pulses_per_rev'], p['sample_rate_hz'], p['jitter_s'],
+                         eccentricity_counts=p['eccentricity_counts'],
+                         eccentricity_phase_rad=p['eccentricity_phase_rad'],
+                         eccentricity2_counts=p['eccentricity2_counts'],
+                         eccentricity2_phase_rad=p['eccentricity2_phase_rad'],
+                         line_error_counts=p['line_error_counts'],
+                         line_error_seed=p['line_error_seed'],
+                         clock_drift_ppm=p['clock_drift_ppm'])
 
 
 def gear_selector_from(p: Mapping[str, Any]) -> GearSelectorConfig:

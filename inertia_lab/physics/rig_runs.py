@@ -80,8 +80,11 @@ class RigBatch:
 
     Attributes:
         ks: Indices k of the grid instants k · period passed (the nominal sampling instants).
-        stamps_ns: The sampling instants (ns of lab time; jittered if so configured), one per k.
-        angle_rad: The sprocket's true angle at each of them (rad).
+        stamps_ns: The sampling instants as stamped (ns of lab time; jittered if so
+            configured), one per k.
+        angle_rad: The sprocket's true angle at each of them (rad): at the instant the sample
+            is really taken, which differs from its stamp with clock drift
+            (:meth:`~inertia_lab.instruments.rs38.RS38Encoder.true_instants_ns`).
         speed_rad_s: Its true speed (rad/s).
         samples: What the encoder sends, in sending order (with sensor faults: some withheld,
             duplicated or swapped).
@@ -187,10 +190,11 @@ class RigRuns:
     def run_values(self, complete: bool) -> dict[str, object]:
         """The key/values of the current run on ``/sim/rig/run``: the drop and the gear's load
         (SI units in the names), release, landing and stop (ns), fall and run-down times (s)
-        and the peak speed (rad/s) as exact text, the encoder samples within the run."""
+        and the peak speed (rad/s) as exact text, the encoder samples within the run, and the
+        encoder's systematic errors as configured."""
         tr = self._trajectory
         assert tr is not None
-        load, drop = tr.load, tr.drop
+        load, drop, enc = tr.load, tr.drop, self.encoder.config
         return {
             'run_id': self.run_id, 'gear': self.run_gear, 'complete': complete,
             'drop_mass_kg': drop.mass_kg, 'drum_radius_m': drop.drum_radius_m,
@@ -203,6 +207,11 @@ class RigRuns:
             'fall_time_s': repr(tr.landing_time_s), 'rundown_time_s': repr(tr.stop_duration_s),
             'peak_speed_rad_s': repr(tr.landing_speed_rad_s),
             'encoder_samples_in_run': self.run_samples, 'lost': False,
+            'eccentricity_counts': enc.eccentricity_counts,
+            'eccentricity_phase_rad': enc.eccentricity_phase_rad,
+            'eccentricity2_counts': enc.eccentricity2_counts,
+            'eccentricity2_phase_rad': enc.eccentricity2_phase_rad,
+            'line_error_counts': enc.line_error_counts, 'clock_drift_ppm': enc.clock_drift_ppm,
         }
 
     # -- sampling ------------------------------------------------------------------------------
@@ -212,7 +221,7 @@ class RigRuns:
         if ks.size == 0:
             return None
         stamps = self.encoder.sampling_instants_ns(ks * self.period_ns)
-        angle, speed = self._true_state(stamps)
+        angle, speed = self._true_state(self.encoder.true_instants_ns(stamps))
         if self.faults is None:
             samples = self.encoder.sample(stamps, angle)
         else:                                    # sensor faults: counter, then link
@@ -232,10 +241,14 @@ class RigRuns:
         return indices
 
     def advance(self, stamp_ns: int) -> list[RigOutput]:
-        """Advance the phase to lab time ``stamp_ns`` (ns; the latest sampling instant); at the
-        stop the run is complete (accounted, saved) and the rig rests at its new angle."""
+        """Advance the phase to the latest sample, stamped ``stamp_ns`` (ns of lab time; with
+        clock drift the phase is that of the instant it was really taken); at the stop the run
+        is complete (accounted, saved) and the rig rests at its new angle."""
         if self._trajectory is None:
             return []
+        if self.encoder.config.clock_drift_ppm != 0:
+            stamp_ns = int(self.encoder.true_instants_ns(
+                np.array([stamp_ns], dtype=np.int64))[0])
         phase = self._trajectory.phase((stamp_ns - self.release_ns) * 1e-9)
         out = self._set_phase(phase)
         if phase is RigPhase.STOPPED:
