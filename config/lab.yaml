@@ -76,6 +76,7 @@ gravitational_estimator:
     landing_window_s: 1.0
     landing_k: 4.0
     tail_fraction: 0.2          # run-down below 20 % of the landing speed is left out
+    fall_height_tolerance: 0.2  # landing looked for from 0.8 H of cable; none by 1.2 H: invalid
     max_fall_s: 600.0
     max_rundown_s: 300.0
     min_fit_samples: 20
@@ -87,6 +88,9 @@ gravitational_estimator:
     joint_fit_min_phase_samples: 20
     joint_fit_max_rel_se: 0.01          # u(I)/I above: not identified -> paper fallback
     joint_fit_max_corr: 0.9995          # |corr(M_c, c)| above: cannot separate -> fallback
+    joint_fit_harmonics: true           # test for, and fit, an eccentric encoder's angle error
+    joint_fit_harmonic_min_chi2: 40.0   # score-test chi-square drop that makes it significant
+    joint_fit_max_reduced_chi2: 10.0    # above: structured residuals -> not valid
     u_drop_mass_kg: 0.05                # GUM budget (analyze --json 'uncertainty'), illustrative
     u_drum_radius_m: 0.0002
     u_gravity_m_s2: 0.0005

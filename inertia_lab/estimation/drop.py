@@ -118,7 +118,11 @@ class DropConfig:
     speed, s; ``gap_factor`` interval, in median intervals, that is a gap; ``max_fall_s`` /
     ``max_rundown_s`` lab-time timeouts, s; ``min_fit_samples`` samples a phase fit needs;
     ``update_period_s`` period of :class:`FitUpdate`, s; ``method`` a :class:`FitMethod` (a
-    plain string 'position' or 'velocity' is stored as its member).
+    plain string 'position' or 'velocity' is stored as its member); ``fall_height_tolerance``
+    the landing is looked for only once the drum has paid out (1 − this) × ``h_m`` of cable,
+    and a drum that pays out (1 + this) × ``h_m`` without a landing ends the run invalid
+    (what the physics allows: the weight lands after H; a once-per-revolution encoder error
+    can mimic a deceleration mid-fall, never a landing before the weight has fallen).
 
     Sensor faults (:mod:`~inertia_lab.estimation.stream_faults`): ``max_dropout_s`` a gap
     (see ``gap_factor``) longer than this in a run is a dropout that invalidates the run
@@ -156,6 +160,7 @@ class DropConfig:
     stuck_factor: float = 4.0
     stamp_jitter_warn: float = 0.02
     stamp_jitter_max: float = 0.25
+    fall_height_tolerance: float = 0.2
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -169,9 +174,11 @@ class DropConfig:
                 continue
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise ConfigError(f'`{f.name}` must be a finite number, got {v!r}')
-            if f.name == 'tail_fraction':
+            if f.name in ('tail_fraction', 'fall_height_tolerance'):
                 if not 0.0 <= v < 1.0:
-                    raise ConfigError(f'`tail_fraction` must be in [0, 1), got {v!r}')
+                    raise ConfigError(f'`{f.name}` must be in [0, 1), got {v!r}')
+                if f.name == 'fall_height_tolerance' and v == 0.0:
+                    raise ConfigError(f'`fall_height_tolerance` must be in (0, 1), got {v!r}')
             elif f.name == 'rest_band_counts':
                 if v < 0:
                     raise ConfigError(f'`rest_band_counts` must be >= 0, got {v!r}')
@@ -362,6 +369,11 @@ class DropEstimator:
         self._win_reset_s = 4.0 * c.landing_window_s
         self._win_full_s = 0.9 * c.landing_window_s
         self._min_travel_rad = c.landing_min_travel_counts * c.resolution_rad
+        fall_rad = c.h_m / c.r_m                 # drum angle of the fall height
+        self._land_lo_rad = (1.0 - c.fall_height_tolerance) * fall_rad
+        self._land_hi_rad = (1.0 + c.fall_height_tolerance) * fall_rad
+        self._over_wait_ns = 2.0 * c.landing_window_s * _NS
+        self._over_ns: int | None = None        # first sample past the fall height's limit
         self._sigma_q = c.resolution_rad / math.sqrt(12.0)
         self._neg_landing_k = -c.landing_k
         self._tail_w_ns = int(c.tail_window_s * _NS)
@@ -544,6 +556,7 @@ class DropEstimator:
         self._n_samples = 1
         self._frozen.start(stamp_ns, count if self._dir > 0 else -count)
         self._stuck_open = False
+        self._over_ns = None
         self._change(out, stamp_ns, stamp_ns, Phase.FALLING)
 
     def _falling(self, out: list[Event], e: _Entry) -> None:
@@ -555,6 +568,17 @@ class DropEstimator:
             return
         d = self._dir
         t, p, v = (stamp - self._origin_ns) * 1e-9, d * e[1], d * e[2]
+        travel = p - d * self._rest_count * self._q if self._rest_count is not None else p
+        if travel > self._land_hi_rad:
+            # the detector sees a landing up to two windows after it happened
+            if self._over_ns is None:
+                self._over_ns = stamp
+        if self._over_ns is not None and stamp - self._over_ns > self._over_wait_ns:
+            cfg = self.config
+            self._result(out, stamp, f'no landing within the fall height: the drum paid out '
+                         f'{travel * cfg.r_m:.3g} m of cable, more than '
+                         f'{1 + cfg.fall_height_tolerance:g} × fall_height_m ({cfg.h_m:g} m)')
+            return
         fall = self._fall
         fall.vel.add(t, v)
         fall.pos.add(t, p)
@@ -570,7 +594,8 @@ class DropEstimator:
         while q[0][0] < lo:
             win.remove(*q.popleft())
         first = q[0]
-        if t - first[0] < self._win_full_s or p - first[1] < self._min_travel_rad:
+        if t - first[0] < self._win_full_s or p - first[1] < self._min_travel_rad or \
+                travel < self._land_lo_rad:
             return
         acc, se = win.acceleration_and_se(self._sigma_q)
         if _isfinite(acc) and _isfinite(se) and acc < self._neg_landing_k * se:
@@ -583,6 +608,15 @@ class DropEstimator:
         j, w_kink = locate_kink([self._t(e[0]) for e in cand],
                                 [self._dir * e[1] for e in cand])
         land_ns = cand[j][0] if j >= 0 else stamp_ns - int(0.5 * cfg.landing_window_s * _NS)
+        at = next((e for e in cand if e[0] >= land_ns), cand[-1] if cand else None)
+        if at is not None and self._rest_count is not None:
+            travel = self._dir * at[1] - self._dir * self._rest_count * self._q
+            if not self._land_lo_rad <= travel <= self._land_hi_rad:
+                tol = cfg.fall_height_tolerance
+                self._result(out, stamp_ns, f'landing found at {travel * cfg.r_m:.3g} m of '
+                             f'cable, outside {1 - tol:g}-{1 + tol:g} × fall_height_m '
+                             f'({cfg.h_m:g} m)')
+                return
         self._landing_ns = land_ns
         cut_ns = land_ns - int(cfg.guard_s * _NS)
         start_ns = land_ns + int(cfg.guard_s * _NS)

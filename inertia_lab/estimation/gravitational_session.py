@@ -87,7 +87,11 @@ def joint_fit_config_from(params: Mapping[str, Any]) -> JointFitConfig:
         min_phase_samples=int(params.get('joint_fit_min_phase_samples', d.min_phase_samples)),
         max_rel_se=float(params.get('joint_fit_max_rel_se', d.max_rel_se)),
         max_corr=float(params.get('joint_fit_max_corr', d.max_corr)),
-        enabled=bool(params.get('joint_fit_enabled', d.enabled)))
+        enabled=bool(params.get('joint_fit_enabled', d.enabled)),
+        harmonics=bool(params.get('joint_fit_harmonics', d.harmonics)),
+        harmonic_min_chi2=float(params.get('joint_fit_harmonic_min_chi2',
+                                           d.harmonic_min_chi2)),
+        max_reduced_chi2=float(params.get('joint_fit_max_reduced_chi2', d.max_reduced_chi2)))
 
 
 def _invalidate(r: DropResult, reason: str) -> DropResult:
@@ -327,9 +331,8 @@ class GravitationalSession:
             return
         runs = self._jf_runs.setdefault(r.gear, [])
         # the gear fit starts from this run's estimate (t0, tL per run from each run's fit)
-        runs.append(RunData(run.t_s, run.pos_rad, run.mass_kg, run.origin_ns, run.run_index,
-                            (res.params[0], res.params[1], res.params[2], res.params[3],
-                             res.params[4])))
+        runs.append(replace(run, guess=(res.params[0], res.params[1], res.params[2],
+                                        res.params[3], res.params[4])))
         if len(runs) >= 2:          # one mass is enough: each run has a fall and a run-down
             if self._eager_gear_fits:
                 self.gear_joint_fits[r.gear] = fit_runs(runs, cfg)

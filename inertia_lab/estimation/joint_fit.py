@@ -47,6 +47,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inertia_lab.errors import ConfigError
+from inertia_lab.estimation.angle_harmonics import amplitudes, coefficient_names, columns, \
+    score_chi2
 from inertia_lab.estimation.gravitational import eq22
 
 __all__ = ['JointFitConfig', 'JointFitResult', 'RunData', 'coverage_half_width', 'drop_model',
@@ -197,6 +199,10 @@ class RunData:
         origin_ns: Stamp of t = 0 (ns).
         run_index: Run number (for labels).
         guess: Optional (I, M_c, c, t0, tL) starting point (e.g. from the paper's fit).
+        angle_rad: The encoder's own angle of each sample (count × q, rad, not relative to
+            the rest), for the once- and twice-per-revolution terms
+            (:mod:`~inertia_lab.estimation.angle_harmonics`); None: no such terms.
+        direction: +1 or −1, the sign of the fall direction in the encoder's frame.
     """
 
     t_s: F64
@@ -205,6 +211,8 @@ class RunData:
     origin_ns: int = 0
     run_index: int = 0
     guess: tuple[float, float, float, float, float] | None = None
+    angle_rad: F64 | None = None
+    direction: float = 1.0
 
 
 def prepare_run(stamps_ns: Sequence[int] | NDArray[np.int64], positions_rad: ArrayLike,
@@ -247,7 +255,7 @@ def prepare_run(stamps_ns: Sequence[int] | NDArray[np.int64], positions_rad: Arr
                  (int(guess_ns[3]) - origin) * 1e-9, (int(guess_ns[4]) - origin) * 1e-9)
     # int64 arrays times a float: float64
     return RunData(cast(F64, t), cast(F64, rel[sl] * resolution_rad), float(mass_kg), origin,
-                   run_index, guess)
+                   run_index, guess, cast(F64, counts[sl] * resolution_rad), float(d))
 
 
 def _quad_fit(t: F64, p: F64) -> tuple[float, float, float]:
@@ -290,7 +298,11 @@ class JointFitConfig:
     ``min_phase_samples``: samples each phase needs; ``max_nfev``: evaluations;
     ``max_rel_se``: largest relative standard uncertainty of I accepted;
     ``max_corr``: largest |corr(M_c, c)| accepted (speed range to separate them);
-    ``enabled``: run the fit at all.
+    ``enabled``: run the fit at all; ``harmonics``: test for once- and twice-per-revolution
+    angle error (an eccentric encoder) and fit it when the score test's Δχ² exceeds
+    ``harmonic_min_chi2`` (runs need ``angle_rad``); ``max_reduced_chi2``: the largest
+    reduced chi-square of the final fit accepted: above it the residuals have a structure the
+    model does not hold, and no inflation of u by it is trusted to cover the truth.
     """
 
     r_m: float = 0.2689
@@ -303,9 +315,13 @@ class JointFitConfig:
     max_corr: float = 0.9995
     #: False: no joint fit (only the paper's method; what ``joint_fit_enabled: false`` gives).
     enabled: bool = True
+    harmonics: bool = True
+    harmonic_min_chi2: float = 40.0
+    max_reduced_chi2: float = 10.0
 
     def __post_init__(self) -> None:
-        for name in ('r_m', 'g', 'resolution_rad', 'max_rel_se', 'max_corr'):
+        for name in ('r_m', 'g', 'resolution_rad', 'max_rel_se', 'max_corr',
+                     'harmonic_min_chi2', 'max_reduced_chi2'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ConfigError(f'`{name}` must be a finite number > 0, got {v!r}')
@@ -330,7 +346,10 @@ class JointFitResult:
     uncertainties (s²-scaled); ``crb_se``: the same with s² = 1 (quantisation bound);
     ``ci95``: (low, high) of I, M_c, c, the 95 % coverage interval of the propagated error
     distribution (narrower than +-1.96 se when that is light-tailed);
-    ``landing_ns``/``release_ns``: per run (stamps).
+    ``landing_ns``/``release_ns``: per run (stamps). ``harmonic_chi2``: Δχ² of the score
+    test for the encoder's once- and twice-per-revolution angle error (None: not tested);
+    ``harmonics``: when fitted, their amplitude (counts) and phase (rad) per order
+    (:func:`~inertia_lab.estimation.angle_harmonics.amplitudes`), else empty.
     """
 
     valid: bool
@@ -355,6 +374,8 @@ class JointFitResult:
     params: tuple[float, ...] = ()
     cov: tuple[tuple[float, ...], ...] = ()
     fallback: str = ''
+    harmonic_chi2: float | None = None
+    harmonics: dict[str, float] = field(default_factory=dict)
 
     def summary(self) -> dict[str, object]:
         """JSON-able dict (no covariance matrix)."""
@@ -367,17 +388,29 @@ class JointFitResult:
                 'crb_se': dict(self.crb_se),
                 'ci95': {k: list(v) for k, v in self.ci95.items()},
                 'corr_mc_c': self.corr_mc_c, 'rms_residual_rad': self.rms_residual_rad,
-                'reduced_chi2': self.reduced_chi2, 'nfev': self.nfev}
+                'reduced_chi2': self.reduced_chi2, 'nfev': self.nfev,
+                'harmonic_chi2': self.harmonic_chi2, 'harmonics': dict(self.harmonics)}
 
 
-def _fail(runs: Sequence[RunData], n: int, reason: str, nfev: int = 0) -> JointFitResult:
+def _fail(runs: Sequence[RunData], n: int, reason: str, nfev: int = 0,
+          harmonic_chi2: float | None = None) -> JointFitResult:
     return JointFitResult(False, reason, len(runs), n, tuple(r.mass_kg for r in runs),
                           tuple(r.run_index for r in runs), nfev=nfev,
-                          fallback='paper_eq22')
+                          fallback='paper_eq22', harmonic_chi2=harmonic_chi2)
+
+
+def _harmonic_columns(runs: Sequence[RunData]) -> F64 | None:
+    """The runs' stacked angle-error columns (unweighted), or None when a run has no angle."""
+    if any(r.angle_rad is None for r in runs):
+        return None
+    return np.concatenate([columns(cast(F64, r.angle_rad), r.direction) for r in runs])
 
 
 def _residual_and_jac(x: F64, runs: Sequence[RunData], cfg: JointFitConfig,
-                      want_jac: bool) -> tuple[F64, F64 | None]:
+                      want_jac: bool, harm: F64 | None = None) -> tuple[F64, F64 | None]:
+    """Weighted residuals (and Jacobian) at ``x``; with ``harm`` (the stacked columns of
+    :func:`_harmonic_columns`) the last ``harm.shape[1]`` parameters are their
+    coefficients."""
     inertia, coulomb, viscous = x[:3]
     n_par = x.size
     res = []
@@ -388,14 +421,18 @@ def _residual_and_jac(x: F64, runs: Sequence[RunData], cfg: JointFitConfig,
         t0, tl, b = x[3 + 3 * k: 6 + 3 * k]
         th, jm = drop_model(run.t_s, inertia, coulomb, viscous, t0, tl, run.mass_kg, cfg.r_m,
                             cfg.g, jac=want_jac)
-        res.append(th + b - run.pos_rad)
         n = run.t_s.size
+        if harm is not None:
+            th = th + harm[row:row + n] @ x[n_par - harm.shape[1]:]
+        res.append(th + b - run.pos_rad)
         if big is not None and jm is not None:
             big[row:row + n, 0:3] = jm[:, 0:3]
             big[row:row + n, 3 + 3 * k] = jm[:, 3]
             big[row:row + n, 4 + 3 * k] = jm[:, 4]
             big[row:row + n, 5 + 3 * k] = 1.0
         row += n
+    if big is not None and harm is not None:
+        big[:, n_par - harm.shape[1]:] = harm
     sigma = cfg.sigma_rad
     r_all = np.concatenate(res) / sigma
     return r_all, (big / sigma if big is not None else None)
@@ -457,16 +494,52 @@ def fit_runs(runs: Sequence[RunData], config: JointFitConfig | None = None) -> J
             return _fail(runs, n_total, f'run {run.run_index} too short: {n_fall} fall and '
                          f'{n_down} run-down samples (< {cfg.min_phase_samples})')
 
-    def fun(x: F64) -> F64:
-        return _residual_and_jac(x, runs, cfg, False)[0]
-
-    def jac(x: F64) -> F64:
-        j = _residual_and_jac(x, runs, cfg, True)[1]
-        assert j is not None
-        return j
-
     # imported here: a node that never fits starts faster
     from scipy.optimize import least_squares
+
+    def solve(x0a: F64, scale: F64, harm: F64 | None) -> F64 | JointFitResult:
+        def fun(x: F64) -> F64:
+            return _residual_and_jac(x, runs, cfg, False, harm)[0]
+
+        def jac(x: F64) -> F64:
+            j = _residual_and_jac(x, runs, cfg, True, harm)[1]
+            assert j is not None
+            return j
+
+        try:
+            with np.errstate(all='ignore'):
+                sol = least_squares(fun, x0a, jac=jac, method='trf', x_scale=scale,
+                                    max_nfev=cfg.max_nfev, xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        except (ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
+            return _fail(runs, n_total, f'fit failed: {err}', harmonic_chi2=score)
+        nfev[0] += int(sol.nfev)
+        if sol.status <= 0 or not np.all(np.isfinite(sol.x)):
+            return _fail(runs, n_total, f'fit did not converge ({sol.message})', nfev[0], score)
+        x = cast(F64, sol.x)
+        if not (x[0] > 0 and x[1] >= -abs(x[0]) * 1e-6):
+            return _fail(runs, n_total, f'unphysical estimate (I = {x[0]:.4g}, M_c = '
+                         f'{x[1]:.4g})', nfev[0], score)
+        for k, run in enumerate(runs):
+            t0, tl = x[3 + 3 * k], x[4 + 3 * k]
+            if not (run.t_s[0] - 1.0 < t0 < tl < run.t_s[-1]):
+                return _fail(runs, n_total, f'run {run.run_index}: landing outside the data '
+                             f'(t0 = {t0:.3f} s, tL = {tl:.3f} s)', nfev[0], score)
+        return x
+
+    def linearised(x: F64, harm: F64 | None) -> tuple[F64, F64, F64, F64, F64, F64] | str:
+        """Weighted residuals, Jacobian, its column scales and the SVD of the scaled one."""
+        r, jm = _residual_and_jac(x, runs, cfg, True, harm)
+        assert jm is not None
+        cs = np.sqrt(np.sum(jm * jm, axis=0))
+        if not np.all(cs > 0):
+            bad = [i for i in range(x.size) if not cs[i] > 0]
+            return f'parameter(s) {bad} not identifiable (zero sensitivity)'
+        u, sv, vt = np.linalg.svd(jm / cs, full_matrices=False)
+        if sv[-1] < 1e-10 * sv[0]:
+            return f'parameters not identifiable: singular Jacobian (condition ' \
+                   f'{sv[0] / sv[-1]:.3g})'
+        return r, jm, cs, u, sv, vt
+
     x0a = np.asarray(x0, dtype=float)
     # scales: I, M_c, c relative to I (c ~ I/100 s), times ~ 1 ms, offset ~ q
     scale = np.empty_like(x0a)
@@ -476,38 +549,33 @@ def fit_runs(runs: Sequence[RunData], config: JointFitConfig | None = None) -> J
     scale[3::3] = 1e-2
     scale[4::3] = 1e-2
     scale[5::3] = cfg.resolution_rad
-    try:
-        with np.errstate(all='ignore'):
-            sol = least_squares(fun, x0a, jac=jac, method='trf', x_scale=scale,
-                                max_nfev=cfg.max_nfev, xtol=1e-15, ftol=1e-15, gtol=1e-15)
-    except (ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
-        return _fail(runs, n_total, f'fit failed: {err}')
-    if sol.status <= 0 or not np.all(np.isfinite(sol.x)):
-        return _fail(runs, n_total, f'fit did not converge ({sol.message})', int(sol.nfev))
-    x = sol.x
-    if not (x[0] > 0 and x[1] >= -abs(x[0]) * 1e-6):
-        return _fail(runs, n_total, f'unphysical estimate (I = {x[0]:.4g}, M_c = {x[1]:.4g})',
-                     int(sol.nfev))
-    for k, run in enumerate(runs):
-        t0, tl = x[3 + 3 * k], x[4 + 3 * k]
-        if not (run.t_s[0] - 1.0 < t0 < tl < run.t_s[-1]):
-            return _fail(runs, n_total, f'run {run.run_index}: landing outside the data '
-                         f'(t0 = {t0:.3f} s, tL = {tl:.3f} s)', int(sol.nfev))
-    r, jm = _residual_and_jac(x, runs, cfg, True)
-    assert jm is not None
+    nfev = [0]
+    score: float | None = None
+    solved = solve(x0a, scale, None)
+    if isinstance(solved, JointFitResult):
+        return solved
+    x = solved
+    lin = linearised(x, None)
+    if isinstance(lin, str):
+        return _fail(runs, n_total, lin, nfev[0])
+    harm = _harmonic_columns(runs) if cfg.harmonics else None
+    fitted_harm: F64 | None = None
+    if harm is not None:
+        # the encoder's once- and twice-per-revolution angle error: tested, fitted if there
+        score, h0 = score_chi2(lin[0], harm / cfg.sigma_rad, lin[3])
+        if score > cfg.harmonic_min_chi2:
+            solved = solve(np.concatenate([x, h0]),
+                           np.concatenate([scale, np.full(h0.size, cfg.resolution_rad)]), harm)
+            if isinstance(solved, JointFitResult):
+                return solved
+            x, fitted_harm = solved, harm
+            lin = linearised(x, harm)
+            if isinstance(lin, str):
+                return _fail(runs, n_total, lin, nfev[0], score)
+    r, jm, cs, u, sv, vt = lin
     dof = max(n_total - x.size, 1)
     chi2 = float(r @ r) / dof
     # covariance from the column-scaled normal matrix (well conditioned)
-    cs = np.sqrt(np.sum(jm * jm, axis=0))
-    if not np.all(cs > 0):
-        bad = [i for i in range(x.size) if not cs[i] > 0]
-        return _fail(runs, n_total, f'parameter(s) {bad} not identifiable (zero sensitivity)',
-                     int(sol.nfev))
-    js = jm / cs
-    u, sv, vt = np.linalg.svd(js, full_matrices=False)
-    if sv[-1] < 1e-10 * sv[0]:
-        return _fail(runs, n_total, 'parameters not identifiable: singular Jacobian '
-                     f'(condition {sv[0] / sv[-1]:.3g})', int(sol.nfev))
     cov_s = (vt.T / sv**2) @ vt
     crb = cov_s / np.outer(cs, cs)
     # Quantisation: the count error is a deterministic sawtooth of the angle, not white noise
@@ -519,9 +587,14 @@ def fit_runs(runs: Sequence[RunData], config: JointFitConfig | None = None) -> J
     q = cfg.resolution_rad
     errs = []
     rng = np.random.default_rng(12345)
+    row = 0
     for k, run in enumerate(runs):
         th, _ = drop_model(run.t_s, x[0], x[1], x[2], x[3 + 3 * k], x[4 + 3 * k], run.mass_kg,
                            cfg.r_m, cfg.g)
+        if fitted_harm is not None:       # the counts quantise the angle the encoder reads
+            n_h = fitted_harm.shape[1]
+            th = th + fitted_harm[row:row + th.size] @ x[x.size - n_h:]
+        row += th.size
         phis = (rng.permutation(_N_PHASE) + rng.uniform()) / _N_PHASE * q
         a = th[None, :] + phis[:, None]
         errs.append(np.floor(a / q) * q - a + 0.5 * q)
@@ -543,12 +616,26 @@ def fit_runs(runs: Sequence[RunData], config: JointFitConfig | None = None) -> J
     names = ['I', 'M_c', 'c']
     for k in range(len(runs)):
         names += [f't0_{k}', f'tL_{k}', f'b_{k}']
+    harmonics: dict[str, float] = {}
+    if fitted_harm is not None:
+        n_h = fitted_harm.shape[1]
+        names += list(coefficient_names())
+        harmonics = amplitudes(x[x.size - n_h:].tolist(), q)
+        harmonics.update({f'u_{nm}_rad': float(v) for nm, v in
+                          zip(coefficient_names(), se_all[x.size - n_h:])})
+    if chi2 > cfg.max_reduced_chi2:
+        after = (f', with the encoder angle error of {harmonics["e1_counts"]:.3g} and '
+                 f'{harmonics["e2_counts"]:.3g} counts once and twice per revolution fitted'
+                 if harmonics else '')
+        return _fail(runs, n_total, f'residuals with structure the model does not hold '
+                     f'(reduced chi-square {chi2:.3g} > max_reduced_chi2 '
+                     f'{cfg.max_reduced_chi2:g}{after})', nfev[0], score)
     if abs(corr) > cfg.max_corr:
         return _fail(runs, n_total, 'no speed range to separate M_c from c '
-                     f'(|corr(M_c, c)| = {abs(corr):.5f} > {cfg.max_corr})', int(sol.nfev))
+                     f'(|corr(M_c, c)| = {abs(corr):.5f} > {cfg.max_corr})', nfev[0], score)
     if se_all[0] > cfg.max_rel_se * x[0]:
         return _fail(runs, n_total, f'I not identified: u(I)/I = {se_all[0] / x[0]:.3g} > '
-                     f'max_rel_se {cfg.max_rel_se}', int(sol.nfev))
+                     f'max_rel_se {cfg.max_rel_se}', nfev[0], score)
     se = {nm: float(v) for nm, v in zip(names[:3], se_all[:3])}
     crb_se = {nm: float(v) for nm, v in zip(names[:3], crb_all[:3])}
     for k in range(len(runs)):
@@ -563,5 +650,5 @@ def fit_runs(runs: Sequence[RunData], config: JointFitConfig | None = None) -> J
         True, '', len(runs), n_total, tuple(r_.mass_kg for r_ in runs),
         tuple(r_.run_index for r_ in runs), float(x[0]), float(x[1]), float(x[2]), landing,
         release, se, crb_se, ci, corr, float(np.sqrt(np.mean((r * cfg.sigma_rad) ** 2))),
-        chi2, int(sol.nfev), tuple(names), tuple(float(v) for v in x),
-        tuple(tuple(float(v) for v in row) for row in cov))
+        chi2, nfev[0], tuple(names), tuple(float(v) for v in x),
+        tuple(tuple(float(v) for v in row) for row in cov), '', score, harmonics)

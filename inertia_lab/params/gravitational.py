@@ -47,6 +47,9 @@ GRAVITATIONAL_SPECS: tuple[ParamSpec, ...] = (
               **_POS),
     ParamSpec('tail_fraction', _D.tail_fraction, 'Run-down speed / landing speed where the '
               'excluded tail starts', '', low=0.0, high=1.0, high_open=True),
+    ParamSpec('fall_height_tolerance', _D.fall_height_tolerance, 'Landing looked for from '
+              '(1 - this) x fall_height_m of cable paid out; none by (1 + this) x: invalid run',
+              '', low=0.0, low_open=True, high=1.0, high_open=True),
     ParamSpec('gap_factor', _D.gap_factor, 'Sample interval, in median intervals, that is a gap',
               '', low=1.0, low_open=True),
     ParamSpec('max_fall_s', _D.max_fall_s, 'No landing after this lab time: invalid run', 's',
@@ -71,6 +74,12 @@ GRAVITATIONAL_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('joint_fit_max_corr', 0.9995, 'Largest |corr(M_c, c)| the joint fit accepts '
               '(above: no speed range to separate them, paper fallback)', '', low=0.0,
               low_open=True, high=1.0),
+    ParamSpec('joint_fit_harmonics', True, 'Test for the encoder\'s once- and '
+              'twice-per-revolution angle error (eccentricity) and fit it when significant'),
+    ParamSpec('joint_fit_harmonic_min_chi2', 40.0, 'Score-test chi-square drop above which '
+              'the angle error is fitted', '', **_POS),
+    ParamSpec('joint_fit_max_reduced_chi2', 10.0, 'Largest reduced chi-square of the joint '
+              'fit accepted (above: residuals with structure, run not valid)', '', **_POS),
     # -- GUM budget inputs (inertia_lab.estimation.uncertainty) ---------
     ParamSpec('u_drop_mass_kg', 0.05, 'Standard uncertainty of the drop mass m (common to '
               'every drop; illustrative: a calibrated 600 kg mass to +-0.1 kg, rectangular)',

@@ -15,9 +15,9 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from inertia_lab.estimation.drop import DropResult, FitUpdate
 from inertia_lab.estimation.gravitational_session import GravitationalSession
 from inertia_lab.ros.diagnostics import diagnostic_array, status
-from inertia_lab.ros.gravitational_values import (classical_values, diagnostic_values,
-                                                  fault_status, fit_values, gear_values,
-                                                  joint_fit_values, run_values)
+from inertia_lab.ros.gravitational_values import (angle_error_warning, classical_values,
+                                                  diagnostic_values, fault_status, fit_values,
+                                                  gear_values, joint_fit_values, run_values)
 
 __all__ = ['HARDWARE_ID', 'classical_array', 'estimator_status', 'fit_status', 'gears_array',
            'joint_fit_gears_array', 'joint_fit_status', 'run_status', 'run_text']
@@ -103,6 +103,10 @@ def estimator_status(s: GravitationalSession, stamp: Time, stalled: bool, time_t
     if faults:
         level = 'warn'
         text = f'{text}; {faults}'
+    angle = angle_error_warning(s.joint_fits[-1] if s.joint_fits else None)
+    if angle:
+        level = 'warn'
+        text = f'{text}; {angle}'
     values.update(extra)
     return diagnostic_array(stamp, status('gravitational_estimator', HARDWARE_ID, level,
                                           f'{text}; {time_text}' if time_text else text,

@@ -14,7 +14,8 @@ from inertia_lab.estimation.joint_fit import JointFitResult
 from inertia_lab.estimation.segmentation import REJECT_REASONS
 from inertia_lab.estimation.text import value_text
 
-__all__ = ['JOINT_FIT_KEYS', 'PHASE_FIT_KEYS', 'RUN_KEYS', 'classical_values',
+__all__ = ['ANGLE_ERROR_WARN_COUNTS', 'JOINT_FIT_KEYS', 'PHASE_FIT_KEYS', 'RUN_KEYS',
+           'angle_error_text', 'angle_error_warning', 'classical_values',
            'diagnostic_values', 'fault_status', 'fault_values', 'fit_values', 'gear_values',
            'joint_fit_values', 'run_values']
 
@@ -132,7 +133,34 @@ JOINT_FIT_KEYS: tuple[str, ...] = (
     'coulomb_ci95_low_nm', 'coulomb_ci95_high_nm', 'viscous_nm_s', 'u_viscous_nm_s',
     'viscous_ci95_low_nm_s', 'viscous_ci95_high_nm_s', 'landing_ns', 'u_landing_s',
     'release_ns', 'corr_mc_c', 'reduced_chi2', 'rms_residual_rad', 'n_samples', 'nfev',
-    'paper_i_echiv_kg_m2', 'fallback_i_kg_m2')
+    'paper_i_echiv_kg_m2', 'fallback_i_kg_m2', 'angle_error', 'angle_error_chi2',
+    'eccentricity_counts', 'eccentricity_phase_rad', 'eccentricity2_counts',
+    'eccentricity2_phase_rad')
+
+#: Amplitude (counts) of a fitted once- or twice-per-revolution angle error above which the
+#: estimator's /diagnostics warn: the encoder's coupling or disc is worth a look.
+ANGLE_ERROR_WARN_COUNTS = 0.5
+
+
+def angle_error_text(j: JointFitResult) -> str:
+    """What was done about the encoder's once- and twice-per-revolution angle error:
+    'fitted' (the terms are in the model, their amplitudes published), 'not significant'
+    (tested, below the threshold), 'not tested' (no fit reached the test)."""
+    if j.harmonics:
+        return 'fitted'
+    return 'not significant' if j.harmonic_chi2 is not None else 'not tested'
+
+
+def angle_error_warning(j: JointFitResult | None) -> str:
+    """'' or a warning for /diagnostics when ``j`` fitted an angle error above
+    :data:`ANGLE_ERROR_WARN_COUNTS` (a misaligned coupling, an eccentric disc)."""
+    if j is None or not j.harmonics:
+        return ''
+    e1, e2 = j.harmonics.get('e1_counts', 0.0), j.harmonics.get('e2_counts', 0.0)
+    if max(e1, e2) <= ANGLE_ERROR_WARN_COUNTS:
+        return ''
+    return (f'encoder angle error of {e1:.3g} counts once and {e2:.3g} counts twice per '
+            f'revolution (fitted and removed; check the coupling)')
 
 
 def joint_fit_values(j: JointFitResult, gear: str, paper_i: float | None,
@@ -143,7 +171,7 @@ def joint_fit_values(j: JointFitResult, gear: str, paper_i: float | None,
     (``paper_i_echiv_kg_m2``). Per gear: run_index lists the runs ('3,4,7'), mass_kg the
     masses, landing_ns/release_ns/u_landing_s the first run's."""
     ok = j.valid
-    se, ci = j.se, j.ci95
+    se, ci, h = j.se, j.ci95, j.harmonics
 
     def g(x: Any) -> str:
         return _v(x) if ok else ''
@@ -170,4 +198,9 @@ def joint_fit_values(j: JointFitResult, gear: str, paper_i: float | None,
         'corr_mc_c': g(j.corr_mc_c), 'reduced_chi2': g(j.reduced_chi2),
         'rms_residual_rad': g(j.rms_residual_rad), 'n_samples': _v(j.n_samples),
         'nfev': _v(j.nfev), 'paper_i_echiv_kg_m2': _v(paper_i),
-        'fallback_i_kg_m2': '' if ok else _v(paper_i)}
+        'fallback_i_kg_m2': '' if ok else _v(paper_i),
+        'angle_error': angle_error_text(j), 'angle_error_chi2': _v(j.harmonic_chi2),
+        'eccentricity_counts': _v(h.get('e1_counts')),
+        'eccentricity_phase_rad': _v(h.get('phase1_rad')),
+        'eccentricity2_counts': _v(h.get('e2_counts')),
+        'eccentricity2_phase_rad': _v(h.get('phase2_rad'))}
