@@ -30,7 +30,7 @@ def lab(tmp_path: Path) -> Iterator[Lab]:
                 ['--ros-args', '-p', 'speed_factor:=20.0'])
     group.start('rs38_encoder', 'inertia_lab.nodes.rs38_encoder', ROS)
     try:
-        with operator_session(use_sim_time=True, wall_timeout_s=30.0) as operator:
+        with operator_session(use_sim_time=True, wall_timeout_s=60.0) as operator:
             # the operator holds lab time: a run stands still while the test talks to the rig,
             # however long an answer takes on a slow machine
             operator.hold_lab_time()

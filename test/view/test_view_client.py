@@ -135,8 +135,8 @@ def test_a_client_gets_the_run_estimate_as_published_in_cdr_and_as_typed_json(la
     # the estimator must see the sprocket at rest before the release, as in a campaign
     # (``settle_before_release_s``); else it rightly calls the run one it never saw start
     operator.sleep_lab(1.0)
-    operator.wait_for('the estimator to see the sprocket at rest', lambda: operator.diagnostic(
-        'gravitational_estimator', 'phase') == 'rest')
+    operator.wait_lab('the estimator to see the sprocket at rest', lambda: operator.diagnostic(
+        'gravitational_estimator', 'phase') == 'rest', lab_timeout_s=30.0)
     operator.release(timeout_lab_s=120.0)
     published = operator.wait_estimate(1, lab_timeout_s=60.0)
     assert published.get("i_echiv_kg_m2"), "\n".join(f"{k}={v}" for k, v in published.items() if v)
