@@ -167,9 +167,13 @@ class Lockstep:
         for name, p in self._participants.items():
             r = p.report
             if r.role is Role.PRODUCER:
-                # before its first lab time a producer has published nothing that could be
-                # missed; it may hold the clock at most one lead past where it joined
-                candidates.append(Holder(name, 'progress', r.progress_ns or p.joined_ns))
+                # before its first lab time a producer has acknowledged nothing: it holds
+                # the clock where it joined (no lead past it), so that its first sample is
+                # at that instant however late it sees /clock, and an operator waiting for
+                # the lab at that instant waits for it (a simulator started while lab time
+                # is held starts there)
+                candidates.append(Holder(name, 'progress',
+                                         r.progress_ns or p.joined_ns - lead_ns - 1))
                 for topic, stamp in r.streams.items():
                     if stamp is not None:
                         last_published.setdefault(topic, []).append(stamp)

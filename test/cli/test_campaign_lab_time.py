@@ -112,29 +112,19 @@ def test_the_same_campaign_twice_publishes_the_same_estimates_bit_for_bit(
             '/estimates/pendulum/sample', '/estimates/pendulum/series',
             '/estimates/delta/gears'} <= set(first)
     assert sorted(first) == sorted(second)
-    pendulum_differs = []
     for topic, values in first.items():
         if topic in ('/estimates/gravitational/fit', '/estimates/gravitational/epsilon'):
             continue    # the running fit, a live display; differed once in CI (not understood)
-        if topic.startswith('/estimates/pendulum/') or topic.startswith('/estimates/delta/'):
-            # known defect: the pendulum phase may start 1 s of lab time later or earlier
-            # (the hand-over from the gravitational phase is not deterministic) and its
-            # periods then differ by about 1e-5 s; δ follows them. Reported, not hidden:
-            # this test is an expected failure when it happens, strict on everything else.
-            last = topic.startswith('/estimates/delta/')   # δ: its final value only
-            if not _same(values[-1:] if last else values,
-                         second[topic][-1:] if last else second[topic]):
-                pendulum_differs.append(topic)
+        if topic.startswith('/estimates/delta/'):
+            values, other = values[-1:], second[topic][-1:]     # δ: its final value only
         else:
-            assert _same(values, second[topic]), topic
+            other = second[topic]
+        assert _same(values, other), topic
     deltas = [dict(st) for c in first['/estimates/delta/gears']
               for st in c]                                        # type: ignore[union-attr]
     assert any(d.get('gear') == 'IV' and d.get('delta') for d in deltas)
     runs = [dict(c) for c in first['/estimates/gravitational/run']]  # type: ignore[arg-type]
     assert [r['valid'] for r in runs] == ['true', 'true']
-    if pendulum_differs:
-        pytest.xfail('the pendulum phase is not yet deterministic (its start in lab time '
-                     f'moves between runs): {", ".join(pendulum_differs)} differ')
 
 
 def test_a_campaign_as_fast_as_the_lab_goes_beside_a_cpu_hog_loses_nothing(
