@@ -350,9 +350,7 @@ def _gravitational(plan: CampaignPlan, drops: list[float], speed: float, say: Sa
             estimate = operator.wait_estimate(len(result.runs))
             result.estimates.append(estimate)
             say(_progress_line(len(result.runs), total, run, estimate))
-            # the rest after the stop counts from the stop the rig stated, not from the
-            # instant the estimate (or the run's account) happened to be seen at
-            _sleep_after(operator, run.get('stop_ns', ''), plan['settle_after_stop_s'])
+            operator.sleep_lab(plan['settle_after_stop_s'])
 
 
 def _pendulum(plan: CampaignPlan, speed: float, say: Say, group: ProcessGroup,
@@ -611,19 +609,6 @@ def _set_speed(operator: LabOperator, speed: float, phase: str) -> None:
     ok, why = operator.set_double('lab_clock', 'speed_factor', speed)
     if not ok:
         raise InertiaLabError(f'cannot set the lab speed for {phase}: {why}')
-
-
-def _sleep_after(operator: LabOperator, stop_text: str, seconds: float) -> None:
-    """Hold lab time ``seconds`` after the stop instant ``stop_text`` (ns, the rig's account;
-    on the lab time grid of the operator): an instant of the lab alone. Already past it (an
-    estimate seen late), or without a stated stop: ``seconds`` from where the operator is."""
-    q = operator.quantum_ns
-    if stop_text.isdigit() and operator.cursor_ns is not None:
-        target = -(-int(stop_text) // q) * q + round(seconds * 1e9)
-        if operator.cursor_ns <= target:
-            operator.sleep_lab_until(target)
-            return
-    operator.sleep_lab(seconds)
 
 
 def _change_recorded(operator: LabOperator, topic: str, change: Thunk[None],

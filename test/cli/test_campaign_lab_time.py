@@ -104,6 +104,24 @@ def _same(a: object, b: object) -> bool:
     return math.isclose(x, y, rel_tol=ULP_TOLERANCE, abs_tol=0.0)
 
 
+def _differences(a: list[object], b: list[object]) -> list[object]:
+    """Where two runs' messages on one topic differ: (message index, {key: (first,
+    second)}) for key/value messages, else the two messages."""
+    out: list[object] = []
+    for i, (x, y) in enumerate(zip(a, b)):
+        if _same(x, y):
+            continue
+        try:
+            dx, dy = dict(x), dict(y)                       # type: ignore[call-overload]
+            out.append((i, {k: (v, dy.get(k)) for k, v in dx.items()
+                            if not _same(v, dy.get(k))}))
+        except (TypeError, ValueError):
+            out.append((i, x, y))
+    if len(a) != len(b):
+        out.append(f'{len(a)} vs {len(b)} messages')
+    return out
+
+
 def test_the_same_campaign_twice_publishes_the_same_estimates_bit_for_bit(
         twice: tuple[CampaignResult, CampaignResult]) -> None:
     first, second = (_estimates(r.bag) for r in twice)
@@ -119,7 +137,7 @@ def test_the_same_campaign_twice_publishes_the_same_estimates_bit_for_bit(
             values, other = values[-1:], second[topic][-1:]     # δ: its final value only
         else:
             other = second[topic]
-        assert _same(values, other), topic
+        assert _same(values, other), (topic, _differences(values, other))
     deltas = [dict(st) for c in first['/estimates/delta/gears']
               for st in c]                                        # type: ignore[union-attr]
     assert any(d.get('gear') == 'IV' and d.get('delta') for d in deltas)
