@@ -99,11 +99,13 @@ TOPICS: tuple[Topic, ...] = (
     Topic('/estimates/gravitational/joint_fit', 'diagnostic_msgs/msg/DiagnosticStatus',
           'latched', 'gravitational_estimator',
           'Latest run, whole-run joint fit (tail included): I, M_c, c, landing time, standard '
-          'uncertainties and 95 % intervals, beside the paper’s Eq. 22; or valid=false, the '
-          'reason and the paper’s value as labelled fallback.'),
+          'uncertainties and 95 % intervals, beside the paper’s Eq. 22; the encoder’s once- '
+          'and twice-per-revolution angle error when significant (angle_error, '
+          'eccentricity_counts); or valid=false, the reason and the paper’s value as '
+          'labelled fallback.'),
     Topic('/estimates/gravitational/joint_fit_gears', 'diagnostic_msgs/msg/DiagnosticArray',
           'latched', 'gravitational_estimator',
-          'Per gear with two or more drop masses: joint fit across its runs (shared I, M_c, '
+          'Per gear with two or more runs: joint fit across its runs (shared I, M_c, '
           'c), same keys as joint_fit.'),
     # -- three-wire pendulum -------------------------------------------------
     Topic('/pendulum/imu/data', 'sensor_msgs/msg/Imu', 'sensor', 'gx1_imu',
