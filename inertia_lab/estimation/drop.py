@@ -19,7 +19,10 @@ Segmentation (times are sample stamps, lab time):
   landing instant is then located in the ring buffer as the kink of a continuous piecewise
   quadratic (:func:`~inertia_lab.estimation.segmentation.locate_kink`), and the samples after
   ``landing - guard_s`` are removed from the fall fits (downdate); the run-down fits start at
-  ``landing + guard_s``. The first ``guard_s`` after the release detection is excluded too;
+  ``landing + guard_s``. The first ``guard_s`` after the release detection is excluded too.
+  The detector runs only once the drum has paid out ``(1 - fall_height_tolerance) h_m`` of
+  cable; a landing located outside ``(1 ± fall_height_tolerance) h_m``, or none found by
+  ``(1 + fall_height_tolerance) h_m`` (plus two windows), ends the run invalid;
 * tail (the "last section" the paper leaves out): starts when the angular velocity, smoothed
   over ``tail_window_s`` (a position difference, so not quantised per sample), falls below
   ``tail_fraction`` times the landing speed; the run-down fit samples after the middle of that
@@ -120,9 +123,10 @@ class DropConfig:
     ``update_period_s`` period of :class:`FitUpdate`, s; ``method`` a :class:`FitMethod` (a
     plain string 'position' or 'velocity' is stored as its member); ``fall_height_tolerance``
     the landing is looked for only once the drum has paid out (1 − this) × ``h_m`` of cable,
-    and a drum that pays out (1 + this) × ``h_m`` without a landing ends the run invalid
-    (what the physics allows: the weight lands after H; a once-per-revolution encoder error
-    can mimic a deceleration mid-fall, never a landing before the weight has fallen).
+    and a drum that pays out (1 + this) × ``h_m`` without a landing, or a landing located
+    outside (1 ± this) × ``h_m``, ends the run invalid with that reason (what the physics
+    allows: the weight lands after H; a once-per-revolution encoder error can mimic a
+    deceleration mid-fall, never a landing before the weight has fallen).
 
     Sensor faults (:mod:`~inertia_lab.estimation.stream_faults`): ``max_dropout_s`` a gap
     (see ``gap_factor``) longer than this in a run is a dropout that invalidates the run
@@ -174,10 +178,11 @@ class DropConfig:
                 continue
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise ConfigError(f'`{f.name}` must be a finite number, got {v!r}')
-            if f.name in ('tail_fraction', 'fall_height_tolerance'):
+            if f.name == 'tail_fraction':
                 if not 0.0 <= v < 1.0:
-                    raise ConfigError(f'`{f.name}` must be in [0, 1), got {v!r}')
-                if f.name == 'fall_height_tolerance' and v == 0.0:
+                    raise ConfigError(f'`tail_fraction` must be in [0, 1), got {v!r}')
+            elif f.name == 'fall_height_tolerance':
+                if not 0.0 < v < 1.0:
                     raise ConfigError(f'`fall_height_tolerance` must be in (0, 1), got {v!r}')
             elif f.name == 'rest_band_counts':
                 if v < 0:
