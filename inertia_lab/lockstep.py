@@ -158,22 +158,27 @@ class Lockstep:
         """Node name → wall seconds since its latest report."""
         return {name: wall_s - p.seen_wall_s for name, p in self._participants.items()}
 
-    def limit(self, lead_ns: int = 0) -> Limit:
+    def limit(self, lead_ns: int = 0, started_only: bool = False) -> Limit:
         """The acknowledged lab time, the earliest hold, and who sets the tighter of the two
-        caps (acknowledged + ``lead_ns``, hold)."""
+        caps (acknowledged + ``lead_ns``, hold).
+
+        ``started_only``: a producer that has seen no lab time yet acknowledges nothing (just
+        before where it joined) instead of where it joined: what an operator holding lab time
+        waits on, so that it does not move on before a simulator it has just started has
+        published at the held instant (its first sample is then there, whenever it heard of
+        /clock). The clock itself takes the producer's joining instant, so that a node that
+        is slow to hear of /clock does not stop the lab.
+        """
         candidates: list[Holder] = []
         last_published: dict[str, list[int]] = {}
         holds: list[Holder] = []
         for name, p in self._participants.items():
             r = p.report
             if r.role is Role.PRODUCER:
-                # before its first lab time a producer has acknowledged nothing: it holds
-                # the clock where it joined (no lead past it), so that its first sample is
-                # at that instant however late it sees /clock, and an operator waiting for
-                # the lab at that instant waits for it (a simulator started while lab time
-                # is held starts there)
-                candidates.append(Holder(name, 'progress',
-                                         r.progress_ns or p.joined_ns - lead_ns - 1))
+                # before its first lab time a producer has published nothing that could be
+                # missed: it may hold the clock at most one lead past where it joined
+                unstarted = p.joined_ns - 1 if started_only else p.joined_ns
+                candidates.append(Holder(name, 'progress', r.progress_ns or unstarted))
                 for topic, stamp in r.streams.items():
                     if stamp is not None:
                         last_published.setdefault(topic, []).append(stamp)

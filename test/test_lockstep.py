@@ -58,14 +58,15 @@ def test_lab_time_waits_for_a_consumer_behind_on_a_stream() -> None:
     assert lock.limit().acked_ns == 10 * S
 
 
-def test_a_producer_that_has_seen_no_lab_time_holds_the_clock_where_it_joined() -> None:
+def test_a_producer_that_has_seen_no_lab_time_has_acknowledged_nothing_for_an_operator(
+        ) -> None:
     lock = Lockstep()
     lock.update(_producer(10.0, 9.99), 10 * S, 0.0)
     lock.update(_producer(0.0, None, node='gx1_imu', instance='3'), 10 * S, 0.0)
-    assert lock.limit(S // 2).cap_ns(S // 2) == 10 * S - 1  # no lead past its start
-    assert lock.limit().acked_ns == 10 * S - 1              # nothing acknowledged yet
+    assert lock.limit(S // 2).cap_ns(S // 2) == 10 * S + S // 2   # the clock: one lead
+    assert lock.limit(started_only=True).acked_ns == 10 * S - 1    # an operator: not yet
     lock.update(_producer(10.0, 10.0, node='gx1_imu', instance='3'), 10 * S, 0.1)
-    assert lock.limit(S // 2).cap_ns(S // 2) == 10 * S + S // 2
+    assert lock.limit(started_only=True).acked_ns == 10 * S
 
 
 def test_a_consumer_that_has_received_nothing_holds_where_it_joined() -> None:

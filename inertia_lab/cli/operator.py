@@ -315,7 +315,7 @@ class LabOperator(Node):
     def acked_ns(self) -> int | None:
         """Lab time up to which every simulator has published and every consumer received
         (None: nobody reports)."""
-        return self._lockstep.limit().acked_ns
+        return self._lockstep.limit(started_only=True).acked_ns
 
     def _at(self, t_ns: int) -> bool:
         acked = self.acked_ns()
