@@ -137,10 +137,14 @@ def session(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]
     thread.start()
     result: dict[str, Any] = {'engineer': eng, 'logs': logs}
     try:
-        eng.wait_for('the estimator to receive IMU data',
+        # the engineer holds lab time: the lab stands still while it talks to the nodes, so
+        # that nothing depends on how fast a loaded machine answers (waits are in lab time)
+        eng.hold_lab_time()
+        eng.begin_lab_time()
+        eng.wait_lab('the estimator to receive IMU data',
                      lambda: int(eng.estimator.get('imu_messages', '0')) > 0
-                     and eng.estimator.get('item') == 'platform')
-        eng.wait_for('an IMU message', lambda: eng.imu is not None)
+                     and eng.estimator.get('item') == 'platform', lab_timeout_s=60.0)
+        eng.wait_lab('an IMU message', lambda: eng.imu is not None, lab_timeout_s=30.0)
         eng.destroy_subscription(eng._imu_sub)
         result['imu'] = eng.imu
         eng.wait_for('the estimator in the graph',
@@ -154,22 +158,25 @@ def session(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]
             if item != 'platform':
                 ok, why = eng.set_string('gx1_imu', 'part', item)
                 assert ok, why
-                eng.wait_for(f'the estimator to see {item}',
-                             lambda item=item: eng.estimator.get('item') == item)
+                eng.wait_lab(f'the estimator to see {item}',
+                             lambda item=item: eng.estimator.get('item') == item,
+                             lab_timeout_s=30.0)
             for j in range(SAMPLES):
                 n = len(eng.samples)
                 run_id = eng.swing()
                 if not refusals:
                     refusals.append(eng.call_trigger('/gx1_imu/swing'))
                     refusals.append(eng.set_string('gx1_imu', 'part', PART))
-                eng.wait_for(f'sample {j + 1} of {item}', lambda n=n: len(eng.samples) > n)
+                eng.wait_lab(f'sample {j + 1} of {item}', lambda n=n: len(eng.samples) > n,
+                             lab_timeout_s=300.0)
                 eng.wait_for('the release on /sim/pendulum/run',
                              lambda r=run_id: r in eng.swings)
                 runs.append((eng.samples[-1], eng.swings[run_id]))
                 ok, why = eng.call_trigger('/gx1_imu/stop')
                 assert ok, why
-        eng.wait_for('the part series', lambda: any(s['item'] == PART for s in eng.series))
-        eng.wait_for('the table', lambda: len(eng.table) == 2)
+        eng.wait_lab('the part series', lambda: any(s['item'] == PART for s in eng.series),
+                     lab_timeout_s=30.0)
+        eng.wait_lab('the table', lambda: len(eng.table) == 2, lab_timeout_s=30.0)
         result.update(runs=runs, refusals=refusals, series=list(eng.series),
                       table=list(eng.table))
     finally:
