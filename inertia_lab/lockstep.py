@@ -92,6 +92,7 @@ class _Participant:
     report: Report
     joined_ns: int            # the clock's lab time when this instance first reported
     seen_wall_s: float        # wall time (monotonic s) of its latest report
+    restarted: bool = False   # an earlier instance of the node reported before this one
 
 
 @dataclass(frozen=True)
@@ -131,6 +132,7 @@ class Lockstep:
 
     def __init__(self) -> None:
         self._participants: dict[str, _Participant] = {}
+        self._departed: set[str] = set()      # nodes that left or were forgotten
 
     def update(self, report: Report, clock_ns: int, wall_s: float) -> bool:
         """Take ``report`` (``clock_ns``: the clock's lab time now; ``wall_s``: monotonic wall
@@ -139,16 +141,20 @@ class Lockstep:
         if report.leaving:
             if old is not None and old.report.instance == report.instance:
                 del self._participants[report.node]
+                self._departed.add(report.node)
             return False
         if old is None or old.report.instance != report.instance:
-            self._participants[report.node] = _Participant(report, clock_ns, wall_s)
+            again = old is not None or report.node in self._departed
+            self._participants[report.node] = _Participant(report, clock_ns, wall_s,
+                                                           restarted=again)
             return True
         old.report, old.seen_wall_s = report, wall_s
         return False
 
     def forget(self, node: str) -> None:
         """Drop ``node`` (gone from the graph)."""
-        self._participants.pop(node, None)
+        if self._participants.pop(node, None) is not None:
+            self._departed.add(node)
 
     def nodes(self) -> dict[str, Report]:
         """Node name → latest report."""
@@ -171,6 +177,7 @@ class Lockstep:
         """
         candidates: list[Holder] = []
         last_published: dict[str, list[int]] = {}
+        restarted: dict[str, int] = {}   # topic -> when a restarted producer of it rejoined
         holds: list[Holder] = []
         for name, p in self._participants.items():
             r = p.report
@@ -182,6 +189,8 @@ class Lockstep:
                 for topic, stamp in r.streams.items():
                     if stamp is not None:
                         last_published.setdefault(topic, []).append(stamp)
+                    if p.restarted:
+                        restarted[topic] = max(p.joined_ns, restarted.get(topic, p.joined_ns))
             elif r.role is Role.HOLD and r.hold_ns is not None:
                 holds.append(Holder(name, 'hold', r.hold_ns))
         for name, p in self._participants.items():
@@ -192,9 +201,11 @@ class Lockstep:
                 sent = last_published.get(topic)
                 if not sent:
                     continue
-                if stamp is None:
-                    # nothing received yet (what went out before it matched cannot come):
-                    # it holds lab time where it joined or, later, where it last reported
+                if stamp is None or stamp < restarted.get(topic, -1):
+                    # nothing received yet, or only what a restarted simulator's predecessor
+                    # sent before it (what went out before the consumer matched cannot come,
+                    # such as the successor's first samples): it holds lab time where it
+                    # joined or, later, where it last reported
                     candidates.append(Holder(name, topic, max(p.joined_ns, r.progress_ns)))
                 elif stamp < max(sent):
                     candidates.append(Holder(name, topic, stamp))

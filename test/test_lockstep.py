@@ -117,3 +117,35 @@ def test_silence_is_measured_from_the_last_report() -> None:
     lock.update(_producer(1.0, 1.0), 0, 10.0)
     lock.update(_producer(2.0, 2.0), 0, 12.0)
     assert lock.silent_s(15.0) == {'rs38_encoder': pytest.approx(3.0)}
+
+
+def test_a_consumer_that_has_heard_only_a_gone_simulator_does_not_hold_its_successor(
+        ) -> None:
+    # the successor's first samples went out before the consumer matched it: they cannot
+    # come, so the consumer's last stamp (of the killed instance) must not hold lab time
+    lock = Lockstep()
+    lock.update(_producer(18.75, 18.75), 0, 0.0)
+    lock.update(Report('estimator', Role.CONSUMER, '2', 18 * S, {ENC: round(18.75 * S)}), 0, 0.0)
+    lock.update(_producer(20.75, 20.75, instance='restarted'), round(20.59 * S), 1.0)
+    lock.update(Report('estimator', Role.CONSUMER, '2', 20 * S, {ENC: round(18.75 * S)}), 0, 1.0)
+    assert lock.limit().acked_ns == 20 * S                       # where it last reported
+    lock.update(Report('estimator', Role.CONSUMER, '2', 21 * S, {ENC: round(20.7 * S)}), 0, 2.0)
+    assert lock.limit().acked_ns == round(20.7 * S)              # heard it: behind it again
+
+
+def test_a_simulator_restarted_after_it_was_forgotten_is_a_successor_too() -> None:
+    lock = Lockstep()
+    lock.update(_producer(18.75, 18.75), 0, 0.0)
+    lock.update(Report('estimator', Role.CONSUMER, '2', 18 * S, {ENC: round(18.75 * S)}), 0, 0.0)
+    lock.forget('rs38_encoder')                                  # gone from the graph
+    lock.update(_producer(20.75, 20.75, instance='restarted'), round(20.59 * S), 1.0)
+    assert lock.limit().acked_ns == 18 * S                       # where the consumer reported
+
+
+def test_a_first_simulator_is_not_a_successor() -> None:
+    # a consumer behind on a simulator that has only ever run once holds lab time at its stamp,
+    # even where that stamp is older than the simulator's joining instant
+    lock = Lockstep()
+    lock.update(_producer(12.0, 11.99), 11 * S, 0.0)
+    lock.update(Report('recorder', Role.CONSUMER, '2', 12 * S, {ENC: round(10.5 * S)}), 0, 0.0)
+    assert lock.limit().acked_ns == round(10.5 * S)

@@ -289,10 +289,8 @@ class Lab:
         self.wait(f'the rig and gravitational_estimator at rest in gear {gear}', ready)
 
     def release(self) -> int:
-        ok, message = self.op.call_trigger('/rs38_encoder/release')
-        if not ok:
-            raise RuntimeError(f'release refused: {message}')
-        return int(message.split()[1].rstrip(':'))
+        """Release the weight (a request sent again finds its run under way); the run id."""
+        return self.op.start_run()
 
     def run_complete(self, run_id: int) -> dict[str, str]:
         self.wait(f'run {run_id} complete',
