@@ -98,7 +98,7 @@ def test_nan_and_an_empty_batch_pass_through() -> None:
     (b'\x00\x00\x00\x00' + bytes(320), 'not a little-endian'),        # big-endian CDR
     (serialize_message(Imu())[:100], 'truncated'),
     (b'\x00\x01\x00\x00' + bytes(12), 'truncated'),                   # strlen 0
-])
+], ids=['empty', 'big-endian', 'truncated', 'no-frame-id'])
 def test_the_fast_reader_refuses_what_is_not_an_imu(raw: bytes, why: str) -> None:
     with pytest.raises(ImuCdrError, match=why):
         decode_imu_rate(raw)
@@ -217,7 +217,7 @@ def _two_joints() -> bytes:
     (serialize_message(JointState()), 'not a single-joint'),            # no joint at all
     (_two_joints(), 'not a single-joint'),
     (serialize_message(Imu()), 'JointState'),
-])
+], ids=['empty', 'big-endian', 'truncated', 'trailing-bytes', 'no-joint', 'two-joints', 'imu'])
 def test_the_fast_joint_reader_refuses_what_is_not_a_single_joint_state(raw: bytes,
                                                                         why: str) -> None:
     with pytest.raises(JointStateCdrError, match=why):
