@@ -1,5 +1,7 @@
 """Numbers as the text of ``diagnostic_msgs/KeyValue`` values (the estimates' published form),
-and back: :func:`value_text` writes it, :func:`text_value` reads it."""
+and back: :func:`value_text` writes it, :func:`text_value` reads it, :func:`key_value` reads
+one key's value (a list as a list) for every JSON reader (``analyze --json``, the live
+view's typed channels)."""
 
 from __future__ import annotations
 
@@ -7,10 +9,13 @@ import math
 import re
 from typing import Any
 
-__all__ = ['TextValue', 'finite_number', 'text_value', 'value_text']
+__all__ = ['KeyValueJson', 'LIST_KEYS', 'TEXT_KEYS', 'TextValue', 'finite_number', 'key_value',
+           'text_value', 'value_text']
 
 #: What :func:`text_value` gives.
 TextValue = float | int | bool | str | None
+#: What :func:`key_value` gives: a typed value, or a list of them.
+KeyValueJson = TextValue | list[TextValue]
 _INT = re.compile(r'[+-]?\d+')
 _BOOL = {'true': True, 'false': False, 'True': True, 'False': False}
 
@@ -43,6 +48,34 @@ def text_value(text: str) -> TextValue:
     except ValueError:
         return text
     return x if math.isfinite(x) else None
+
+
+#: Keys whose value is text whatever it looks like (names, not quantities).
+TEXT_KEYS = frozenset({'bag', 'gear', 'item', 'part', 'name', 'reason', 'notes', 'status',
+                       'message', 'method', 'equation', 'phase', 'source'})
+
+#: Keys whose text is always a comma-separated list (one item is still a list), and the
+#: suffixes of such keys (the parts of a reduced group, those it misses).
+LIST_KEYS = frozenset({'periods_s'})
+_LIST_SUFFIXES = ('_parts', '_missing')
+
+
+def key_value(key: str, text: str) -> KeyValueJson:
+    """The value ``text`` of key ``key`` for JSON: under :data:`LIST_KEYS` (or a key ending in
+    ``_parts``/``_missing``) always a list of :func:`text_value` items ('' → []); under
+    :data:`TEXT_KEYS` or a key ending in ``_source`` kept as text ('' → None); a
+    comma-separated list of numbers as a list of numbers (``'600.0,500.0'`` →
+    ``[600.0, 500.0]``, other text with commas kept as text); else :func:`text_value`."""
+    if key in LIST_KEYS or key.endswith(_LIST_SUFFIXES):
+        return [text_value(part) for part in text.split(',')] if text else []
+    if key in TEXT_KEYS or key.endswith('_source'):
+        return text if text != '' else None
+    if ',' in text:                          # a list of numbers as text: 'a,b,c'
+        items = [text_value(part) for part in text.split(',')]
+        if all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in items):
+            return items
+        return text
+    return text_value(text)
 
 
 def finite_number(value: object) -> float | None:

@@ -9,10 +9,12 @@ from types import SimpleNamespace
 import pytest
 
 from inertia_lab.estimation.text import value_text
+from inertia_lab.offline.typed_json import typed_json
 from inertia_lab.topics import TOPICS
 from inertia_lab.view.bridge import typed_topic
 from inertia_lab.view.layout import layout_json, plot_paths
-from inertia_lab.view.typed import array_json, status_json, status_schema, typed_value
+from inertia_lab.view.typed import (array_json, mapping_schema, status_json, status_schema,
+                                    typed_value)
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -46,6 +48,31 @@ def test_a_status_and_an_array_become_json_keyed_for_plot_paths() -> None:
     assert arr['IV']['delta'] == 1.08 and arr['delta_x']['delta'] == 2.0
     schema = status_schema('t', ['a'])
     assert schema['properties']['a'] and schema['additionalProperties']
+
+
+def test_a_list_value_is_served_as_a_list_of_numbers_as_analyze_json_gives_it() -> None:
+    import jsonschema
+
+    values = {'mass_kg': '600.0,500.0', 'run_index': '25,26,27',
+              'periods_s': '3.28927,3.28927', 'i_echiv_kg_m2': '836.4', 'faults': '',
+              'samples': '12', 'gear': 'IV', 'I_pr_parts': 'flywheel,hub', 'note': 'a,b'}
+    data = status_json(_status('series', **values))
+    assert data['mass_kg'] == [600.0, 500.0]
+    assert data['run_index'] == [25, 26, 27]
+    assert all(type(x) is int for x in data['run_index'])
+    assert data['periods_s'] == [3.28927, 3.28927]
+    assert data['i_echiv_kg_m2'] == 836.4 and data['faults'] is None
+    assert data['samples'] == 12 and type(data['samples']) is int
+    assert data['gear'] == 'IV' and data['I_pr_parts'] == ['flywheel', 'hub']
+    assert data['note'] == 'a,b'
+    assert {k: data[k] for k in values} == typed_json(values)    # as analyze --json
+    json.dumps(data, allow_nan=False)
+    for schema in (status_schema('t', values), status_schema('t')):
+        jsonschema.Draft202012Validator.check_schema(schema)
+        jsonschema.Draft202012Validator(schema).validate(data)
+    rows = array_json([_status('run', gear='IV', mass_kg='600.0,500.0')])
+    assert rows['IV']['mass_kg'] == [600.0, 500.0]
+    jsonschema.Draft202012Validator(mapping_schema('m')).validate(rows)
 
 
 def test_the_layout_file_is_the_generated_one_and_plots_served_topics() -> None:
