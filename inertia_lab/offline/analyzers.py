@@ -22,11 +22,13 @@ from inertia_lab.estimation.gravitational_session import (
 )
 from inertia_lab.estimation.pendulum_session import (PendulumAnalysis, PendulumEvent,
                                                      PendulumSession)
+from inertia_lab.estimation.text import text_value
 from inertia_lab.offline.tables import format_gravitational, format_table6
 from inertia_lab.params import node_parameters
 from inertia_lab.params.gravitational import GRAVITATIONAL_SPECS
 from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, session_config_from
 from inertia_lab.ros import cdr
+from inertia_lab.ros.gravitational_values import joint_fit_values
 from inertia_lab.ros.pendulum_messages import item_name
 from inertia_lab.ros.pendulum_values import analysis_dict
 
@@ -115,9 +117,17 @@ class GravitationalAnalyzer:
         self._dispatch[msg.topic](msg)
 
     def finish(self) -> dict[str, Any]:
-        """End of the bag (a drop in progress ends invalid); the session's result dict."""
+        """End of the bag (a drop in progress ends invalid); the session's result dict, each
+        run's joint fit with ``u_i_kg_m2`` as ``/estimates/gravitational/joint_fit`` has it."""
         self.session.finish()
-        return self.session.to_dict()
+        result = self.session.to_dict()
+        for entry, r, j in zip(result['joint_fit']['runs'], self.session.results,
+                               self.session.joint_fits):
+            # the live topic's value (its text read back): the fit's standard uncertainty of
+            # I, None when the fit is not valid
+            live = joint_fit_values(j, r.gear, r.i_echiv_kg_m2, r.run_index)
+            entry['u_i_kg_m2'] = text_value(live['u_i_kg_m2'])
+        return result
 
     def format_text(self, result: Mapping[str, Any],
                     truth: Mapping[str, float] | None = None) -> str:
