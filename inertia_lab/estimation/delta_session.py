@@ -153,15 +153,36 @@ class DeltaResults:
     vehicle: VehicleConfig = field(repr=False)
 
 
+def _not_measured(keys: Sequence[str], missing: str) -> str:
+    """Why δ lacks the reduced inertias ``keys`` ('I_pr', 'I_EP') and what to do, in one
+    message: ``missing`` the pendulum's own word ('' when it has given no result at all)."""
+    why = missing or f'no {PENDULUM_TOPIC} in this bag or on the lab'
+    todo = 'measure the missing parts on the pendulum' if missing else \
+        'record the pendulum phase'
+    params = ' and '.join(f'delta_estimator.fallback_{k.lower()}_kg_m2' for k in keys)
+    return (f'{" and ".join(keys)} not measured ({why}): {todo}, or set {params} in the '
+            'parameter file')
+
+
 def _resolve_part_inertia(key: str, measured: float | None, fallback: float,
                           missing: str) -> _Input:
     if measured is not None:
         return _Input(float(measured), _PENDULUM)
     if fallback > 0:
         return _Input(float(fallback), f'config (fallback_{key.lower()}_kg_m2)')
-    why = missing or f'nothing on {PENDULUM_TOPIC} yet'
-    return _Input(None, '', f'{key} not measured ({why}); set fallback_{key.lower()}_kg_m2 '
-                            'to use a value from the config')
+    return _Input(None, '', _not_measured([key], missing))
+
+
+def _resolve_reduced(i_pr: float | None, i_ep: float | None, config: DeltaConfig,
+                     i_pr_missing: str, i_ep_missing: str) -> tuple[_Input, _Input]:
+    """I_pr and I_EP as δ takes them; both missing for the same reason: one message (on
+    I_pr's input), not two."""
+    pr = _resolve_part_inertia('I_pr', i_pr, config.fallback_i_pr_kg_m2, i_pr_missing)
+    ep = _resolve_part_inertia('I_EP', i_ep, config.fallback_i_ep_kg_m2, i_ep_missing)
+    if pr.value is None and ep.value is None and i_pr_missing == i_ep_missing:
+        pr = _Input(None, '', _not_measured(['I_pr', 'I_EP'], i_pr_missing))
+        ep = _Input(None, '')
+    return pr, ep
 
 
 def delta_from_results(grav_gears: Mapping[str, float], i_pr: float | None,
@@ -184,8 +205,7 @@ def delta_from_results(grav_gears: Mapping[str, float], i_pr: float | None,
         notes: Added to every status (e.g. inconsistencies between inputs and config).
     """
     vehicle = config.vehicle
-    pr = _resolve_part_inertia('I_pr', i_pr, config.fallback_i_pr_kg_m2, i_pr_missing)
-    ep = _resolve_part_inertia('I_EP', i_ep, config.fallback_i_ep_kg_m2, i_ep_missing)
+    pr, ep = _resolve_reduced(i_pr, i_ep, config, i_pr_missing, i_ep_missing)
     notes = tuple(notes) + tuple(f'{k} from config' for k, x in (('I_pr', pr), ('I_EP', ep))
                                  if x.value is not None and x.source != _PENDULUM)
     grav_missing = dict(grav_missing or {})

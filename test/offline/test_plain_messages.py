@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 from inertia_lab.cli.analyze import _holds
+from inertia_lab.offline.stages import DeltaStage
 from inertia_lab.offline.tables import format_delta, format_gravitational
+from inertia_lab.params import default_params_file
 
-MISSING = ('I_pr not measured (nothing on /estimates/pendulum/reduced yet); set '
-           'fallback_i_pr_kg_m2 to use a value from the config')
+MISSING = ('I_pr not measured (no /estimates/pendulum/reduced in this bag or on the lab): '
+           'record the pendulum phase, or set delta_estimator.fallback_i_pr_kg_m2 in the '
+           'parameter file')
 
 
 def test_a_reason_every_gear_shares_is_said_once_below_the_table() -> None:
@@ -37,3 +40,15 @@ def test_analyze_shows_a_method_only_when_the_bag_holds_its_input() -> None:
     assert _holds('delta', pendulum_only)
     assert not _holds('delta', {'gravitational': {'messages': 0},
                                 'pendulum': {'counts': {'imu_messages': 0}}})
+
+
+def test_without_the_pendulum_delta_says_once_what_is_missing_and_where_to_set_it() -> None:
+    grav = {'gears': {g: {'mean_kg_m2': m, 'n': 3}
+                      for g, m in {'I': 7841.0, 'II': 5829.0, 'III': 3645.0, 'IV': 840.0}.items()}}
+    result = DeltaStage(default_params_file()).compute(grav, {})
+    text = format_delta(result)
+    assert text.count('not measured') == 1 and 'nothing on' not in text
+    assert ('  every gear: I_pr and I_EP not measured (no /estimates/pendulum/reduced in this '
+            'bag or on the lab): record the pendulum phase, or set '
+            'delta_estimator.fallback_i_pr_kg_m2 and delta_estimator.fallback_i_ep_kg_m2 in '
+            'the parameter file') in text
