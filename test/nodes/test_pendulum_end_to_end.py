@@ -141,6 +141,12 @@ def session(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]
         # that nothing depends on how fast a loaded machine answers (waits are in lab time)
         eng.hold_lab_time()
         eng.begin_lab_time()
+        # as the campaign does: the IMU's writer matched with the estimator before lab time
+        # moves, or its first samples (reliable, volatile) never reach it, and on a loaded
+        # machine 60 s of lab time can pass before discovery ends
+        eng.wait_for('the estimator subscribed to the IMU', lambda: not eng.unsubscribed(
+            'pendulum_estimator', ['/pendulum/imu/data']))
+        eng.wait_writers_matched(['gx1_imu', 'pendulum_estimator'], timeout_s=30.0)
         eng.wait_lab('the estimator to receive IMU data',
                      lambda: int(eng.estimator.get('imu_messages', '0')) > 0
                      and eng.estimator.get('item') == 'platform', lab_timeout_s=60.0)
