@@ -34,7 +34,9 @@ def campaign(tmp_path_factory: pytest.TempPathFactory) -> CampaignResult:
     args = argparse.Namespace(params_file=ROOT / 'config' / 'lab.yaml', output=out,
                               speed=SPEED, real_time=False, gears=['IV', 'N'], drops=1,
                               classical_drops=1, pendulum_items=PENDULUM_ITEMS,
-                              pendulum_samples=1, quiet=True)
+                              pendulum_samples=1, quiet=True,
+                              # the live view on (any free port): watching loses nothing
+                              view=True, view_host='127.0.0.1', view_port=0)
     return run_campaign(args)
 
 
@@ -93,6 +95,15 @@ def test_nothing_published_was_lost(campaign: CampaignResult) -> None:
                  '/transmission/control_pressure', *VEHICLE_SIGNALS):
         assert published[name] > 0
         assert recorded[name] == published[name], name
+
+
+def test_the_view_served_the_lab_beside_it(campaign: CampaignResult) -> None:
+    # the campaign above ran with --view: the server listened, served messages, and (the test
+    # before) no stream lost a sample for it
+    log = (campaign.bag.parent / f'{campaign.bag.name}_logs' / 'view.log').read_text()
+    assert 'view: serving the lab on ws://127.0.0.1:' in log
+    served = [line for line in log.splitlines() if line.startswith('view: served ')]
+    assert served and int(served[-1].split()[2]) > 0, log[-2000:]
 
 
 def test_encoder_stamps_are_regular_and_gap_free(campaign: CampaignResult) -> None:
