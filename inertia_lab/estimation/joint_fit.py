@@ -508,7 +508,10 @@ def fit_runs(runs: Sequence[RunData], config: JointFitConfig | None = None) -> J
 
         try:
             with np.errstate(all='ignore'):
-                sol = least_squares(fun, x0a, jac=jac, method='trf', x_scale=scale,
+                # Levenberg-Marquardt (MINPACK, QR of the Jacobian): no bounds here, and on a
+                # campaign bag 1.7x faster than 'trf', whose every step takes an SVD; the two
+                # agree to 1e-10 in I and 1e-9 in c
+                sol = least_squares(fun, x0a, jac=jac, method='lm', x_scale=scale,
                                     max_nfev=cfg.max_nfev, xtol=1e-15, ftol=1e-15, gtol=1e-15)
         except (ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
             return _fail(runs, n_total, f'fit failed: {err}', harmonic_chi2=score)

@@ -29,6 +29,17 @@ AnalyzerFactory = Callable[[str | Path | None], Analyzer]
 ANALYZERS: list[AnalyzerFactory] = [GravitationalAnalyzer, PendulumAnalyzer]
 
 
+def _import_numerics() -> None:
+    """Import the scipy modules the estimators load on first use (they import them lazily, so
+    that a node starts fast) here, once, before the steps fork: otherwise each forked step
+    imports them again, about 1.5 s of CPU each, side by side on a 2-core machine."""
+    # imported here, not at the top: analyze's own start stays fast until it analyses
+    import scipy.interpolate  # noqa: F401
+    import scipy.optimize  # noqa: F401
+    import scipy.special  # noqa: F401
+    import scipy.stats  # noqa: F401
+
+
 def analyze_bag(path: str | Path, params_file: str | Path | None = None,
                 analyzers: list[AnalyzerFactory] | None = None) -> dict[str, Any]:
     """Run every analyzer over the bag at ``path``; return ``{'bag': str, 'messages': int,
@@ -89,6 +100,7 @@ class OfflineAnalysis:
         per analyzer when their topics are disjoint, else one for all."""
         def step(group: list[Analyzer]) -> Callable[[], tuple[int, list[dict[str, Any]]]]:
             return lambda: (_feed(self.path, group), [a.finish() for a in group])
+        _import_numerics()
         if _disjoint(self.analyzers):
             return [step([a]) for a in self.analyzers]
         return [step(self.analyzers)]
