@@ -15,7 +15,7 @@ file, and yields, in order, what the node publishes:
 * :class:`Notice`: a line for the log;
 * :class:`DiagnosticsDue`: publish the status at once (an operator holding lab time waits for it).
 
-What it guards against (README "Crashes and time"):
+What it guards against (docs/faults.md "Crashes and time"):
 
 * a restart in the middle of a run: the run in progress in the state file, or a sprocket already
   turning at the first samples, is published ``valid=false`` with :data:`RESTART_REASON`;

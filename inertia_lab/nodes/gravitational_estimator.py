@@ -20,10 +20,11 @@ Publishes:
   ``/estimates/gravitational/joint_fit_gears`` (DiagnosticArray, latched): per gear with two
   or more masses, the joint fit across its runs (keys: ``joint_fit_values``);
 * ``/diagnostics`` once per ``diagnostics_period_s`` (lab time): state and sample/reject counts;
-  at once (and from a wall-clock timer while lab time stalls) after a time event. Sensor faults
-  (README "Faults"): ``fault_<kind>`` counters, WARN while they touch the latest run.
+  at once (and from a wall-clock timer while lab time stalls) after a time event. Sensor
+  faults (docs/faults.md "Sensor faults"): ``fault_<kind>`` counters, WARN while they touch
+  the latest run.
 
-Crashes and time (README "Crashes and time"): with ``state_file`` set, the results and the
+Crashes and time (docs/faults.md "Crashes and time"): with ``state_file`` set, the results and the
 phase are kept on disk at every phase change and result, and a restarted estimator picks them
 up (numbering, Table 5/3 analogues); a run in progress when the previous instance stopped, or
 one already turning at the first sample, is published ``valid=false``, reason 'estimator

@@ -9,7 +9,7 @@ its typed results are laid out as key/values by :mod:`inertia_lab.ros.pendulum_v
 Publishes /estimates/pendulum/period (live, Float64), /estimates/pendulum/sample,
 /estimates/pendulum/series, /estimates/pendulum/reduced (latched DiagnosticStatus) and
 /estimates/pendulum/table (latched DiagnosticArray, one status per item). /diagnostics carries
-the session's counters and its sensor-fault keys (README "Faults";
+the session's counters and its sensor-fault keys (docs/faults.md "Sensor faults";
 :func:`~inertia_lab.ros.pendulum_values.fault_values`), WARN while a fault touches the latest
 sample.
 """

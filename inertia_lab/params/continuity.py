@@ -2,7 +2,7 @@
 
 ``state_file`` (estimators and simulators): see :mod:`inertia_lab.ros.state_file`.
 ``time_jump_back_s`` and ``clock_stall_timeout_s`` (estimators): see
-:mod:`inertia_lab.ros.lab_time` and README "Crashes and time".
+:mod:`inertia_lab.ros.lab_time` and docs/faults.md "Crashes and time".
 """
 
 from __future__ import annotations

@@ -6,8 +6,8 @@ Injection (default: no fault): ``ENCODER_FAULT_SPECS`` of ``rs38_encoder`` and
 Times are seconds after each release (drop or swing). Detection:
 ``GRAVITATIONAL_FAULT_SPECS`` (fields of :class:`~inertia_lab.estimation.drop.DropConfig` of
 the same names) and ``PENDULUM_FAULT_SPECS`` (of
-:class:`~inertia_lab.estimation.pendulum_session.SessionConfig`). README "Faults" says what
-each fault does and how it is detected.
+:class:`~inertia_lab.estimation.pendulum_session.SessionConfig`). docs/faults.md, "Sensor
+faults", says what each fault does and how it is detected.
 """
 
 from __future__ import annotations
