@@ -177,6 +177,10 @@ def format_delta(result: Mapping[str, Any], truth: Mapping[str, float] | None = 
     rows = [(g, v) for g, v in (result.get('gears') or {}).items()]
     rows.append(('IVm', result.get('locked') or {}))
     shared = _shared_reason([str(v.get('reason') or '') for _, v in rows])
+    if shared and all(_num(v.get('delta')) is None and
+                      str(v.get('reason') or '') == '; '.join(shared) for _, v in rows):
+        # nothing to tabulate, and one reason for all of it: said once, no empty rows
+        return '\n'.join([lines[0], '  no δ for any gear: ' + '; '.join(shared)])
     for gear, v in rows:
         delta = _num(v.get('delta'))
         reason = str(v.get('reason') or '')

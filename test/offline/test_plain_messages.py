@@ -48,7 +48,10 @@ def test_without_the_pendulum_delta_says_once_what_is_missing_and_where_to_set_i
     result = DeltaStage(default_params_file()).compute(grav, {})
     text = format_delta(result)
     assert text.count('not measured') == 1 and 'nothing on' not in text
-    assert ('  every gear: I_pr and I_EP not measured (no /estimates/pendulum/reduced in this '
-            'bag or on the lab): record the pendulum phase, or set '
+    # no empty table: the title and the reason
+    assert 'n_t rpm' not in text and len(text.splitlines()) == 2
+    assert ('  no δ for any gear: I_pr and I_EP not measured (no '
+            '/estimates/pendulum/reduced in this bag or on the lab): record the pendulum '
+            'phase, or set '
             'delta_estimator.fallback_i_pr_kg_m2 and delta_estimator.fallback_i_ep_kg_m2 in '
             'the parameter file') in text
