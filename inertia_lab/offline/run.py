@@ -15,7 +15,7 @@ from typing import Any
 
 from inertia_lab.bag.reader import BagMessage, decode, read_messages
 from inertia_lab.offline.analyzers import Analyzer, GravitationalAnalyzer, PendulumAnalyzer
-from inertia_lab.offline.parallel import run_side_by_side
+from inertia_lab.offline.parallel import run_side_by_side, usable_cpus
 from inertia_lab.offline.params import params_file as resolve_params_file
 from inertia_lab.offline.stages import DeltaStage, UncertaintyStage
 from inertia_lab.offline.tables import truth_from_rig_runs
@@ -32,7 +32,7 @@ ANALYZERS: list[AnalyzerFactory] = [GravitationalAnalyzer, PendulumAnalyzer]
 def _import_numerics() -> None:
     """Import the scipy modules the estimators load on first use (they import them lazily, so
     that a node starts fast) here, once, before the steps fork: otherwise each forked step
-    imports them again, about 1.5 s of CPU each, side by side on a 2-core machine."""
+    imports them again (about a second of CPU each, side by side on a 2-core machine)."""
     # imported here, not at the top: analyze's own start stays fast until it analyses
     import scipy.interpolate  # noqa: F401
     import scipy.optimize  # noqa: F401
@@ -100,10 +100,11 @@ class OfflineAnalysis:
         per analyzer when their topics are disjoint, else one for all."""
         def step(group: list[Analyzer]) -> Callable[[], tuple[int, list[dict[str, Any]]]]:
             return lambda: (_feed(self.path, group), [a.finish() for a in group])
-        _import_numerics()
-        if _disjoint(self.analyzers):
-            return [step([a]) for a in self.analyzers]
-        return [step(self.analyzers)]
+        steps = [step([a]) for a in self.analyzers] if _disjoint(self.analyzers) else \
+            [step(self.analyzers)]
+        if len(steps) > 1 and usable_cpus() > 1:      # they will fork (run_side_by_side)
+            _import_numerics()
+        return steps
 
     def collect(self, done: list[tuple[int, list[dict[str, Any]]]]) -> dict[str, Any]:
         """The result dict from the steps' outputs (in :meth:`feed_steps` order), with δ."""

@@ -146,7 +146,8 @@ def session(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]
         # machine 60 s of lab time can pass before discovery ends
         eng.wait_for('the estimator subscribed to the IMU', lambda: not eng.unsubscribed(
             'pendulum_estimator', ['/pendulum/imu/data']))
-        eng.wait_writers_matched(['gx1_imu', 'pendulum_estimator'], timeout_s=30.0)
+        eng.wait_writers_matched(['gx1_imu', 'pendulum_estimator', eng.get_name()],
+                                 timeout_s=30.0)
         eng.wait_lab('the estimator to receive IMU data',
                      lambda: int(eng.estimator.get('imu_messages', '0')) > 0
                      and eng.estimator.get('item') == 'platform', lab_timeout_s=60.0)
