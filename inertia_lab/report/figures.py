@@ -22,7 +22,13 @@ def pyplot() -> Any:
 
 
 def save(fig: Any, path: Path) -> None:
-    """Write ``fig`` as PNG to ``path`` and close it. zlib level 1: a few percent larger
-    files, several times faster to write than the default level 6."""
+    """Lay ``fig`` out (``tight_layout``), write it as PNG to ``path`` and close it.
+
+    The figure is drawn once: ``tight_layout`` leaves a placeholder layout engine behind,
+    and with any engine set ``savefig`` draws the whole figure once more before it renders
+    (about a third of the time of a figure); it is dropped after the layout is done. zlib
+    level 1: a few percent larger files, several times faster to write than level 6."""
+    fig.tight_layout()
+    fig.set_layout_engine(None)
     fig.savefig(path, dpi=DPI, pil_kwargs={'compress_level': 1})
     pyplot().close(fig)

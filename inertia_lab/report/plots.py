@@ -94,7 +94,6 @@ def figure_omega(gear: str, runs: Sequence[Mapping[str, Any]], data: ReportData,
         ax.set_ylabel('ω (rad/s)')
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc='upper right')
-    fig.tight_layout()
     save(fig, path)
     return True
 
@@ -131,7 +130,6 @@ def figure_i_echiv(grav: Mapping[str, Any], truth: Mapping[str, float], path: Pa
     ax.set_title('Equivalent inertia per gear: estimates vs truth')
     ax.grid(True, axis='y', alpha=0.3)
     ax.legend(fontsize=9)
-    fig.tight_layout()
     save(fig, path)
     return True
 
@@ -165,7 +163,6 @@ def figure_periods(pend: Mapping[str, Any], path: Path) -> bool:
         ax.ticklabel_format(axis='y', useOffset=False)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
-    fig.tight_layout()
     save(fig, path)
     return True
 
@@ -185,7 +182,6 @@ def figure_delta_curves(curves: Mapping[str, tuple[np.ndarray, np.ndarray]], xla
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=9)
-    fig.tight_layout()
     save(fig, path)
     return True
 
@@ -215,6 +211,5 @@ def figure_delta_gears(statuses: Sequence[tuple[str, Mapping[str, str]]], path: 
     ax.set_ylabel('δ (–)')
     ax.set_title('Coefficient of inertia masses per gear')
     ax.grid(True, axis='y', alpha=0.3)
-    fig.tight_layout()
     save(fig, path)
     return True

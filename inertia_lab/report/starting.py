@@ -89,7 +89,6 @@ def figure_indirect_delta_t(r: StartingRunResult, path: Path) -> bool:
     axv.set_xlabel('t − start (s)')
     axv.set_ylabel('v (m/s)')
     axv.grid(True, alpha=0.3)
-    fig.tight_layout()
     save(fig, path)
     return True
 
@@ -128,7 +127,6 @@ def figure_indirect_delta_v(r: StartingRunResult, path: Path) -> bool:
                  fontsize=11)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
     save(fig, path)
     return True
 
