@@ -42,9 +42,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from inertia_lab.errors import ConfigError
 
-__all__ = ['Geometry', 'PendulumFitResult', 'Z95', 'combine_period', 'crossing_weights',
+__all__ = ['Geometry', 'PendulumFitResult', 'PeriodTerms', 'Z95', 'combine_period',
+           'crossing_weights',
            'eq35_inertia', 'exact_period', 'fit_inertia', 'fundamental_ratio', 'inertia_model',
-           'period_dof', 'period_stderr', 'rate_to_amplitude', 'smooth_amplitudes']
+           'period_dof', 'period_stderr', 'period_terms', 'rate_to_amplitude',
+           'smooth_amplitudes']
 
 Z95 = 1.959963984540054
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(96)
@@ -95,25 +97,53 @@ def eq35_inertia(period_s: float, mass_kg: float, geo: Geometry,
     return mass_kg * geo.gravity_m_s2 * geo.rr * period_s ** 2 / (4 * math.pi ** 2 * length)
 
 
-def exact_period(inertia: float, mass: float, geo: Geometry, amplitude: ArrayLike
-                 ) -> NDArray[np.float64]:
-    """Exact undamped period (s) at twist amplitude(s) ``amplitude`` (rad); 0 = small angle."""
-    a = np.asarray(amplitude, dtype=float)[..., None]
+@dataclass(frozen=True)
+class PeriodTerms:
+    """The inertia-free factors of the energy integral at the quadrature nodes (inputs
+    broadcast, nodes on the last axis): T(I, a) = 4 sum_k W_k sqrt((I + c_k) / e_k), with
+    c_k = m z'(phi_k)^2 (kg m^2) and e_k = 2 m g (z(phi_k) - z(a)) / (a cos theta_k)^2
+    (N m). Computed once at fixed amplitudes, they give the period at any inertia: an
+    inversion for I at fixed amplitudes (the uncertainty's Monte Carlo draws) evaluates only
+    :meth:`period`."""
+
+    c: NDArray[np.float64]
+    e: NDArray[np.float64]
+
+    def period(self, inertia: ArrayLike) -> NDArray[np.float64]:
+        """Exact undamped period (s) at ``inertia`` (kg m^2, broadcast with the inputs)."""
+        m_eff = np.asarray(inertia, dtype=float)[..., None] + self.c
+        return cast('NDArray[np.float64]', 4.0 * np.sum(np.sqrt(m_eff / self.e) * _TW, axis=-1))
+
+
+def period_terms(mass: ArrayLike, platform_radius_m: ArrayLike, disk_radius_m: ArrayLike,
+                 wire_length_m: ArrayLike, gravity_m_s2: ArrayLike, amplitude: ArrayLike
+                 ) -> PeriodTerms:
+    """:class:`PeriodTerms` of mass ``mass`` (kg) on the geometry given (m, m/s^2) at twist
+    amplitude ``amplitude`` (rad; 0 = small angle), every argument broadcast."""
+    m, big_r, r, length, g, a = (np.asarray(x, dtype=float)[..., None] for x in (
+        mass, platform_radius_m, disk_radius_m, wire_length_m, gravity_m_s2, amplitude))
+    rr = big_r * r
+    z0 = np.sqrt(length ** 2 - (big_r - r) ** 2)
+    z0sq = z0 ** 2
     phi = a * _SIN
-    z0sq = geo.z0 ** 2
-    zp = np.sqrt(z0sq - 4 * geo.rr * np.sin(phi / 2) ** 2)
-    za = np.sqrt(z0sq - 4 * geo.rr * np.sin(a / 2) ** 2)
+    zp = np.sqrt(z0sq - 4 * rr * np.sin(phi / 2) ** 2)
+    za = np.sqrt(z0sq - 4 * rr * np.sin(a / 2) ** 2)
     # (z(phi) - z(a)) / (a cos th)^2, finite as a -> 0 and theta -> pi/2
     half = 0.5 * (a - phi)
     sinc = np.sinc(half / np.pi)
     with np.errstate(invalid='ignore', divide='ignore'):
-        d = 2 * geo.rr * np.sin((a + phi) / 2) * sinc / ((1 + _SIN) * (zp + za) * np.where(
+        d = 2 * rr * np.sin((a + phi) / 2) * sinc / ((1 + _SIN) * (zp + za) * np.where(
             a > 0, a, 1.0))
-    d = np.where(a > 0, d, geo.rr / (2 * geo.z0))
-    slope = -geo.rr * np.sin(phi) / zp
-    m_eff = inertia + mass * slope ** 2
-    return cast('NDArray[np.float64]',
-                4.0 * np.sum(np.sqrt(m_eff / (2 * mass * geo.gravity_m_s2 * d)) * _TW, axis=-1))
+    d = np.where(a > 0, d, rr / (2 * z0))
+    slope = -rr * np.sin(phi) / zp
+    return PeriodTerms(m * slope ** 2, 2 * m * g * d)
+
+
+def exact_period(inertia: float, mass: float, geo: Geometry, amplitude: ArrayLike
+                 ) -> NDArray[np.float64]:
+    """Exact undamped period (s) at twist amplitude(s) ``amplitude`` (rad); 0 = small angle."""
+    return period_terms(mass, geo.platform_radius_m, geo.disk_radius_m, geo.wire_length_m,
+                        geo.gravity_m_s2, amplitude).period(inertia)
 
 
 def rate_to_amplitude(rate: ArrayLike, inertia: float, mass: float, geo: Geometry

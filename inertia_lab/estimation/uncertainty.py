@@ -33,10 +33,13 @@ from typing import Any, cast
 
 import numpy as np
 
-from inertia_lab.errors import ConfigError
+from inertia_lab.errors import ConfigError, InertiaLabError
+from inertia_lab.estimation.delta import delta_gear
 from inertia_lab.estimation.gravitational import eq22, eq22_sensitivities
-from inertia_lab.estimation.delta_session import delta_from_results
 from inertia_lab.estimation.parts import PartKind
+from inertia_lab.estimation.pendulum_fit import period_terms
+from inertia_lab.gears import DRIVING_GEARS
+from inertia_lab.vehicle_data import DeltaUnavailable
 
 __all__ = ['Budget', 'Input', 'Term', 'UncertaintySettings', 'budget_delta', 'budget_eq22',
            'budget_joint_fit', 'budget_part', 'budget_reduced', 'lab_uncertainty',
@@ -122,8 +125,9 @@ def propagate(quantity: str, func: Callable[..., Any], inputs: Sequence[Input], 
         else:
             y = np.array([float(func(*(s[j] for s in samples))) for j in range(draws)])
         y = y[np.isfinite(y)]
-        mc_u = float(np.std(y, ddof=1))
-        lo, hi = (float(v) for v in np.percentile(y, [2.5, 97.5]))
+        if y.size > 1:                  # else no Monte Carlo check: no draw gave a value
+            mc_u = float(np.std(y, ddof=1))
+            lo, hi = (float(v) for v in np.percentile(y, [2.5, 97.5]))
     return Budget(quantity, y0, u, y0 - K95 * u, y0 + K95 * u, tuple(terms), mc_u, lo, hi,
                   draws if mc_u is not None else 0)
 
@@ -189,35 +193,17 @@ def budget_joint_fit(quantity: str, fit: Mapping[str, Any], *, u_mass_kg: float,
 
 
 # -- pendulum --------------------------------------------------------------------------------
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(96)
-_S = np.sin((_GL_X + 1.0) * (math.pi / 4.0))
-_W = _GL_W * (math.pi / 4.0)
-
-
-def _period_vec(i: Any, m: Any, big_r: Any, r: Any, length: Any, g: Any, a: Any) -> Any:
-    """Exact undamped period (s), every argument broadcast (same integral as
-    :func:`inertia_lab.estimation.pendulum_fit.exact_period`)."""
-    i, m, big_r, r, length, g, a = (np.asarray(x, dtype=float)[..., None]
-                                    for x in (i, m, big_r, r, length, g, a))
-    rr = big_r * r
-    z0sq = length ** 2 - (big_r - r) ** 2
-    phi = a * _S
-    zp = np.sqrt(z0sq - 4 * rr * np.sin(phi / 2) ** 2)
-    za = np.sqrt(z0sq - 4 * rr * np.sin(a / 2) ** 2)
-    d = 2 * rr * np.sin((a + phi) / 2) * np.sinc((a - phi) / (2 * np.pi)) / (
-        (1 + _S) * (zp + za) * a)
-    m_eff = i + m * (rr * np.sin(phi) / zp) ** 2
-    return 4.0 * np.sum(np.sqrt(m_eff / (2 * m * g * d)) * _W, axis=-1)
-
-
 def _invert_vec(t: Any, m: Any, big_r: Any, r: Any, length: Any, g: Any, a: Any) -> Any:
-    """I with _period_vec(I, ...) = t, by the fixed point I <- I (t / T(I))^2 (contracts by
-    the small share m z'^2 / I of the effective inertia; 40 steps reach < 1e-15)."""
+    """I with T(I) = t at fixed amplitudes ``a`` (the exact period of
+    :func:`inertia_lab.estimation.pendulum_fit.period_terms`), every argument broadcast, by
+    the fixed point I <- I (t / T(I))^2 (contracts by the small share m z'^2 / I of the
+    effective inertia; 40 steps reach < 1e-15)."""
     t = np.asarray(t, dtype=float)
     z0 = np.sqrt(np.asarray(length) ** 2 - (np.asarray(big_r) - np.asarray(r)) ** 2)
     i = m * g * big_r * r * t ** 2 / (4 * math.pi ** 2 * z0)
+    terms = period_terms(m, big_r, r, length, g, a)
     for _ in range(60):
-        i_new = i * (t / _period_vec(i, m, big_r, r, length, g, a)) ** 2
+        i_new = i * (t / terms.period(i)) ** 2
         if np.all(np.abs(i_new - i) <= 1e-15 * np.abs(i)):
             return i_new
         i = i_new
@@ -291,15 +277,26 @@ def budget_reduced(quantity: str, parts: Sequence[tuple[str, Budget, float, int]
 def budget_delta(quantity: str, gear: str, i_tr: Budget, i_pr: Budget, i_ep: Budget,
                  config: Any, s: UncertaintySettings, *,
                  rng: np.random.Generator | None = None, draws: int = 0) -> Budget:
-    """delta of ``gear`` through delta_from_results with I_TR, I_pr, I_EP, M_a, m_s, r_rm."""
+    """delta of ``gear`` at the configured operating point (Eq. 37 through
+    :func:`inertia_lab.estimation.delta.delta_gear`, as ``delta_from_results`` evaluates it)
+    with I_TR, I_pr, I_EP, M_a, m_s, r_rm; a Monte Carlo draw that gives no δ counts as NaN.
+
+    Raises:
+        InertiaLabError: the gear has no δ at the input values (DeltaUnavailable: no
+            converter characteristic, a gear the vehicle lacks; ConfigError: bad inertias).
+    """
     v = config.vehicle
-    cfg0 = dataclasses.replace(config, curve_samples=2)
+    n_t = config.turbine_speed_rpm()
+    if n_t is None:
+        raise DeltaUnavailable(v.converter_missing)
+    delta_gear(v, gear, i_pr.value, i_ep.value, i_tr.value, n_t)   # raises if no δ at all
 
     def f(tr: float, pr: float, ep: float, ma: float, ms: float, rrm: float) -> float:
         veh = dataclasses.replace(v, mass_kg=ma, track_mass_kg=ms, sprocket_radius_m=rrm)
-        res = delta_from_results({gear: tr}, pr, ep, dataclasses.replace(cfg0, vehicle=veh))
-        out = res.gears[gear].result
-        return float(out.delta) if out is not None else math.nan
+        try:
+            return float(delta_gear(veh, gear, pr, ep, tr, n_t).delta)
+        except (InertiaLabError, ValueError):
+            return math.nan
 
     ins = [Input('I_TR (gravitational)', i_tr.value, i_tr.u), Input('I_pr', i_pr.value, i_pr.u),
            Input('I_EP', i_ep.value, i_ep.u),
@@ -412,12 +409,14 @@ def lab_uncertainty(grav: Mapping[str, Any] | None, pendulum: Mapping[str, Any] 
             out['reduced']['I_EP'] = b.to_dict()
     if delta_config is not None and 'I_pr' in reduced_b and 'I_EP' in reduced_b:
         for gear, b in grav_b.items():
+            if gear not in DRIVING_GEARS:       # N: no δ (Eq. 37 needs a gear ratio)
+                continue
             src = jf_b.get(gear, b)
             try:
                 db = budget_delta(f'delta gear {gear}', gear, src, reduced_b['I_pr'],
                                   reduced_b['I_EP'], delta_config, s, rng=rng,
                                   draws=min(s.draws, 300))
-            except (ConfigError, KeyError, AttributeError, ValueError) as err:
+            except (InertiaLabError, KeyError, AttributeError, ValueError) as err:
                 out['errors'].append(f'delta {gear}: {err}')
                 continue
             d = db.to_dict()

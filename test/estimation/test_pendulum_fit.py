@@ -28,6 +28,25 @@ def test_the_exact_period_matches_the_simulator_to_machine_precision(a: float) -
     assert ours == pytest.approx(float(exact_period(0.7, 13.7, geo, a)), rel=1e-13)
 
 
+def test_period_terms_broadcast_one_draw_per_element_like_the_scalar_period() -> None:
+    rng = np.random.default_rng(3)
+    n = 7
+    big_r, r = rng.normal(0.345, 1e-3, n), rng.normal(0.18, 1e-3, n)
+    length, g = rng.normal(3.22, 1e-3, n), np.full(n, 9.81)
+    mass, a = rng.normal(13.7, 0.05, n), rng.uniform(0.0, 0.5, n)
+    a[0] = 0.0                                        # the small-angle limit too
+    inertia = rng.normal(0.7, 0.01, n)
+    terms = pf.period_terms(mass, big_r, r, length, g, a)
+    assert terms.c.shape == terms.e.shape == (n, 96)
+    each = [float(pf.exact_period(inertia[k], mass[k], pf.Geometry(big_r[k], r[k], length[k],
+                                                                   g[k]), a[k]))
+            for k in range(n)]
+    np.testing.assert_array_equal(terms.period(inertia), each)
+    t0 = 2 * math.pi * math.sqrt(inertia[0] * pf.Geometry(big_r[0], r[0], length[0]).z0 / (
+        mass[0] * 9.81 * big_r[0] * r[0]))
+    assert each[0] == pytest.approx(t0, rel=1e-13)
+
+
 def test_crossing_weights_sum_to_one_and_are_symmetric() -> None:
     w = pf.crossing_weights(20)
     assert w.sum() == pytest.approx(1.0, abs=1e-14)

@@ -3,15 +3,22 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from inertia_lab.estimation import uncertainty as U
+from inertia_lab.estimation.delta_session import DeltaConfig, delta_from_results
 from inertia_lab.estimation.gravitational import equivalent_inertia_computer_assisted
 from inertia_lab.estimation.parts import DEFAULT_CATALOG, load_parts_catalog
 from inertia_lab.estimation.reduction import WheelGroup, reduce_running_gear
+from inertia_lab.params import load_node_parameters, resolve
+from inertia_lab.params.delta import DELTA_SPECS, delta_config_from
 from inertia_lab.physics.trifilar import PLATFORM_INERTIA_KG_M2, TrifilarGeometry, exact_period
+from inertia_lab.vehicle_data import DeltaUnavailable
+
+LAB_YAML = Path(__file__).resolve().parents[2] / 'config' / 'lab.yaml'
 
 
 def test_gum_and_monte_carlo_agree_on_a_product() -> None:
@@ -89,25 +96,38 @@ def test_lab_uncertainty_reduces_the_parts_like_eq_26() -> None:
     assert 'I_EP' in out['reduced']
 
 
-def test_delta_budget_through_delta_from_results_agrees_with_mc() -> None:
-    from inertia_lab.params import load_node_parameters, resolve
-    from inertia_lab.params.delta import DELTA_SPECS, delta_config_from
-    from pathlib import Path
-    lab = Path(__file__).resolve().parents[2] / 'config' / 'lab.yaml'
-    p = resolve(DELTA_SPECS, load_node_parameters(lab, 'delta_estimator'),
+def _lab_delta_config() -> DeltaConfig:
+    p = resolve(DELTA_SPECS, load_node_parameters(LAB_YAML, 'delta_estimator'),
                 node='delta_estimator', ignore=('use_sim_time',))
-    cfg = delta_config_from(p)
+    return delta_config_from(p)
 
-    def mk(v: float, u: float) -> U.Budget:
-        return U.Budget('x', v, u, v - 2 * u, v + 2 * u, ())
 
-    b = U.budget_delta('d', 'II', mk(5829.0, 4.4), mk(150.0, 0.5), mk(3.0, 0.01), cfg,
-                       U.UncertaintySettings(), rng=np.random.default_rng(0), draws=300)
-    from inertia_lab.estimation.delta_session import delta_from_results
+def _given(v: float, u: float) -> U.Budget:
+    return U.Budget('x', v, u, v - 2 * u, v + 2 * u, ())
+
+
+def test_delta_budget_agrees_with_delta_from_results_and_its_mc() -> None:
+    cfg = _lab_delta_config()
+    b = U.budget_delta('d', 'II', _given(5829.0, 4.4), _given(150.0, 0.5), _given(3.0, 0.01),
+                       cfg, U.UncertaintySettings(), rng=np.random.default_rng(0), draws=300)
     ref = delta_from_results({'II': 5829.0}, 150.0, 3.0, cfg).gears['II'].result.delta
     assert b.value == pytest.approx(ref, rel=1e-12)
     assert b.mc_u == pytest.approx(b.u, rel=0.2)
     assert b.largest()[0] == 'vehicle mass M_a'
+
+
+def test_a_gear_without_delta_gets_no_budget_but_the_reason() -> None:
+    with pytest.raises(DeltaUnavailable):
+        U.budget_delta('d', 'N', _given(506.0, 1.0), _given(150.0, 0.5), _given(3.0, 0.01),
+                       _lab_delta_config(), U.UncertaintySettings(),
+                       rng=np.random.default_rng(0), draws=50)
+
+
+def test_draws_that_all_fail_give_no_monte_carlo_check() -> None:
+    b = U.propagate('q', lambda x: np.full(np.shape(x), math.nan) if np.ndim(x) else x,
+                    [U.Input('x', 1.0, 0.1)], rng=np.random.default_rng(0), draws=20,
+                    vectorized=True)
+    assert b.value == 1.0 and b.mc_u is None and b.mc_draws == 0
 
 
 def test_the_report_table_puts_paper_lab_and_truth_side_by_side() -> None:
