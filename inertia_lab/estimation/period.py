@@ -142,6 +142,24 @@ def _fit_crossings(times: np.ndarray) -> tuple[float, float]:
     return 2.0 * float(coef[1]), se
 
 
+def _odd_cubic_fit(x: np.ndarray, r: np.ndarray) -> tuple[float, float, float]:
+    """Least-squares (c0, c1, c3) of r = c0 + c1 x + c3 x^3, x the window's times scaled to
+    [-1, 1], by the normal equations (Cramer's rule): well conditioned on such a window, and
+    several times cheaper than an SVD per refinement step."""
+    x2 = x * x
+    x3 = x2 * x
+    n, s1, s2, s3 = float(x.size), float(x.sum()), float(x2.sum()), float(x3.sum())
+    s4, s6 = float(x2 @ x2), float(x3 @ x3)
+    b0, b1, b3 = float(r.sum()), float(x @ r), float(x3 @ r)
+    # [[n, s1, s3], [s1, s2, s4], [s3, s4, s6]] (c0, c1, c3) = (b0, b1, b3)
+    m00, m01, m02 = s2 * s6 - s4 * s4, s1 * s6 - s4 * s3, s1 * s4 - s2 * s3
+    det = n * m00 - s1 * m01 + s3 * m02
+    c0 = (b0 * m00 - s1 * (b1 * s6 - s4 * b3) + s3 * (b1 * s4 - s2 * b3)) / det
+    c1 = (n * (b1 * s6 - s4 * b3) - b0 * m01 + s3 * (s1 * b3 - b1 * s3)) / det
+    c3 = (n * (s2 * b3 - b1 * s4) - s1 * (s1 * b3 - b1 * s3) + b0 * m02) / det
+    return c0, c1, c3
+
+
 class PeriodTracker:
     """Stream consumer: ``feed(stamp_ns, rate_rad_s)`` -> list of events (often empty).
 
@@ -251,9 +269,7 @@ class PeriodTracker:
             tt, rr = self._window(tc - w, tc + w)
             if tt.size < 8:
                 return []
-            x = (tt - tc) / w
-            a = np.stack([np.ones_like(x), x, x ** 3], axis=1)
-            c0, c1, c3 = np.linalg.lstsq(a, rr, rcond=None)[0]
+            c0, c1, c3 = _odd_cubic_fit((tt - tc) / w, rr)
             if c1 * direction <= 0:
                 return []
             root = -c0 / c1

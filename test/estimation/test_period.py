@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from inertia_lab.errors import ConfigError
+from inertia_lab.estimation import period as period_module
 from inertia_lab.estimation.period import (PeriodConfig, PeriodLive, PeriodSample,
                                            PeriodTracker, crb_period_std, estimate_period,
                                            estimate_periods)
@@ -128,3 +129,13 @@ def test_pure_noise_gives_no_valid_period() -> None:
 def test_invalid_detector_config_raises_config_error(kwargs: dict, name: str) -> None:
     with pytest.raises(ConfigError, match=name):
         PeriodConfig(**kwargs)
+
+
+def test_the_crossing_fit_is_the_least_squares_odd_cubic() -> None:
+    rng = np.random.default_rng(5)
+    for size in (8, 41, 80):
+        x = np.sort(rng.uniform(-1.0, 1.0, size))
+        r = 0.02 + 1.7 * x - 0.4 * x ** 3 + rng.normal(0.0, 1e-3, size)
+        design = np.stack([np.ones_like(x), x, x ** 3], axis=1)
+        np.testing.assert_allclose(period_module._odd_cubic_fit(x, r),
+                                   np.linalg.lstsq(design, r, rcond=None)[0], atol=1e-12)
