@@ -8,12 +8,14 @@ every ``truth_decimation``-th sample) and /sim/pendulum/run (latched DiagnosticS
 
 Services: ~/swing (Trigger) twists the platform to ``initial_twist_deg`` and releases it from
 rest (refused while it swings, or until it has rested ``min_rest_s`` after a stop); ~/stop
-(Trigger) catches the platform and brings it to rest at zero twist. Parameters ``part``
-('platform' or a catalog part) and ``initial_twist_deg`` can be changed between swings
-(refused during one); every other parameter only at start. The ``fault_*`` parameters inject
-sensor faults into /pendulum/imu/data (:mod:`inertia_lab.instruments.faults`;
-default none); the truth topics stay exact. The swings:
-:mod:`inertia_lab.physics.pendulum_swings`.
+(Trigger) catches the platform and brings it to rest at zero twist. With
+``stream_at_start`` false the IMU stands by (no samples, no part in lab time) until
+~/start_stream (Trigger; idempotent), so that it can start up while another phase runs.
+Parameters ``part`` ('platform' or a catalog part) and ``initial_twist_deg`` can be changed
+between swings (refused during one); every other parameter only at start. The ``fault_*``
+parameters inject sensor faults into /pendulum/imu/data
+(:mod:`inertia_lab.instruments.faults`; default none); the truth topics stay exact. The
+swings: :mod:`inertia_lab.physics.pendulum_swings`.
 """
 
 from __future__ import annotations
@@ -92,7 +94,10 @@ class Gx1ImuNode(Node):
         self._item_pub.publish(String(data=self._pendulum.part))
         self.create_service(Trigger, '~/swing', self._on_swing)
         self.create_service(Trigger, '~/stop', self._on_stop)
-        self._streams = SampleStreams(self, {IMU_TOPIC: self._pub, STATE_TOPIC: self._truth_pub})
+        self.create_service(Trigger, '~/start_stream', self._on_start_stream)
+        self._streams = SampleStreams(
+            self, {IMU_TOPIC: self._pub, STATE_TOPIC: self._truth_pub},
+            active=bool(p['stream_at_start']))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_timer(self._pendulum.period_ns * 1e-9, self._flush)
         flush_on_clock(self, self._flush)
@@ -119,8 +124,21 @@ class Gx1ImuNode(Node):
             self.get_logger().info(f'{self._pendulum.part} mounted on the platform')
         return SetParametersResult(successful=True)
 
+    def _on_start_stream(self, _req: Trigger.Request, res: Trigger.Response
+                         ) -> Trigger.Response:
+        res.success = True
+        if self._streams.progress.active:
+            res.message = 'the IMU is already streaming'
+            return res
+        # its first report makes lab_clock send the current instant: the first flush is there
+        self._streams.progress.activate()
+        res.message = 'the IMU streams from the current lab instant'
+        self.get_logger().info(res.message)
+        return res
+
     def _on_swing(self, _req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
-        busy = self._pendulum.busy()
+        busy = self._pendulum.busy() or (None if self._streams.progress.active else
+                                         'the IMU stands by: ~/start_stream first')
         if busy is not None:
             res.success, res.message = False, busy
         else:
@@ -147,8 +165,11 @@ class Gx1ImuNode(Node):
         return res
 
     def _flush(self, clock_ns: int = 0) -> None:
-        """Publish every sample due up to now (a faster-than-real-time clock jumps)."""
+        """Publish every sample due up to now (a faster-than-real-time clock jumps); nothing
+        while the IMU stands by."""
         now_ns = self._lab.flush_ns(clock_ns)
+        if not self._streams.progress.active:
+            return
         batch = self._pendulum.due(now_ns)
         if batch is None:
             self._streams.flushed(now_ns)
@@ -179,6 +200,9 @@ class Gx1ImuNode(Node):
 
     def _diagnostics(self) -> None:
         message, values = self._pendulum.diagnostic(self._streams.published[IMU_TOPIC])
+        values['streaming'] = self._streams.progress.active
+        if not self._streams.progress.active:
+            message = 'standing by (~/start_stream), ' + message
         self._diag_pub.publish(diagnostic_array(self.get_clock().now().to_msg(), status(
             'gx1_imu', 'gx1_platform', 'ok', message, values)))
 

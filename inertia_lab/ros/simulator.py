@@ -33,13 +33,16 @@ class SampleStreams:
     Args:
         node: The rclpy node.
         publishers: Sample topic → its rclpy publisher, in the order the counts are logged.
+        active: Report progress from the start; False: stand by until
+            ``progress.activate()`` (lab time does not wait for a simulator that publishes
+            nothing yet).
     """
 
-    def __init__(self, node: Any, publishers: Mapping[str, Any]) -> None:
+    def __init__(self, node: Any, publishers: Mapping[str, Any], active: bool = True) -> None:
         #: Topic → messages published so far (the live mapping ~/published_counts answers).
         self.published = dict.fromkeys(publishers, 0)
         add_stream_services(node, self.published, publishers)
-        self.progress = ProgressReporter(node, Role.PRODUCER, tuple(self.published))
+        self.progress = ProgressReporter(node, Role.PRODUCER, tuple(self.published), active)
 
     def sent(self, topic: str, stamp_ns: int, count: int = 1) -> None:
         """``count`` messages went out on ``topic``, the last one stamped ``stamp_ns`` (ns;
