@@ -42,10 +42,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from inertia_lab.errors import ConfigError
 
-__all__ = ['Geometry', 'PendulumFitResult', 'PeriodTerms', 'Z95', 'combine_period',
-           'crossing_weights',
+__all__ = ['Geometry', 'PendulumFitResult', 'PeriodTerms', 'Z95', 'crossing_weights',
            'eq35_inertia', 'exact_period', 'fit_inertia', 'fundamental_ratio', 'inertia_model',
-           'period_dof', 'period_stderr', 'period_terms', 'rate_to_amplitude',
+           'mean_period_u', 'period_dof', 'period_stderr', 'period_terms', 'rate_to_amplitude',
            'smooth_amplitudes']
 
 Z95 = 1.959963984540054
@@ -306,10 +305,10 @@ def period_stderr(crossing_stamps_ns: Sequence[int]) -> float:
     return 2.0 * math.sqrt(s2 * float(np.linalg.inv(base.T @ base)[1, 1]))
 
 
-def combine_period(periods: Sequence[float], stderrs: Sequence[float] | None = None
-                   ) -> tuple[float, float]:
-    """Mean period of n samples (Eq. 34) and its standard uncertainty: the larger of the
-    samples' scatter s / sqrt(n) and their mean standard error over sqrt(n) (s)."""
+def mean_period_u(periods: Sequence[float], stderrs: Sequence[float] | None = None) -> float:
+    """Standard uncertainty (s) of the mean period of n samples (the mean itself is Eq. 34,
+    :func:`inertia_lab.estimation.trifilar.mean_period`): the larger of the samples' scatter
+    s / sqrt(n) and their mean standard error over sqrt(n)."""
     p = np.asarray(periods, dtype=float)
     n = p.size
     if n == 0:
@@ -319,7 +318,7 @@ def combine_period(periods: Sequence[float], stderrs: Sequence[float] | None = N
         s = np.asarray([x for x in stderrs if x is not None and math.isfinite(x)], float)
         se2 = float(np.mean(s ** 2)) / n if s.size else 0.0
     scat2 = float(np.var(p, ddof=1)) / n if n > 1 else 0.0
-    return float(p.mean()), math.sqrt(max(se2, scat2))
+    return math.sqrt(max(se2, scat2))
 
 
 def fit_inertia(period_s: float, mass_kg: float, rate_amplitudes: Sequence[float],

@@ -60,7 +60,7 @@ from enum import StrEnum
 from inertia_lab.errors import ConfigError
 from inertia_lab.estimation.parts import PartKind, PartsCatalog
 from inertia_lab.estimation.pendulum_fit import (Z95, Geometry, PendulumFitResult,
-                                                 combine_period, fit_inertia, period_stderr)
+                                                 fit_inertia, mean_period_u, period_stderr)
 from inertia_lab.estimation.period import PeriodConfig, PeriodLive, PeriodSample, PeriodTracker
 from inertia_lab.estimation.reduction import (ChainPart, WheelGroup, reduce_engine_side,
                                               reduce_running_gear)
@@ -582,7 +582,7 @@ class PendulumSession:
             return [self._invalid(stamp_ns, f'series correction failed: {err}')]
         # --- uncertainty addition (pendulum_fit): exact damped inversion with u(I), 95 % CI
         try:
-            _, u_t = combine_period(periods, [s.stderr_s for s in samples])
+            u_t = mean_period_u(periods, [s.stderr_s for s in samples])
             fit: PendulumFitResult | None = fit_inertia(
                 t_mean, mass, rates, cfg.geometry, u_period_s=u_t,
                 u_rate_scale=cfg.u_rate_scale, n_oscillations=cfg.period.n_oscillations)

@@ -89,10 +89,9 @@ def test_noisy_traces_lie_within_the_stated_uncertainty_and_cover(platform) -> N
     assert abs(float(np.mean(z))) < 0.6       # no bias against u
 
 
-def test_combine_period_takes_the_larger_of_scatter_and_stderr() -> None:
-    m, u = pf.combine_period([3.0, 3.0, 3.0, 3.0], [4e-5] * 4)
-    assert (m, u) == (3.0, pytest.approx(2e-5))
-    m, u = pf.combine_period([3.0, 3.001, 2.999, 3.0], [1e-6] * 4)
+def test_the_mean_period_u_takes_the_larger_of_scatter_and_stderr() -> None:
+    assert pf.mean_period_u([3.0, 3.0, 3.0, 3.0], [4e-5] * 4) == pytest.approx(2e-5)
+    u = pf.mean_period_u([3.0, 3.001, 2.999, 3.0], [1e-6] * 4)
     assert u == pytest.approx(math.sqrt(np.var([3.0, 3.001, 2.999, 3.0], ddof=1) / 4))
 
 
