@@ -37,7 +37,7 @@ from inertia_lab.errors import ConfigError, InertiaLabError
 from inertia_lab.estimation.delta import delta_gear
 from inertia_lab.estimation.gravitational import eq22, eq22_sensitivities
 from inertia_lab.estimation.parts import PartKind
-from inertia_lab.estimation.pendulum_fit import period_terms
+from inertia_lab.estimation.pendulum_fit import Geometry, eq35_inertia, period_terms
 from inertia_lab.gears import DRIVING_GEARS
 from inertia_lab.vehicle_data import DeltaUnavailable
 
@@ -200,7 +200,8 @@ def _invert_vec(t: Any, m: Any, big_r: Any, r: Any, length: Any, g: Any, a: Any)
     effective inertia; 40 steps reach < 1e-15)."""
     t = np.asarray(t, dtype=float)
     z0 = np.sqrt(np.asarray(length) ** 2 - (np.asarray(big_r) - np.asarray(r)) ** 2)
-    i = m * g * big_r * r * t ** 2 / (4 * math.pi ** 2 * z0)
+    # the start: Eq. 35 with the vertical height z0 (the small-angle limit), every draw
+    i = eq35_inertia(t, m, Geometry(big_r, r, length, g), z0)
     terms = period_terms(m, big_r, r, length, g, a)
     for _ in range(60):
         i_new = i * (t / terms.period(i)) ** 2
