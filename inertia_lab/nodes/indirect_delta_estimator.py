@@ -23,15 +23,16 @@ from rclpy.node import Node
 from std_msgs.msg import Float64
 
 from inertia_lab.estimation.indirect_join import IndirectDeltaJoin
+from inertia_lab.lockstep import Role
 from inertia_lab.params.vehicle import INDIRECT_DELTA_SPECS, indirect_delta_config_from
 from inertia_lab.ros.diagnostics import status
 from inertia_lab.ros.logging import log_outcome
-from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.progress import ProgressReporter
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.stamps import stamp_to_ns
+from inertia_lab.ros.starting_messages import transmission_changes
 
 __all__ = ['IndirectDeltaEstimatorNode', 'main']
 
@@ -81,11 +82,8 @@ class IndirectDeltaEstimatorNode(Node):
             self._drain()
 
     def _on_transmission(self, msg: DiagnosticArray) -> None:
-        for st in msg.status:
-            if st.name == 'transmission':
-                kv = {v.key: v.value for v in st.values}
-                self.join.add_transmission(stamp_to_ns(msg.header.stamp), kv.get('gear', ''),
-                                           kv.get('shifting') == 'True')
+        for stamp_ns, gear, shifting, _locked in transmission_changes(msg):
+            self.join.add_transmission(stamp_ns, gear, shifting)
 
     def _tick(self) -> None:
         self._idle_ticks += 1
