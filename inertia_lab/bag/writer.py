@@ -20,6 +20,7 @@ Times are integers in nanoseconds (log time = receive time on the recording node
 from __future__ import annotations
 
 import os
+import shutil
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from io import StringIO
@@ -243,6 +244,11 @@ class BagWriter:
             self._finish_file()
         finally:
             self._write_metadata()
+
+    def discard(self) -> None:
+        """Close the bag and remove its directory (a recording that never started)."""
+        self.close()
+        shutil.rmtree(self.path, ignore_errors=True)
 
     def __enter__(self) -> BagWriter:
         """Open the bag."""

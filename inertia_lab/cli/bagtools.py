@@ -22,6 +22,7 @@ from ruamel.yaml.error import YAMLError
 
 from inertia_lab.bag.loss import format_loss, parse_loss
 from inertia_lab.bag.record_cli import add_arguments as add_record_arguments
+from inertia_lab.bag.record_cli import check_arguments
 from inertia_lab.bag.reader import check_files_complete, read_info
 from inertia_lab.bag.recover import recover_bag
 from inertia_lab.cli.topictools import one_line_errors
@@ -165,9 +166,9 @@ def main_info(args: argparse.Namespace) -> int:
 # -- record -------------------------------------------------------------------------------------
 def main_record(args: argparse.Namespace) -> int:
     """``bag record``: run the recorder node in this process."""
+    check_arguments(args.parser, args)
     # rclpy here, not at the top: nodes.recorder loads rclpy, cli.bagtools is imported without it
     from inertia_lab.nodes import recorder
-    recorder.check_arguments(args.parser, args)
     return int(recorder.record(args, ['recorder']))
 
 

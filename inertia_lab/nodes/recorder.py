@@ -12,10 +12,8 @@ arrival order, not at 0): :mod:`inertia_lab.bag.recording`.
 Readiness: once subscribed to every lab topic it publishes the latched std_msgs/String
 ``/recorder/status`` = ``'recording <bag path>'`` and prints the same line on stdout.
 SIGINT and SIGTERM close the bag cleanly (MCAP summary + metadata.yaml) after draining the
-messages already received, and print per-topic counts (received, written).
-
-Usage (:mod:`inertia_lab.bag.record_cli`): ``recorder [-o DIR] [--all | --topics T ...] [-e R]
-[-x R] [-b BYTES] [-d S] [--compression-format zstd] [--use-sim-time] [--ros-args ...]``.
+messages already received, and print per-topic counts (received, written). Options:
+:mod:`inertia_lab.bag.record_cli` (``inertia-lab bag record --help``).
 """
 
 from __future__ import annotations
@@ -25,7 +23,6 @@ from inertia_lab.ros.env import apply_ros_defaults
 apply_ros_defaults()
 
 import argparse  # noqa: E402
-import shutil  # noqa: E402
 import signal  # noqa: E402
 import sys  # noqa: E402
 import threading  # noqa: E402
@@ -38,25 +35,19 @@ from rclpy.signals import SignalHandlerOptions  # noqa: E402
 from rclpy.utilities import remove_ros_args  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
-from inertia_lab.bag.record_cli import (add_arguments, check_arguments,  # noqa: E402
-                                        default_output, parse_args, recording_options)
+from inertia_lab.bag.record_cli import parse_args, recording_options  # noqa: E402
 from inertia_lab.bag.recording import STATUS_TOPIC, Recording, TopicSelection  # noqa: E402
 from inertia_lab.bag.writer import BagWriter  # noqa: E402
 from inertia_lab.errors import BagError  # noqa: E402
 from inertia_lab.lockstep import Role  # noqa: E402
 from inertia_lab.ros.progress import ProgressReporter  # noqa: E402
 from inertia_lab.ros.qos import LATCHED  # noqa: E402
-from inertia_lab.ros.raw_subscriptions import (COUNTS_SERVICE, DISCOVERY_PERIOD_S,  # noqa: E402
-                                               MATCHED_SERVICE, RawSubscriptions,
-                                               recorder_subscribed)
-from inertia_lab.ros.record_qos import RECORDING_PROFILES, qos_to_bag  # noqa: E402
+from inertia_lab.ros.raw_subscriptions import RawSubscriptions  # noqa: E402
+from inertia_lab.ros.record_qos import RECORDING_PROFILES  # noqa: E402
 from inertia_lab.ros.runner import make_executor, spin_turn  # noqa: E402
 from inertia_lab.ros.stamps import clock_reader  # noqa: E402
 
-# re-exported as well: the names this module had before the options and QoS got modules
-__all__ = ['COUNTS_SERVICE', 'DISCOVERY_PERIOD_S', 'MATCHED_SERVICE', 'NODE_NAME', 'STATUS_TOPIC',
-           'Recorder', 'add_arguments', 'check_arguments', 'default_output', 'main',
-           'parse_args', 'qos_to_bag', 'record', 'recorder_subscribed']
+__all__ = ['NODE_NAME', 'Recorder', 'main', 'record']
 
 NODE_NAME = 'recorder'
 #: Longest wait of one executor turn (s): bounds the reaction time to SIGINT/SIGTERM.
@@ -64,11 +55,11 @@ _SPIN_S = 0.1
 
 
 class Recorder:
-    """The ``recorder`` node's parts: a :class:`Recording` fed by :class:`RawSubscriptions`."""
+    """The ``recorder`` node's parts: a :class:`Recording` fed by :class:`RawSubscriptions`,
+    subscribed to the selected lab topics at once; lab time waits until the recorder holds
+    every sample stream it records (its progress reports)."""
 
     def __init__(self, node: Node, writer: BagWriter, selection: TopicSelection) -> None:
-        """Subscribe to the selected lab topics now and start the discovery timer."""
-        # lab time waits until the recorder holds every sample stream it records
         streams = selection.sample_streams()
         self.progress = ProgressReporter(node, Role.CONSUMER, streams)
         self.recording = Recording(writer, clock_reader(node.get_clock()),
@@ -98,7 +89,8 @@ def main(args: Sequence[str] | None = None) -> int:
 
 
 def record(options: argparse.Namespace, argv: Sequence[str]) -> int:
-    """Record with checked ``options`` (:func:`check_arguments`); ``argv`` goes to rclpy."""
+    """Record with checked ``options``
+    (:func:`~inertia_lab.bag.record_cli.check_arguments`); ``argv`` goes to rclpy."""
     config = recording_options(options)
     argv = [*argv, '--ros-args', '-p', 'use_sim_time:=true'] if config.use_sim_time else [*argv]
     try:
@@ -111,8 +103,7 @@ def record(options: argparse.Namespace, argv: Sequence[str]) -> int:
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # noqa: BLE001 - e.g. malformed --ros-args
-        writer.close()
-        shutil.rmtree(writer.path, ignore_errors=True)
+        writer.discard()
         print(f'ERROR: cannot initialize ROS: {str(exc).splitlines()[0]}', file=sys.stderr)
         return 1
     stop = threading.Event()

@@ -154,3 +154,10 @@ def test_peer_split_bag_all_files() -> None:
     times = [m.log_time_ns for m in messages]
     assert times == sorted(times)
     assert all(isinstance(decode(m.msgtype, m.data).data, str) for m in messages[::97])
+
+
+def test_a_discarded_bag_leaves_no_directory(tmp_path: Path) -> None:
+    bag = BagWriter(tmp_path / 'bag').open()
+    assert (tmp_path / 'bag').is_dir()
+    bag.discard()
+    assert not (tmp_path / 'bag').exists()

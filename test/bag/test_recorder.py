@@ -29,7 +29,7 @@ from rclpy.serialization import deserialize_message, serialize_message  # noqa: 
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
-from inertia_lab.nodes.recorder import recorder_subscribed  # noqa: E402
+from inertia_lab.ros.raw_subscriptions import recorder_subscribed  # noqa: E402
 from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM  # noqa: E402
 
 N_SAMPLES = 300

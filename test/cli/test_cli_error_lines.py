@@ -14,7 +14,7 @@ from inertia_lab.cli.main import build_parser
 
 
 def _error_of(argv: list[str], tmp_path: Path) -> tuple[object, str]:
-    from inertia_lab.nodes import recorder
+    from inertia_lab.bag import record_cli as recorder
     err = io.StringIO()
     with contextlib.redirect_stderr(err):
         try:
@@ -64,6 +64,6 @@ def test_an_option_whose_value_is_the_separator_is_a_usage_error(
 
 
 def test_the_recorder_node_refuses_an_option_whose_value_is_the_separator() -> None:
-    from inertia_lab.nodes import recorder
+    from inertia_lab.bag import record_cli as recorder
     with pytest.raises(SystemExit):
         recorder.parse_args(['-x--'])

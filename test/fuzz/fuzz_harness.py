@@ -238,9 +238,9 @@ class _CliTarget:
         from inertia_lab.nodes import player
         from inertia_lab.cli.main import build_parser
         from inertia_lab.errors import InertiaLabError
-        from inertia_lab.nodes import recorder
+        from inertia_lab.bag import record_cli
         from inertia_lab.ros.runner import check_params_files
-        self.recorder, self.player = recorder, player
+        self.recorder, self.player = record_cli, player
         self.check_files, self.error = check_params_files, InertiaLabError
         self.parser = build_parser()          # parse_args leaves a parser as it was
         self.tokens = sorted(set(option_tokens(self.parser)) | set(_EXTRA_TOKENS))
