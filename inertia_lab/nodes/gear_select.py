@@ -8,35 +8,32 @@ gear_command_result (String), /diagnostics; subscribes /transmission/gear_comman
 for a launcher (ros/stream_services).
 
 The interlock does not take every encoder sample (thousands per wall second in a
-faster-than-real-time session): its subscription (LATEST_ONLY: best effort, depth 1) sits on a
-second node, ``gear_select_interlock``, that no executor spins, so DDS keeps only the newest
-sample and nothing runs per sample. A gear command (service or topic) takes that sample
-(``take_message``, as ``rclpy.wait_for_message`` does), and so does the diagnostics timer
-(1 s of lab time), so that a valid sample followed only by ignored ones is not lost. A sample
-with a NaN velocity or without 'drive_sprocket' is ignored; the speed is the last valid one
-taken, 0 (at rest) before any.
+faster-than-real-time session): a :class:`~inertia_lab.ros.latest_sample.LatestSample` on a
+second node, ``gear_select_interlock``, keeps only the newest. A gear command (service or
+topic) takes it, and so does the diagnostics timer (1 s of lab time), so that a valid sample
+followed only by ignored ones is not lost. A sample with a NaN velocity or without
+'drive_sprocket' is ignored; the speed is the last valid one taken, 0 (at rest) before any.
 """
 
 from __future__ import annotations
-
-import math
 
 from rclpy.node import Node
 from sensor_msgs.msg import FluidPressure, JointState
 from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger
-from diagnostic_msgs.msg import DiagnosticArray
 
 from inertia_lab.instruments.gear_select import GearSelector, GearSelectorState
 from inertia_lab.instruments.sampling import SampleGrid
 from inertia_lab.params.nodes import GEAR_SELECT_SPECS, gear_selector_from
 from inertia_lab.params.spec import GEARS
-from inertia_lab.ros.diagnostics import diagnostic_array, status
+from inertia_lab.ros.diagnostics import NodeDiagnostics
+from inertia_lab.ros.latest_sample import LatestSample
 from inertia_lab.ros.logging import log_outcome
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.progress import flush_on_clock
-from inertia_lab.ros.qos import LATCHED, LATEST_ONLY, SENSOR_STREAM, STATUS
+from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
 from inertia_lab.ros.runner import run_node
+from inertia_lab.ros.sensor_messages import joint_velocity
 from inertia_lab.ros.simulator import SampleStreams
 from inertia_lab.ros.stamps import ns_to_stamp
 
@@ -64,16 +61,10 @@ class GearSelectNode(Node):
         self._pressure_pub = self.create_publisher(FluidPressure, PRESSURE_TOPIC, SENSOR_STREAM)
         self._result_pub = self.create_publisher(
             String, '/transmission/gear_command_result', STATUS)
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
+        self._diag = NodeDiagnostics(self, 'gear_select', 'hydraulic_gear_select',
+                                     self._diagnostics)
         self.create_subscription(String, '/transmission/gear_command', self._on_command, STATUS)
-        # Not spun: read on demand by _read_sprocket(). The name is resolved here so that a
-        # remapping given to gear_select still applies; the reader ignores the process-wide
-        # arguments (no second node named by __node:=, no /clock subscription of its own).
-        self._reader = Node(f'{self.get_name()}_interlock', namespace=self.get_namespace(),
-                            context=self.context, use_global_arguments=False,
-                            enable_rosout=False, start_parameter_services=False)
-        self._joint_sub = self._reader.create_subscription(
-            JointState, self.resolve_topic_name(JOINT_TOPIC), lambda _msg: None, LATEST_ONLY)
+        self._joint = LatestSample(self, JointState, JOINT_TOPIC, 'interlock')  # not spun
         self._streams = SampleStreams(self, {PRESSURE_TOPIC: self._pressure_pub})
         for gear in GEARS:
             self.create_service(Trigger, f'~/engage_{gear}',
@@ -89,14 +80,9 @@ class GearSelectNode(Node):
     def _read_sprocket(self) -> float:
         """The sprocket speed of the newest encoder sample (rad/s); the last valid one if that
         sample is invalid or there is no new sample."""
-        taken = self._joint_sub.handle.take_message(self._joint_sub.msg_type,
-                                                    self._joint_sub.raw)
-        if taken is not None:
-            msg = taken[0]
-            if 'drive_sprocket' in msg.name:
-                i = msg.name.index('drive_sprocket')
-                if i < len(msg.velocity) and math.isfinite(msg.velocity[i]):
-                    self._sprocket_speed = msg.velocity[i]
+        msg = self._joint.take()
+        speed = None if msg is None else joint_velocity(msg, 'drive_sprocket')
+        self._sprocket_speed = self._sprocket_speed if speed is None else speed
         return self._sprocket_speed
 
     def _command(self, gear: str) -> tuple[bool, str]:
@@ -140,19 +126,17 @@ class GearSelectNode(Node):
         self._streams.close()
 
     def destroy_node(self) -> None:
-        self._reader.destroy_node()
+        self._joint.destroy()
         super().destroy_node()
 
     def _diagnostics(self) -> None:
         self._read_sprocket()
         state = self._selector.update(self._now_s())
-        self._diag_pub.publish(diagnostic_array(
-            self.get_clock().now().to_msg(),
-            status('gear_select', 'hydraulic_gear_select', 'ok',
-                   f'engaged {state.engaged}' + (' (shifting)' if state.shifting else ''),
-                   {'engaged': state.engaged, 'commanded': state.commanded,
-                    'pressure_gauge_pa': f'{state.pressure_pa:.0f}',
-                    'pressure_messages_published': self._streams.published[PRESSURE_TOPIC]})))
+        shifting = ' (shifting)' if state.shifting else ''
+        self._diag.publish('ok', f'engaged {state.engaged}{shifting}', {
+            'engaged': state.engaged, 'commanded': state.commanded,
+            'pressure_gauge_pa': f'{state.pressure_pa:.0f}',
+            'pressure_messages_published': self._streams.published[PRESSURE_TOPIC]})
 
 
 def main(args: list[str] | None = None) -> int:

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
@@ -40,10 +40,10 @@ from inertia_lab.params.pendulum import (PENDULUM_SIM_SPECS, PLATFORM_ITEM, cata
                                          gx1_from, resolve_catalog_path, trifilar_from)
 from inertia_lab.physics.pendulum_swings import PendulumSwings
 from inertia_lab.physics.trifilar import TrifilarConfig
-from inertia_lab.ros.diagnostics import diagnostic_array, status
+from inertia_lab.ros.diagnostics import NodeDiagnostics, status
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.progress import LabInstant, flush_on_clock
-from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
+from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.sensor_messages import imu_messages, set_joint, truth_joint
 from inertia_lab.ros.simulator import Refusal, SampleStreams, runtime_changes
@@ -90,7 +90,7 @@ class Gx1ImuNode(Node):
         self._truth_pub = self.create_publisher(JointState, STATE_TOPIC, SENSOR_STREAM)
         self._run_pub = self.create_publisher(DiagnosticStatus, '/sim/pendulum/run', LATCHED)
         self._item_pub = self.create_publisher(String, '/pendulum/item', LATCHED)
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
+        self._diag = NodeDiagnostics(self, 'gx1_imu', 'gx1_platform', self._diagnostics)
         self._item_pub.publish(String(data=self._pendulum.part))
         self.create_service(Trigger, '~/swing', self._on_swing)
         self.create_service(Trigger, '~/stop', self._on_stop)
@@ -203,8 +203,7 @@ class Gx1ImuNode(Node):
         values['streaming'] = self._streams.progress.active
         if not self._streams.progress.active:
             message = 'standing by (~/start_stream), ' + message
-        self._diag_pub.publish(diagnostic_array(self.get_clock().now().to_msg(), status(
-            'gx1_imu', 'gx1_platform', 'ok', message, values)))
+        self._diag.publish('ok', message, values)
 
     def close(self) -> None:
         """Log the per-topic publication counts (read by the campaign's loss check)."""

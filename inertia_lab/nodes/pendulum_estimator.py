@@ -26,7 +26,7 @@ from inertia_lab.estimation.pendulum_session import (IMU_TOPIC, ITEM_TOPIC, Pend
                                                      PendulumEventKind, PendulumSession)
 from inertia_lab.params.pendulum import PENDULUM_ESTIMATOR_SPECS, session_config_from
 from inertia_lab.ros.cdr import ImuCdrError, decode_imu_rate
-from inertia_lab.ros.diagnostics import diagnostic_array, status
+from inertia_lab.ros.diagnostics import NodeDiagnostics, diagnostic_array, status
 from inertia_lab.lockstep import Role
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.pendulum_messages import imu_rate, item_name
@@ -58,7 +58,7 @@ class PendulumEstimatorNode(Node):
                                                 LATCHED)
         self._reduced_pub = self.create_publisher(DiagnosticStatus,
                                                   '/estimates/pendulum/reduced', LATCHED)
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
+        self._diag = NodeDiagnostics(self, 'pendulum_estimator', HARDWARE_ID, self._diagnostics)
         self._table_pub.publish(diagnostic_array(self.get_clock().now().to_msg()))
         self.create_subscription(Imu, IMU_TOPIC, self._on_imu, SENSOR_STREAM, raw=True)
         self._progress = ProgressReporter(self, Role.CONSUMER, (IMU_TOPIC,))
@@ -111,10 +111,7 @@ class PendulumEstimatorNode(Node):
         faults = fault_status(s.faults())       # sensor faults: WARN, say which
         level = 'warn' if s.counts.samples_invalid or s.item is None or faults else 'ok'
         text = f'{values["state"]}, item {s.item or "unknown"}'
-        self._diag_pub.publish(diagnostic_array(
-            self.get_clock().now().to_msg(),
-            status('pendulum_estimator', HARDWARE_ID, level,
-                   f'{text}; {faults}' if faults else text, values)))
+        self._diag.publish(level, f'{text}; {faults}' if faults else text, values)
 
 
 def main(args: list[str] | None = None) -> int:

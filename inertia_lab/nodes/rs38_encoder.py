@@ -11,29 +11,24 @@ default none); the truth topics stay exact. The runs: :mod:`inertia_lab.physics.
 
 from __future__ import annotations
 
-import time
-
-import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import Trigger
 
-from inertia_lab.instruments.faults import EncoderFaultInjector
-from inertia_lab.instruments.rs38 import RS38Encoder
-from inertia_lab.params.faults import encoder_faults_from
-from inertia_lab.params.nodes import RIG_SPECS, drop_from, encoder_from, gear_loads_from
-from inertia_lab.physics.rig_runs import PhaseChange, RigOutput, RigRuns, RunAccount, SaveRun
-from inertia_lab.ros.diagnostics import diagnostic_array, status
+from inertia_lab.params.nodes import RIG_SPECS, drop_from
+from inertia_lab.params.rig import rig_runs_from
+from inertia_lab.physics.rig_runs import PhaseChange, RigOutput, RunAccount, SaveRun
+from inertia_lab.ros.diagnostics import NodeDiagnostics, status
 from inertia_lab.ros.logging import log_outcome
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.progress import LabInstant, flush_on_clock
-from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS
+from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM
 from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.sensor_messages import encoder_messages, set_joint, truth_joint
-from inertia_lab.ros.simulator import Refusal, SampleStreams, runtime_changes
+from inertia_lab.ros.simulator import Refusal, RestartHold, SampleStreams, runtime_changes
 from inertia_lab.ros.state_file import StateFile
 
 __all__ = ['RS38EncoderNode', 'main']
@@ -45,25 +40,22 @@ RESTART_HOLD_S = 10.0
 
 
 class RS38EncoderNode(Node):
-    """Simulates the rig in lab time (a :class:`RigRuns`) and publishes what it samples."""
+    """Simulates the rig in lab time (a :class:`~inertia_lab.physics.rig_runs.RigRuns`) and
+    publishes what it samples."""
 
     def __init__(self) -> None:
         super().__init__('rs38_encoder')
         self._params = p = declare_and_resolve(self, RIG_SPECS)
         self._specs = {spec.name: spec for spec in RIG_SPECS}
-        loads, encoder_cfg = gear_loads_from(p), encoder_from(p)
-        encoder = RS38Encoder(encoder_cfg, np.random.default_rng(int(p['seed'])))
-        faults = encoder_faults_from(p)        # ConfigError: exit 2, named
-        self._rig = RigRuns(loads, encoder, EncoderFaultInjector(
-            faults, np.random.default_rng([int(p['seed']), 1]), encoder_cfg.resolution_rad)
-            if faults.active else None, float(p['drop_mass_kg']), int(p['truth_decimation']))
+        self._rig = rig_runs_from(p)           # ConfigError: exit 2, named
         self._lab = LabInstant(self)
         self._truth_msg = truth_joint(JOINT)
         self._pub = self.create_publisher(JointState, SAMPLES, SENSOR_STREAM)
         self._truth_pub = self.create_publisher(JointState, TRUTH, SENSOR_STREAM)
         self._phase_pub = self.create_publisher(String, '/sim/rig/phase', LATCHED)
         self._run_pub = self.create_publisher(DiagnosticStatus, '/sim/rig/run', LATCHED)
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
+        self._diag = NodeDiagnostics(self, 'rs38_encoder', 'rs38_drive_sprocket',
+                                     self._diagnostics)
         self._mass_pub = self.create_publisher(Float64, '/rig/drop_mass', LATCHED)
         self._mass_pub.publish(Float64(data=float(p['drop_mass_kg'])))
         self.create_subscription(String, '/transmission/gear', self._on_gear, LATCHED)
@@ -74,13 +66,11 @@ class RS38EncoderNode(Node):
         self._phase_pub.publish(String(data=self._rig.phase.value))
         # crashes: a run the previous instance did not finish is lost, not faked
         self._state = StateFile(str(p['state_file']), 'rs38_encoder')
-        self._hold_until: float | None = None     # restarted: wall deadline of the hold
+        self._hold: RestartHold | None = None
         saved = self._state.load()                                   # ConfigError: exit 2
         if saved is not None:
-            # A restart mid-campaign has no campaign holding lab time until the recorder is
-            # connected: sampling starts once every subscriber in the graph is matched (at
-            # most RESTART_HOLD_S), so that nobody misses the first samples (volatile topics).
-            self._hold_until = time.monotonic() + RESTART_HOLD_S
+            self._hold = RestartHold(self, {SAMPLES: self._pub, TRUTH: self._truth_pub},
+                                     RESTART_HOLD_S)
             self._emit(self._rig.resume(saved, str(self._state.path)))   # ConfigError: exit 2
         self.create_timer(self._rig.period_ns * 1e-9, self._flush)
         flush_on_clock(self, self._flush)
@@ -125,7 +115,8 @@ class RS38EncoderNode(Node):
     def _flush(self, clock_ns: int = 0) -> None:
         """Publish every sample due up to now (a faster-than-real-time clock jumps)."""
         now_ns = self._lab.flush_ns(clock_ns)
-        batch = None if self._holding() else self._rig.due(now_ns)
+        batch = None if self._hold is not None and self._hold.holding() else \
+            self._rig.due(now_ns)
         if batch is None:
             self._streams.flushed(now_ns)       # nothing is due before it samples again
             return
@@ -147,21 +138,6 @@ class RS38EncoderNode(Node):
         self._emit(self._rig.advance(int(batch.stamps_ns[-1])))
         self._streams.flushed(now_ns)
 
-    def _holding(self) -> bool:
-        """True while a restarted rig waits for every subscriber to be matched."""
-        if self._hold_until is None:
-            return False
-        pubs = ((self._pub, SAMPLES), (self._truth_pub, TRUTH))
-        if time.monotonic() < self._hold_until and not all(
-                0 < self.count_subscribers(topic) <= pub.get_subscription_count()
-                for pub, topic in pubs):
-            return True
-        self._hold_until = None
-        self.get_logger().info('sampling starts: ' + ', '.join(
-            f'{topic} matched with {pub.get_subscription_count()} subscribers'
-            for pub, topic in pubs))
-        return False
-
     def _emit(self, outputs: list[RigOutput]) -> None:
         """Do what the rig asks, in its order."""
         for out in outputs:
@@ -180,8 +156,7 @@ class RS38EncoderNode(Node):
 
     def _diagnostics(self) -> None:
         level, message, values = self._rig.diagnostic(self._streams.published[SAMPLES])
-        self._diag_pub.publish(diagnostic_array(self.get_clock().now().to_msg(), status(
-            'rs38_encoder', 'rs38_drive_sprocket', level, message, values)))
+        self._diag.publish(level, message, values)
 
     def close(self) -> None:
         """Log the per-topic publication counts (read by the campaign's loss check)."""

@@ -2,8 +2,7 @@
 Fig. 10), simulated in lab time by :class:`inertia_lab.physics.vehicle.VehicleSimulator`.
 
 The vehicle (masses, sprocket radius, gear train, converter K_h / n_p table) is the
-``delta_estimator`` section of ``vehicle_params_file`` (read by
-:func:`inertia_lab.params.delta.vehicle_from`); the dynamics' own parameters are
+``delta_estimator`` section of ``vehicle_params_file``; the dynamics' own parameters are
 :data:`inertia_lab.params.vehicle.VEHICLE_SPECS`. Everything is checked at start (exit 2 with
 the parameter named: a table not monotonic where it must be, throttle outside [0, 1], a gear
 sequence naming an unknown gear, ...).
@@ -20,9 +19,8 @@ the sample instant; see :mod:`inertia_lab.topics`): ``/vehicle/twist``, ``/vehic
 sample instant of each change of gear / shift / lock-up, so that a subscriber can line the
 state up with the sample stream); ``/diagnostics``.
 
-Service ``~/published_counts`` (std_srvs/Trigger): a JSON map sample topic → messages published
-so far, so that a recorder's counts can be checked against it before the node is stopped (a
-reliable burst lost on the wire is repaired only at the writer's next heartbeat).
+Services ``~/published_counts`` and ``~/matched_subscriptions``, as every simulator's
+(:mod:`inertia_lab.ros.stream_services`).
 
 The starting process in lab time: :mod:`inertia_lab.physics.starting_process`.
 """
@@ -39,7 +37,7 @@ from inertia_lab.errors import ConfigError
 from inertia_lab.params.vehicle import VEHICLE_SPECS, vehicle_model_from
 from inertia_lab.physics.vehicle import VehicleSample, check_throttle
 from inertia_lab.physics.starting_process import StartingProcess
-from inertia_lab.ros.diagnostics import diagnostic_array, status
+from inertia_lab.ros.diagnostics import NodeDiagnostics, diagnostic_array, status
 from inertia_lab.ros.logging import log_outcome
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.progress import flush_on_clock
@@ -73,18 +71,15 @@ class VehicleDynamicsNode(Node):
         self._gear_pub = self.create_publisher(String, '/vehicle/gear', LATCHED)
         self._shift_pub = self.create_publisher(Bool, '/vehicle/shift_in_progress', LATCHED)
         self._mass_pub = self.create_publisher(Float64, '/vehicle/mass', LATCHED)
-        self._transmission_pub = self.create_publisher(DiagnosticArray, '/vehicle/transmission',
-                                                       STATUS)
+        self._gearbox_pub = self.create_publisher(DiagnosticArray, '/vehicle/transmission', STATUS)
         self._perf_pub = self.create_publisher(DiagnosticStatus, '/vehicle/starting_performance',
                                                LATCHED)
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
+        self._diag = NodeDiagnostics(self, 'vehicle_dynamics', HARDWARE_ID, self._diagnostics)
         self._mass_pub.publish(Float64(data=float(self.model.vehicle.mass_kg)))
         self.create_subscription(Float64, '/vehicle/throttle', self._on_throttle, STATUS)
         self._streams = SampleStreams(self, self._pubs)
-        # A lab-time timer at the sample rate: it fires once per /clock step (rcl skips the
-        # periods a jump passes), and each tick publishes every sample due so far. Lab time
-        # waits for the samples (closed loop), so a fast clock cannot starve the throttle
-        # subscription.
+        # lab-time timer: once per /clock step, every sample due so far (lab time waits for
+        # the samples, so a fast clock cannot starve the throttle subscription)
         self.create_timer(self._vehicle.period_ns * 1e-9, self._flush)
         flush_on_clock(self, self._flush)
         self.create_timer(float(p['diagnostics_period_s']), self._diagnostics)
@@ -133,14 +128,13 @@ class VehicleDynamicsNode(Node):
             self._gear_pub.publish(String(data=change.gear))
         if change.shifting is not None:
             self._shift_pub.publish(Bool(data=change.shifting))
-        self._transmission_pub.publish(diagnostic_array(ns_to_stamp(stamp_ns), status(
+        self._gearbox_pub.publish(diagnostic_array(ns_to_stamp(stamp_ns), status(
             'transmission', HARDWARE_ID, 'ok', change.message, change.values)))
 
     def _diagnostics(self) -> None:
         level, message, values = self._vehicle.diagnostic(
             self._streams.published['/vehicle/twist'])
-        self._diag_pub.publish(diagnostic_array(self.get_clock().now().to_msg(), status(
-            'vehicle_dynamics', HARDWARE_ID, level, message, values)))
+        self._diag.publish(level, message, values)
 
     def close(self) -> None:
         """Log the per-topic publication counts (read by the campaign's loss check)."""

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from typing import Any
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.event_handler import PublisherEventCallbacks
 
-__all__ = ['PUBLISHED_TAG', 'diagnostic_array', 'status']
+from inertia_lab.ros.qos import STATUS
+
+__all__ = ['PUBLISHED_TAG', 'NodeDiagnostics', 'diagnostic_array', 'status']
 
 #: Line prefix with which a simulator node logs its per-topic publication counts at exit.
 PUBLISHED_TAG = 'PUBLISHED '
@@ -30,3 +34,40 @@ def diagnostic_array(stamp: Time, *statuses: DiagnosticStatus) -> DiagnosticArra
     msg.header.stamp = stamp
     msg.status = list(statuses)
     return msg
+
+
+class NodeDiagnostics:
+    """A node's own ``/diagnostics`` status: one DiagnosticStatus ``name`` / ``hardware_id``
+    per message, stamped with the node's clock (lab time with ``use_sim_time``).
+
+    ``/diagnostics`` is volatile: a status published before a new subscriber has matched
+    (an operator waiting for what a node has just seen, a node just started) never reaches it.
+    ``resend`` (the node's own status callback) is called whenever a subscriber matches, so
+    that it has the current status at once, not at the next period.
+
+    Args:
+        node: The rclpy node (rclpy nodes carry no type hints).
+        name: The status name (the node's, by the lab's convention).
+        hardware_id: What the status is about (e.g. 'rs38_drive_sprocket').
+        resend: Publishes the node's current status (called on each new match).
+    """
+
+    def __init__(self, node: Any, name: str, hardware_id: str,
+                 resend: Callable[[], None] | None = None) -> None:
+        self._node, self._name, self._hardware_id = node, name, hardware_id
+        self._subscribers = 0
+
+        def matched(info: Any) -> None:
+            # by the count, not current_count_change: the EventsExecutor delivers the change
+            # already reset to 0
+            if resend is not None and info.current_count > self._subscribers:
+                resend()
+            self._subscribers = info.current_count
+        self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', STATUS,
+                                          event_callbacks=PublisherEventCallbacks(
+                                              matched=matched))
+
+    def publish(self, level: str, message: str, values: Mapping[str, object]) -> None:
+        """Publish the status now; ``level`` as :func:`status` takes it."""
+        self._pub.publish(diagnostic_array(self._node.get_clock().now().to_msg(), status(
+            self._name, self._hardware_id, level, message, values)))

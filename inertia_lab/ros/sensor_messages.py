@@ -20,8 +20,8 @@ from inertia_lab.instruments.rs38 import EncoderSample
 from inertia_lab.ros.cdr import (JointStateCdrError, JointStateFields, decode_joint_state_fields,
                                  encode_imus, encode_joint_states)
 
-__all__ = ['EFFORT', 'encoder_messages', 'imu_messages', 'joint_state_fields', 'set_joint',
-           'truth_joint']
+__all__ = ['EFFORT', 'encoder_messages', 'imu_messages', 'joint_state_fields', 'joint_velocity',
+           'set_joint', 'truth_joint']
 
 #: The effort of a single-joint JointState: NaN, "not measured". Not []: rclpy pads an empty
 #: trailing array in a way rosbags' strict CDR reader rejects.
@@ -67,6 +67,16 @@ def set_joint(msg: JointState, stamp_ns: int, position: float, velocity: float) 
     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
     msg.position[0] = float(position)
     msg.velocity[0] = float(velocity)
+
+
+def joint_velocity(msg: JointState, joint: str) -> float | None:
+    """The finite velocity (rad/s) of ``joint`` in ``msg``; None if it has none (a bad sample:
+    the joint missing, no velocity for it, NaN)."""
+    if joint not in msg.name:
+        return None
+    i = list(msg.name).index(joint)
+    v = float(msg.velocity[i]) if i < len(msg.velocity) else math.nan
+    return v if math.isfinite(v) else None
 
 
 def joint_state_fields(raw: bytes) -> JointStateFields:

@@ -14,6 +14,7 @@ spec allows; :class:`Refusal` says why not.
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Callable, Collection, Iterable, Iterator, Mapping
 from typing import Any
 
@@ -24,7 +25,7 @@ from inertia_lab.ros.diagnostics import PUBLISHED_TAG
 from inertia_lab.ros.progress import ProgressReporter
 from inertia_lab.ros.stream_services import add_stream_services
 
-__all__ = ['Refusal', 'SampleStreams', 'runtime_changes']
+__all__ = ['Refusal', 'RestartHold', 'SampleStreams', 'runtime_changes']
 
 
 class SampleStreams:
@@ -60,6 +61,37 @@ class SampleStreams:
         campaign's loss check)."""
         self.progress.leave()
         print(PUBLISHED_TAG + json.dumps(self.published), flush=True)
+
+
+class RestartHold:
+    """A restarted simulator's wait before it samples again: a restart mid-campaign has no
+    campaign holding lab time until the recorder is connected, so sampling starts once every
+    subscriber in the graph is matched on each of ``topics`` (at most ``hold_s`` of wall time),
+    so that nobody misses the first samples of a volatile topic.
+
+    Args:
+        node: The rclpy node.
+        publishers: Sample topic → its rclpy publisher.
+        hold_s: Longest wait (s of wall time).
+    """
+
+    def __init__(self, node: Any, publishers: Mapping[str, Any], hold_s: float) -> None:
+        self._node, self._publishers = node, dict(publishers)
+        self._until: float | None = time.monotonic() + hold_s
+
+    def holding(self) -> bool:
+        """True while a subscriber in the graph is not matched yet (and the wait lasts)."""
+        if self._until is None:
+            return False
+        if time.monotonic() < self._until and not all(
+                0 < self._node.count_subscribers(topic) <= pub.get_subscription_count()
+                for topic, pub in self._publishers.items()):
+            return True
+        self._until = None
+        self._node.get_logger().info('sampling starts: ' + ', '.join(
+            f'{topic} matched with {pub.get_subscription_count()} subscribers'
+            for topic, pub in self._publishers.items()))
+        return False
 
 
 class Refusal(Exception):

@@ -59,3 +59,13 @@ def test_a_standing_by_imu_publishes_nothing_and_holds_no_lab_time_until_started
         assert stamps[0] >= started_ns - round(2e9)
         ok, message = op.call_trigger('/gx1_imu/start_stream')
         assert ok and 'already' in message
+
+
+def test_a_subscriber_that_matches_late_gets_the_status_at_once(group: ProcessGroup) -> None:
+    # no lab_clock: lab time never starts, so the node's periodic status never fires; only
+    # the status it sends when a subscriber matches can reach the operator
+    group.start('gx1_imu', 'inertia_lab.nodes.gx1_imu',
+                ['--ros-args', *LAB, '-p', 'stream_at_start:=false'])
+    with operator_session(use_sim_time=True, wall_timeout_s=30.0) as op:
+        op.wait_for("gx1_imu's status", lambda: op.diagnostic('gx1_imu', 'item') == 'platform')
+        assert op.now_s() == 0.0

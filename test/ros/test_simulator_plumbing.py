@@ -5,14 +5,17 @@ sample counts logged at exit (ros.simulator)."""
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import pytest
+from sensor_msgs.msg import JointState
 
 from inertia_lab.params.spec import ParamSpec
 from inertia_lab.ros.diagnostics import PUBLISHED_TAG
 from inertia_lab.ros.progress import LabInstant
+from inertia_lab.ros.sensor_messages import joint_velocity
 from inertia_lab.ros.simulator import Refusal, SampleStreams, runtime_changes
 
 
@@ -101,3 +104,16 @@ def test_the_counts_are_served_and_logged_at_exit(capsys: pytest.CaptureFixture[
     streams.close()
     assert capsys.readouterr().out == PUBLISHED_TAG + json.dumps({'/b': 3, '/a': 1}) + '\n'
     assert node.published[-1].message == 'leaving'
+
+
+@pytest.mark.parametrize('names, velocities, expected', [
+    (['drive_sprocket'], [1.5], 1.5),
+    (['other', 'drive_sprocket'], [0.0, -2.0], -2.0),
+    (['other'], [1.0], None),                    # the joint missing
+    (['drive_sprocket'], [], None),              # no velocity for it
+    (['drive_sprocket'], [math.nan], None),      # NaN: a bad sample
+], ids=['one', 'second', 'missing', 'no-velocity', 'nan'])
+def test_joint_velocity_takes_only_a_finite_velocity_of_the_joint(
+        names: list[str], velocities: list[float], expected: float | None) -> None:
+    msg = JointState(name=names, velocity=velocities)
+    assert joint_velocity(msg, 'drive_sprocket') == expected
