@@ -22,7 +22,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import SetParametersResult
@@ -32,14 +31,8 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from inertia_lab.errors import ConfigError
-from inertia_lab.estimation.parts import PartsCatalog
-from inertia_lab.instruments.faults import ImuFaultInjector
-from inertia_lab.instruments.gx1 import Gx1Model
-from inertia_lab.params.faults import imu_faults_from
-from inertia_lab.params.pendulum import (PENDULUM_SIM_SPECS, PLATFORM_ITEM, catalog_from,
-                                         gx1_from, resolve_catalog_path, trifilar_from)
-from inertia_lab.physics.pendulum_swings import PendulumSwings
-from inertia_lab.physics.trifilar import TrifilarConfig
+from inertia_lab.params.pendulum import PENDULUM_SIM_SPECS, catalog_from, resolve_catalog_path
+from inertia_lab.params.pendulum_sim import pendulum_config, pendulum_swings_from
 from inertia_lab.ros.diagnostics import NodeDiagnostics, status
 from inertia_lab.ros.parameters import declare_and_resolve
 from inertia_lab.ros.progress import LabInstant, flush_on_clock
@@ -48,7 +41,7 @@ from inertia_lab.ros.runner import run_node
 from inertia_lab.ros.sensor_messages import imu_messages, set_joint, truth_joint
 from inertia_lab.ros.simulator import Refusal, SampleStreams, runtime_changes
 
-__all__ = ['FRAME_ID', 'Gx1ImuNode', 'JOINT', 'check_part', 'main']
+__all__ = ['FRAME_ID', 'Gx1ImuNode', 'JOINT', 'main']
 
 FRAME_ID = 'gx1_link'
 JOINT = 'platform_twist'
@@ -57,19 +50,9 @@ STATE_TOPIC = '/sim/pendulum/state'
 RUNTIME_PARAMS = ('part', 'initial_twist_deg')
 
 
-def check_part(name: str, catalog: PartsCatalog) -> tuple[float, float]:
-    """(mass kg, inertia kg m^2) of ``name`` on the platform; ConfigError naming 'part'."""
-    if name == PLATFORM_ITEM:
-        return 0.0, 0.0
-    if name not in catalog.names:
-        raise ConfigError(f"parameter 'part' = {name!r} must be {PLATFORM_ITEM!r} or a part "
-                          f"of the catalog: {', '.join(catalog.names)}")
-    part = catalog.get(name)
-    return part.mass_kg, part.inertia_kg_m2
-
-
 class Gx1ImuNode(Node):
-    """Integrates the pendulum in lab time (a :class:`PendulumSwings`) and publishes what the
+    """Integrates the pendulum in lab time (a
+    :class:`~inertia_lab.physics.pendulum_swings.PendulumSwings`) and publishes what the
     3DM-GX1 model reads."""
 
     def __init__(self) -> None:
@@ -78,12 +61,7 @@ class Gx1ImuNode(Node):
         self._specs = {spec.name: spec for spec in PENDULUM_SIM_SPECS}
         self._catalog = catalog_from(p)
         catalog_path = str(resolve_catalog_path(str(p['catalog_path'])))
-        config = self._make_config(str(p['part']), float(p['initial_twist_deg']))
-        gx1 = Gx1Model(gx1_from(p), np.random.default_rng(int(p['seed'])))
-        faults = imu_faults_from(p)            # ConfigError: exit 2, named
-        self._pendulum = PendulumSwings(
-            config, str(p['part']), gx1, ImuFaultInjector(faults) if faults.active else None,
-            float(p['min_rest_s']), int(p['truth_decimation']))
+        self._pendulum = pendulum_swings_from(p, self._catalog)   # ConfigError: exit 2, named
         self._lab = LabInstant(self)
         self._truth_msg = truth_joint(JOINT)
         self._pub = self.create_publisher(Imu, IMU_TOPIC, SENSOR_STREAM)
@@ -104,10 +82,6 @@ class Gx1ImuNode(Node):
         self.create_timer(float(p['diagnostics_period_s']), self._diagnostics)
         self.get_logger().info(f'{self._pendulum.part} on the platform (catalog {catalog_path})')
 
-    def _make_config(self, part: str, twist_deg: float) -> TrifilarConfig:
-        mass, inertia = check_part(part, self._catalog)
-        return trifilar_from(self._params, mass, inertia, twist_deg)
-
     def _on_set_parameters(self, params: list[Any]) -> SetParametersResult:
         new = {'part': self._pendulum.part,
                'initial_twist_deg': self._params['initial_twist_deg']}
@@ -115,7 +89,8 @@ class Gx1ImuNode(Node):
         try:
             new.update(runtime_changes(params, self._specs, RUNTIME_PARAMS, lambda name: (
                 f"cannot change '{name}' during a swing" if swinging else None)))
-            config = self._make_config(str(new['part']), float(new['initial_twist_deg']))
+            config = pendulum_config(self._params, self._catalog, str(new['part']),
+                                     float(new['initial_twist_deg']))
         except (Refusal, ConfigError) as err:
             return SetParametersResult(successful=False, reason=str(err))
         self._params['initial_twist_deg'] = new['initial_twist_deg']

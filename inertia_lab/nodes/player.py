@@ -22,7 +22,6 @@ import signal
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 from inertia_lab.bag.play_cli import add_arguments, parse_remaps
@@ -30,61 +29,12 @@ from inertia_lab.bag.play_clock import PlayClock
 from inertia_lab.bag.play_selection import first_time, messages_to_play, selected_topics
 from inertia_lab.bag.reader import check_files_complete, read_info
 from inertia_lab.errors import BagError
-from inertia_lab.ros.introspect import import_msg_type, qos_from_bag
+from inertia_lab.ros.introspect import import_msg_type
+from inertia_lab.ros.play_topics import select_topics, wait_acked, wait_for_subscribers
 
 __all__ = ['NODE_NAME', 'PlayClock', 'add_arguments', 'main_play', 'parse_remaps']
 
 NODE_NAME = 'player'
-#: Depth of the publishers of volatile topics.
-STREAM_DEPTH = 1000
-
-
-@dataclass
-class _Topic:
-    name: str          # in the bag
-    out: str           # published as
-    msgtype: str
-    qos: Any
-    latched: bool
-    publisher: Any = None
-    sent: int = 0
-
-
-def _offered_profile(offered: tuple[Any, ...]) -> Any:
-    """One rclpy profile for a topic's offered QoS (several publishers: the weakest)."""
-    if not offered:
-        # rclpy here, not at the top: nodes.player is imported without ROS
-        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=STREAM_DEPTH,
-                          reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
-    # rclpy here, not at the top: nodes.player is imported without ROS
-    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
-    profiles = [qos_from_bag(q) for q in offered]
-    best = profiles[0]
-    if any(p.reliability == ReliabilityPolicy.BEST_EFFORT for p in profiles):
-        best.reliability = ReliabilityPolicy.BEST_EFFORT
-    if any(p.durability == DurabilityPolicy.VOLATILE for p in profiles):
-        best.durability = DurabilityPolicy.VOLATILE
-    if best.durability == DurabilityPolicy.TRANSIENT_LOCAL:
-        best.depth = max(p.depth for p in profiles)
-    else:
-        best.depth = STREAM_DEPTH
-    return best
-
-
-def select_topics(info: Any, args: argparse.Namespace, remaps: dict[str, str]
-                  ) -> dict[str, _Topic]:
-    """The topics of the bag to play, with their output names and QoS."""
-    # rclpy here, not at the top: nodes.player is imported without ROS
-    from rclpy.qos import DurabilityPolicy
-    chosen: dict[str, _Topic] = {}
-    for name in selected_topics(info, args.topics, args.regex, args.exclude_regex):
-        topic = info.topics[name]
-        qos = _offered_profile(topic.offered_qos)
-        chosen[name] = _Topic(name, remaps.get(name, name), topic.type, qos,
-                              qos.durability == DurabilityPolicy.TRANSIENT_LOCAL)
-    return chosen
 
 
 def _answer(step: Callable[[], tuple[bool, str]]) -> Callable[[Any, Any], Any]:
@@ -100,7 +50,8 @@ def main_play(args: argparse.Namespace) -> int:
     remaps = parse_remaps(args.remap)
     info = read_info(args.bag)
     check_files_complete(info.files)
-    topics = select_topics(info, args, remaps)
+    topics = select_topics(
+        info, selected_topics(info, args.topics, args.regex, args.exclude_regex), remaps)
     if not topics:
         raise BagError(f'bag {args.bag}: no topic selected to play')
     classes = {name: import_msg_type(t.msgtype) for name, t in topics.items()}
@@ -148,7 +99,7 @@ def main_play(args: argparse.Namespace) -> int:
             node.create_timer(1.0 / args.clock, tick)
         thread.start()
         if args.wait_for_subscribers is not None:
-            _wait_for_subscribers(topics, args.wait_for_subscribers, clock)
+            wait_for_subscribers(topics, args.wait_for_subscribers, clock)
         if args.delay:
             time.sleep(args.delay)
         clock.jump(start_ns)
@@ -167,7 +118,7 @@ def main_play(args: argparse.Namespace) -> int:
                 break
             clock.jump(start_ns)
         clock.set_paused(True)                    # /clock stays at the last message
-        _wait_acked(topics)
+        wait_acked(topics)
         print(f'played {sent} messages from {args.bag}'
               + ('' if not clock.stopped else ' (stopped)'))
         for topic in topics.values():
@@ -192,29 +143,3 @@ def _spin(executor: Any, spinning: threading.Event) -> None:
             if not spinning.is_set():
                 return
             raise
-
-
-def _wait_for_subscribers(topics: dict[str, _Topic], timeout: float, clock: PlayClock) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and not clock.stopped:
-        if all(t.publisher.get_subscription_count() > 0 for t in topics.values()):
-            return
-        time.sleep(0.02)
-
-
-def _wait_acked(topics: dict[str, _Topic]) -> None:
-    """Let reliable subscribers get the last messages before the publishers go."""
-    # rclpy here, not at the top: nodes.player is imported without ROS
-    from rclpy.duration import Duration
-    from rclpy.qos import ReliabilityPolicy
-    deadline = time.monotonic() + 5.0
-    for topic in topics.values():
-        if topic.qos.reliability != ReliabilityPolicy.RELIABLE or not topic.sent:
-            continue
-        left = deadline - time.monotonic()
-        if left <= 0:
-            return
-        try:
-            topic.publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
-        except Exception:  # noqa: BLE001 - not supported by the rmw: best effort
-            return

@@ -33,7 +33,7 @@ from inertia_lab.ros.state_file import StateFile
 
 __all__ = ['RS38EncoderNode', 'main']
 
-JOINT = 'drive_sprocket'
+JOINT, HARDWARE_ID = 'drive_sprocket', 'rs38_drive_sprocket'
 SAMPLES, TRUTH = '/drive_wheel/joint_states', '/sim/rig/joint_states'
 #: Longest wall time (s) a restarted rig waits for its subscribers before it samples.
 RESTART_HOLD_S = 10.0
@@ -54,8 +54,7 @@ class RS38EncoderNode(Node):
         self._truth_pub = self.create_publisher(JointState, TRUTH, SENSOR_STREAM)
         self._phase_pub = self.create_publisher(String, '/sim/rig/phase', LATCHED)
         self._run_pub = self.create_publisher(DiagnosticStatus, '/sim/rig/run', LATCHED)
-        self._diag = NodeDiagnostics(self, 'rs38_encoder', 'rs38_drive_sprocket',
-                                     self._diagnostics)
+        self._diag = NodeDiagnostics(self, 'rs38_encoder', HARDWARE_ID, self._diagnostics)
         self._mass_pub = self.create_publisher(Float64, '/rig/drop_mass', LATCHED)
         self._mass_pub.publish(Float64(data=float(p['drop_mass_kg'])))
         self.create_subscription(String, '/transmission/gear', self._on_gear, LATCHED)
@@ -98,19 +97,17 @@ class RS38EncoderNode(Node):
 
     def _on_release(self, _request: Trigger.Request,
                     response: Trigger.Response) -> Trigger.Response:
-        response.success, response.message = self._release()
+        trajectory = self._rig.prepare_release(lambda: drop_from(self._params))
+        response.success = not isinstance(trajectory, str)
+        if isinstance(trajectory, str):
+            response.message = trajectory
+        else:
+            self._flush()                   # the samples before the release, at rest
+            response.message, outputs = self._rig.release(trajectory, self._lab.now_ns())
+            self._emit(outputs)
         log_outcome(self, response.success, ('release: ' if response.success else
                                              'release refused: ') + response.message)
         return response
-
-    def _release(self) -> tuple[bool, str]:
-        trajectory = self._rig.prepare_release(lambda: drop_from(self._params))
-        if isinstance(trajectory, str):
-            return False, trajectory
-        self._flush()
-        message, outputs = self._rig.release(trajectory, self._lab.now_ns())
-        self._emit(outputs)
-        return True, message
 
     def _flush(self, clock_ns: int = 0) -> None:
         """Publish every sample due up to now (a faster-than-real-time clock jumps)."""
@@ -147,10 +144,7 @@ class RS38EncoderNode(Node):
                 self._run_pub.publish(status('rig_run', 'gravitational_rig', out.level,
                                              out.message, out.values))
             elif isinstance(out, SaveRun):
-                try:
-                    self._state.save(out.state)
-                except OSError as err:
-                    self.get_logger().error(f'cannot write the state file: {err}')
+                self._state.save_or_report(out.state, self.get_logger().error)
             else:
                 log_outcome(self, not out.warning, out.text)
 

@@ -11,7 +11,7 @@ from rclpy.event_handler import PublisherEventCallbacks
 
 from inertia_lab.ros.qos import STATUS
 
-__all__ = ['PUBLISHED_TAG', 'NodeDiagnostics', 'diagnostic_array', 'status']
+__all__ = ['PUBLISHED_TAG', 'NodeDiagnostics', 'diagnostic_array', 'resend_on_match', 'status']
 
 #: Line prefix with which a simulator node logs its per-topic publication counts at exit.
 PUBLISHED_TAG = 'PUBLISHED '
@@ -36,6 +36,20 @@ def diagnostic_array(stamp: Time, *statuses: DiagnosticStatus) -> DiagnosticArra
     return msg
 
 
+def resend_on_match(resend: Callable[[], None]) -> PublisherEventCallbacks:
+    """Event callbacks of a volatile status publisher that call ``resend`` whenever a new
+    subscriber matches: what it published before that never reached the subscriber."""
+    seen = [0]
+
+    def matched(info: Any) -> None:
+        # by the count, not current_count_change: the EventsExecutor delivers the change
+        # already reset to 0
+        if info.current_count > seen[0]:
+            resend()
+        seen[0] = info.current_count
+    return PublisherEventCallbacks(matched=matched)
+
+
 class NodeDiagnostics:
     """A node's own ``/diagnostics`` status: one DiagnosticStatus ``name`` / ``hardware_id``
     per message, stamped with the node's clock (lab time with ``use_sim_time``).
@@ -55,17 +69,9 @@ class NodeDiagnostics:
     def __init__(self, node: Any, name: str, hardware_id: str,
                  resend: Callable[[], None] | None = None) -> None:
         self._node, self._name, self._hardware_id = node, name, hardware_id
-        self._subscribers = 0
-
-        def matched(info: Any) -> None:
-            # by the count, not current_count_change: the EventsExecutor delivers the change
-            # already reset to 0
-            if resend is not None and info.current_count > self._subscribers:
-                resend()
-            self._subscribers = info.current_count
-        self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', STATUS,
-                                          event_callbacks=PublisherEventCallbacks(
-                                              matched=matched))
+        self._pub = node.create_publisher(
+            DiagnosticArray, '/diagnostics', STATUS,
+            event_callbacks=resend_on_match(resend) if resend is not None else None)
 
     def publish(self, level: str, message: str, values: Mapping[str, object]) -> None:
         """Publish the status now; ``level`` as :func:`status` takes it."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ['log_outcome']
+__all__ = ['log_at', 'log_outcome']
 
 
 def log_outcome(node: Any, ok: bool, text: str) -> None:
@@ -17,3 +17,14 @@ def log_outcome(node: Any, ok: bool, text: str) -> None:
         node.get_logger().info(text)
     else:
         node.get_logger().warning(text)
+
+
+def log_at(node: Any, level: str, text: str) -> None:
+    """Log ``text`` at ``level``: 'error', 'warning' or anything else for INFO (one call site
+    per severity, as in :func:`log_outcome`)."""
+    if level == 'error':
+        node.get_logger().error(text)
+    elif level == 'warning':
+        node.get_logger().warning(text)
+    else:
+        node.get_logger().info(text)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +35,8 @@ class StateFile:
         self.path = Path(path) if path not in (None, '') else None
         self.node = node
         self.writes = 0
+        #: A save failed (and was reported): :meth:`save_or_report` reports only the first.
+        self.failed = False
 
     @property
     def enabled(self) -> bool:
@@ -74,3 +77,15 @@ class StateFile:
             os.fsync(stream.fileno())
         os.replace(tmp, self.path)
         self.writes += 1
+
+    def save_or_report(self, state: dict[str, Any], report: Callable[[str], object]) -> bool:
+        """:meth:`save`; if it fails, say why through ``report`` (e.g. a logger's ``error``),
+        once per instance - a node goes on measuring without its file. True if saved."""
+        try:
+            self.save(state)
+        except (OSError, TypeError, ValueError) as err:
+            if not self.failed:
+                self.failed = True
+                report(f'cannot write the state file: {err}')
+            return False
+        return True
