@@ -34,7 +34,7 @@ from inertia_lab.estimation.parts import load_parts_catalog  # noqa: E402
 from inertia_lab.instruments.gx1 import Gx1Config, Gx1Model  # noqa: E402
 from inertia_lab.physics.trifilar import (PLATFORM_INERTIA_KG_M2, TrifilarConfig,  # noqa: E402
                                           TrifilarRun)
-from inertia_lab.ros.qos import LATCHED, SENSOR_STREAM, STATUS  # noqa: E402
+from inertia_lab.ros.qos import LATCHED, LATEST_ONLY, SENSOR_STREAM, STATUS  # noqa: E402
 from inertia_lab.ros.stamps import ns_to_stamp  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -82,8 +82,14 @@ class Engineer(LabOperator):
         self.create_subscription(DiagnosticArray, '/estimates/pendulum/table', self._on_table,
                                  LATCHED)
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, STATUS)
+        self._imu_sub: Any = None
+
+    def watch_imu(self) -> None:
+        """Take IMU messages, the newest only (best effort, depth 1): this Python node cannot
+        keep up with the whole stream of a clock running free at 50x before the hold, and
+        a backlog would leave its view of the lab's progress reports seconds behind."""
         self._imu_sub = self.create_subscription(Imu, '/pendulum/imu/data', self._on_imu,
-                                                 SENSOR_STREAM)
+                                                 LATEST_ONLY)
 
     def _on(self, store: list[dict[str, str]]):  # type: ignore[no-untyped-def]
         def callback(msg: DiagnosticStatus) -> None:
@@ -141,6 +147,7 @@ def session(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]
         # that nothing depends on how fast a loaded machine answers (waits are in lab time)
         eng.hold_lab_time()
         eng.begin_lab_time()
+        eng.watch_imu()
         # as the campaign does: the IMU's writer matched with the estimator before lab time
         # moves, or its first samples (reliable, volatile) never reach it, and on a loaded
         # machine 60 s of lab time can pass before discovery ends
