@@ -64,3 +64,18 @@ def test_the_project_speaks_of_itself_not_of_its_tracker() -> None:
              for n, line in enumerate(p.read_text(errors='replace').splitlines(), 1)
              if pattern.search(line)]
     assert not found, '\n'.join(found)
+
+
+@pytest.mark.parametrize('given, expected', [(None, '1'), ('3', '3')])
+def test_importing_the_package_sets_one_blas_thread_unless_told(
+        given: str | None, expected: str) -> None:
+    # the last bit of a fit must not depend on how many CPUs the machine has
+    env = {k: v for k, v in os.environ.items()
+           if k not in ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS')}
+    if given is not None:
+        env['OPENBLAS_NUM_THREADS'] = given
+    out = subprocess.run([sys.executable, '-c', 'import os, inertia_lab; '
+                          "print(os.environ['OPENBLAS_NUM_THREADS'], "
+                          "os.environ['OMP_NUM_THREADS'])"],
+                         env=env, capture_output=True, text=True, check=True).stdout.split()
+    assert out == [expected, '1']
