@@ -4,11 +4,8 @@ the current lab instant. The campaign starts it so while the last gear is tested
 
 from __future__ import annotations
 
-import os
-from collections.abc import Iterator
 from pathlib import Path
 
-import pytest
 from sensor_msgs.msg import Imu
 
 from inertia_lab.cli.launch import ProcessGroup
@@ -18,15 +15,6 @@ from inertia_lab.ros.stamps import stamp_to_ns
 
 ROOT = Path(__file__).resolve().parents[2]
 LAB = ['--params-file', str(ROOT / 'config' / 'lab.yaml'), '-p', 'use_sim_time:=true']
-
-
-@pytest.fixture()
-def group(tmp_path: Path) -> Iterator[ProcessGroup]:
-    g = ProcessGroup(tmp_path / 'logs', dict(os.environ))
-    try:
-        yield g
-    finally:
-        g.stop_all()
 
 
 def test_a_standing_by_imu_publishes_nothing_and_holds_no_lab_time_until_started(

@@ -6,17 +6,14 @@ published invalid with the fault in its reason. Bad fault parameters stop a node
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from std_msgs.msg import Bool, String
 
-from inertia_lab.cli.launch import ProcessGroup
 from inertia_lab.cli.operator import LabOperator, operator_session
 from inertia_lab.ros.qos import LATCHED, STATUS
 
@@ -42,15 +39,6 @@ class DiagLog:
     def first(self, key: str, least: int) -> tuple[int, str, dict[str, str]] | None:
         """The first status whose ``key`` is at least ``least``."""
         return next((s for s in self.seen if int(s[2].get(key) or 0) >= least), None)
-
-
-@pytest.fixture()
-def group(tmp_path: Path) -> Iterator[ProcessGroup]:
-    g = ProcessGroup(tmp_path / 'logs', dict(os.environ))
-    try:
-        yield g
-    finally:
-        g.stop_all()
 
 
 def test_an_encoder_count_jump_is_in_diagnostics_and_the_run_is_invalid(group) -> None:
