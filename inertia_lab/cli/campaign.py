@@ -671,7 +671,7 @@ def _valid_end_ns(operator: LabOperator, index: int) -> int | None:
 
 def _swing(operator: LabOperator, rest_s: float) -> None:
     for _ in range(20):
-        ok, why = operator.call_trigger('/gx1_imu/swing')
+        ok, why = operator.swing()
         if ok:
             return
         if 'min_rest_s' not in why:

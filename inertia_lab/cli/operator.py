@@ -557,6 +557,16 @@ class LabOperator(Node):
             raise OperatorError(f'release answered for run {run_id}, not a new one')
         return run_id
 
+    def swing(self) -> tuple[bool, str]:
+        """Ask gx1_imu to swing the platform; (success, message). A request sent again because
+        its answer did not come finds the swing under way: that is the answer (the platform
+        was at rest when the first request went out; a swing is never started twice)."""
+        result, requests = self._call(Trigger, '/gx1_imu/swing', Trigger.Request())
+        ok, message = bool(result.success), str(result.message)
+        if not ok and requests > 1 and 'is in progress' in message:
+            ok = True                      # 'swing N is in progress': the first request's
+        return ok, message
+
     def release(self, timeout_lab_s: float, speed_factor: float = 0.0) -> dict[str, str]:
         """Release the weight and wait (at most ``timeout_lab_s`` of lab time) for the run to
         complete; return the rig's account (lab time is held while the request is answered,

@@ -117,10 +117,10 @@ class Engineer(LabOperator):
             self.imu = msg
             self._notify()
 
-    def swing(self) -> int:
+    def release_platform(self) -> int:
         """Release the platform; wait out the rest time if the node asks for it."""
         for _ in range(20):
-            ok, message = self.call_trigger('/gx1_imu/swing')
+            ok, message = super().swing()
             if ok:
                 return int(message.split()[1].rstrip(':'))
             assert 'min_rest_s' in message, message
@@ -177,7 +177,7 @@ def session(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]
                              lab_timeout_s=30.0)
             for j in range(SAMPLES):
                 n = len(eng.samples)
-                run_id = eng.swing()
+                run_id = eng.release_platform()
                 if not refusals:
                     refusals.append(eng.call_trigger('/gx1_imu/swing'))
                     refusals.append(eng.set_string('gx1_imu', 'part', PART))

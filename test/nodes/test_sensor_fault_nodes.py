@@ -91,7 +91,7 @@ def test_gyro_saturation_is_in_diagnostics_and_the_sample_is_invalid(group) -> N
             int(s[2].get('imu_messages') or 0) > 0 and s[2].get('item') == 'platform'
             for s in diag.seen))
         before = [s for s in diag.seen]
-        ok, message = op.call_trigger('/gx1_imu/swing')
+        ok, message = op.swing()
         assert ok, message
         op.wait_for('a sample', lambda: len(op.pendulum_samples) > 0, 60.0)
         sample = op.pendulum_samples[0]
