@@ -261,14 +261,10 @@ def _drive(plan: CampaignPlan, params_file: Path, bag: Path, speed: float, sim_t
                     ros)
         group.start('delta_estimator', 'inertia_lab.nodes.delta_estimator', ros)
 
-        def start_pendulum(standby: bool = False) -> None:
-            # standing by, the IMU publishes nothing and lab time does not wait for it:
-            # it starts up and is discovered while the last gear is tested
-            for name, extra in (('gx1_imu', ['-p', 'stream_at_start:=false'] if standby
-                                 else []), ('pendulum_estimator', [])):
+        def start_pendulum() -> None:
+            for name in ('gx1_imu', 'pendulum_estimator'):
                 if name not in group.processes:
-                    group.start(name, f'inertia_lab.nodes.{name}',
-                                [*ros, *extra] if extra else ros)
+                    group.start(name, f'inertia_lab.nodes.{name}', ros)
         drops = [plan['drop_mass_kg']] * plan['drops_per_gear'] \
             + [plan['classical_mass_kg']] * plan['classical_drops_per_gear']
         if plan['gears'] and drops:
@@ -278,9 +274,7 @@ def _drive(plan: CampaignPlan, params_file: Path, bag: Path, speed: float, sim_t
             lab0 = operator.instant_s()
             say(f'gravitational tests; lab time runs {pace(speed)}' if sim_time
                 else 'gravitational tests (real time)')
-            _gravitational(plan, drops, speed, say, group, operator, result,
-                           before_last_gear=(lambda: start_pendulum(standby=True))
-                           if plan['pendulum_items'] else None)
+            _gravitational(plan, drops, speed, say, group, operator, result)
             _hold_lab_time(operator, group, sim_time)
             operator.wait_recorded('rs38_encoder', RECORDED_TIMEOUT_S)
             operator.wait_recorded('gear_select', RECORDED_TIMEOUT_S)
@@ -289,10 +283,6 @@ def _drive(plan: CampaignPlan, params_file: Path, bag: Path, speed: float, sim_t
             group.stop_many(['rs38_encoder', 'gear_select'])
         if plan['pendulum_items']:
             start_pendulum()
-            _check(group)
-            ok, message = operator.call_trigger('/gx1_imu/start_stream')   # idempotent
-            if not ok:
-                raise InertiaLabError(f'gx1_imu did not start its stream: {message}')
             pendulum_speed = float(plan['pendulum_speed_factor'])
             if sim_time:
                 _set_speed(operator, pendulum_speed, 'the pendulum')
@@ -335,14 +325,10 @@ def _drive(plan: CampaignPlan, params_file: Path, bag: Path, speed: float, sim_t
 
 
 def _gravitational(plan: CampaignPlan, drops: list[float], speed: float, say: Say,
-                   group: ProcessGroup, operator: LabOperator, result: CampaignResult,
-                   before_last_gear: Callable[[], None] | None = None) -> None:
-    """Computer-assisted and classical drops in every gear (Section 5.1);
-    ``before_last_gear`` is called as the last gear is engaged."""
+                   group: ProcessGroup, operator: LabOperator, result: CampaignResult) -> None:
+    """Computer-assisted and classical drops in every gear (Section 5.1)."""
     total = len(plan['gears']) * len(drops)
-    for number, gear in enumerate(plan['gears'], 1):
-        if number == len(plan['gears']) and before_last_gear is not None:
-            before_last_gear()
+    for gear in plan['gears']:
         say(f'[gear {gear}] engaging through the hydraulic gear-select unit ...')
         _change_recorded(operator, '/transmission/gear', lambda g=gear: operator.engage(g),
                          lambda g=gear: operator.gear == g)
